@@ -1,0 +1,15 @@
+# benchmarks/ — `stacom-bench`: one harness binary with named cases and peers (OpenBLAS, Eigen,
+# PyTorch through /usr/bin/python3) measured side by side in the same run.
+file(GLOB STACOM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.cpp)
+if(STACOM_BENCH_SOURCES)
+  add_executable(stacom-bench ${STACOM_BENCH_SOURCES})
+  target_link_libraries(stacom-bench PRIVATE stacom_engine)
+  find_package(BLAS)
+  pkg_check_modules(OPENBLAS IMPORTED_TARGET openblas)
+  if(OPENBLAS_FOUND)
+    target_link_libraries(stacom-bench PRIVATE PkgConfig::OPENBLAS)
+    target_compile_definitions(stacom-bench PRIVATE STACOM_HAVE_OPENBLAS=1)
+  endif()
+  target_compile_definitions(stacom-bench PRIVATE STACOM_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+    STACOM_SHARED_DATA_DIR="${STACOM_SHARED_DATA_DIR}")
+endif()

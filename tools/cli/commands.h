@@ -1,0 +1,11 @@
+// tools/cli/commands.h — each `stacom` subcommand registers itself on the CLI11 app here.
+// A command's callback returns through the exit codes of tools/cli/exit_codes.h.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace stacom::cli {
+
+void add_info_command(CLI::App& app);
+
+}  // namespace stacom::cli

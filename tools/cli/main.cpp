@@ -1,0 +1,33 @@
+// tools/cli/main.cpp — the `stacom` command-line tool: parses the command line with CLI11 and
+// turns every error into a one-line message and a documented exit code (exit_codes.h).
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "tools/cli/commands.h"
+#include "tools/cli/exit_codes.h"
+
+int main(int argc, char** argv) {
+  using namespace stacom::cli;
+  CLI::App app{"stacom — two humans carrying an object together: motion generation on the CPU"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "stacom " STACOM_VERSION);
+  add_info_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stacom: error: %s\n", e.what());
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
