@@ -3,7 +3,7 @@
 file(GLOB STACOM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.cpp)
 if(STACOM_BENCH_SOURCES)
   add_executable(stacom-bench ${STACOM_BENCH_SOURCES})
-  target_link_libraries(stacom-bench PRIVATE stacom_engine)
+  target_link_libraries(stacom-bench PRIVATE stacom_engine CLI11::CLI11)
   find_package(BLAS)
   pkg_check_modules(OPENBLAS IMPORTED_TARGET openblas)
   if(OPENBLAS_FOUND)
@@ -12,4 +12,14 @@ if(STACOM_BENCH_SOURCES)
   endif()
   target_compile_definitions(stacom-bench PRIVATE STACOM_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
     STACOM_SHARED_DATA_DIR="${STACOM_SHARED_DATA_DIR}")
+  # ISA-specific files (e.g. the FMA peak loops) get their instruction set; the rest stays baseline
+  # x86-64 and dispatches at run time, as in kernels/.
+  foreach(src ${STACOM_BENCH_SOURCES})
+    if(src MATCHES "_avx512\\.cpp$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS
+        "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
+    elseif(src MATCHES "_avx2\\.cpp$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
+    endif()
+  endforeach()
 endif()

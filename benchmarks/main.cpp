@@ -1,0 +1,201 @@
+// benchmarks/main.cpp — `stacom-bench`: runs the registered cases (benchmarks/cases/*.cpp) and their
+// peers side by side, as a table or as one JSON object per line per (case, peer).
+//
+// JSON fields (other tools read them; keep the names): case, threads, reps, median_s, min_s, max_s,
+// gflops, peak_fraction (of the measured FMA peak × threads), peak_gflops, kernel; and on lines
+// with a peer: peer, peer_median_s, peer_min_s, peer_max_s, peer_reps, peer_gflops, peer_kernel,
+// speedup (peer_median_s / median_s). A case without peers gives one line without peer fields.
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include "benchmarks/harness.h"
+#include "benchmarks/runner.h"
+#include "kernels/cpu.h"
+
+namespace {
+
+using namespace stacom::bench;
+
+bool matches(const std::string& name, const std::vector<std::string>& patterns) {
+  if (patterns.empty()) return true;
+  for (const std::string& p : patterns)
+    if (name == p || name.rfind(p, 0) == 0) return true;
+  return false;
+}
+
+struct PeerResult {
+  std::string name, kernel, error;
+  Stats stats;
+};
+
+double gflops_of(double flops, double seconds) { return flops > 0 && seconds > 0 ? flops / seconds * 1e-9 : 0; }
+
+
+void print_table_header() {
+  std::printf("%-24s %3s %-24s %10s %10s %10s %8s %6s | %-9s %10s %8s %7s  %s\n", "case", "thr", "kernel", "median_ms",
+              "min_ms", "max_ms", "GFLOP/s", "%peak", "peer", "peer_ms", "GFLOP/s", "speedup", "peer_kernel");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"stacom-bench — microbenchmarks of stacom.cpp's kernels and stages, with peers side by side"};
+  std::vector<std::string> case_patterns;
+  std::vector<int> thread_counts{1};
+  bool json = false, list = false, no_peers = false;
+  Options options;
+  std::string peer_run_case, peer_run_name;
+  app.add_option("--case", case_patterns, "Case name or prefix (repeatable; default: all)");
+  app.add_option("--threads", thread_counts, "Thread counts, e.g. --threads 1,2 (default 1)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 1024));
+  app.add_flag("--json", json, "One JSON object per line per (case, peer)");
+  app.add_flag("--list", list, "List the cases and exit");
+  app.add_flag("--no-peers", no_peers, "Skip the peers");
+  app.add_option("--reps", options.min_reps, "Timed repetitions at least (default 5)")->check(CLI::Range(1, 1000000));
+  app.add_option("--min-time", options.min_time_s, "Seconds of timed repetitions at least (default 0.5)")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--peer-run", peer_run_case)->group("");  // hidden: child-process mode for a peer
+  app.add_option("--peer", peer_run_name)->group("");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  options.max_reps = std::max(options.max_reps, options.min_reps);
+
+  try {
+    if (!peer_run_case.empty()) return peer_run_main(peer_run_case, peer_run_name, thread_counts.front(), options);
+
+    std::vector<Case> cases;
+    for (Case& c : registered_cases())
+      if (matches(c.name, case_patterns)) cases.push_back(std::move(c));
+    if (cases.empty()) {
+      std::fprintf(stderr, "stacom-bench: no case matches the --case pattern(s); see --list\n");
+      return 2;
+    }
+    if (list) {
+      for (const Case& c : cases) {
+        std::printf("%-28s %s", c.name.c_str(), c.description.c_str());
+        if (!c.peers.empty()) {
+          std::printf("  [peers:");
+          for (const Peer& p : c.peers) std::printf(" %s", p.name.c_str());
+          std::printf("]");
+        }
+        std::printf("\n");
+      }
+      return 0;
+    }
+
+    if (!json) {
+      const auto& f = stacom::cpu_features();
+      std::printf("cpu: %s; kernels use %s (STACOM_ISA overrides)\n", f.brand.c_str(),
+                  stacom::isa_name(stacom::active_isa()));
+    }
+    bool header_printed = false;
+    for (const int threads : thread_counts) {
+      omp_set_num_threads(threads);
+      const PeakResult peak = measure_fma_peak(threads);
+      if (!json)
+        std::printf("measured fp32 FMA peak (%s), %d thread(s): %.1f GFLOP/s\n", peak.isa.c_str(), threads,
+                    peak.gflops);
+      for (const Case& c : cases) {
+        omp_set_num_threads(threads);
+        Context ctx;
+        ctx.threads = threads;
+        const Stats ours = time_work(c.setup(ctx), options);
+        const std::string kernel = c.kernel ? c.kernel() : std::string();
+        const double flops = c.flops_per_thread ? c.flops * threads : c.flops;
+        const double gflops = gflops_of(flops, ours.median_s);
+        const double peak_fraction = peak.gflops > 0 ? gflops / peak.gflops : 0;
+
+        std::vector<PeerResult> peers;
+        if (!no_peers) {
+          for (const Peer& p : c.peers) {
+            PeerResult r;
+            r.name = p.name;
+            try {
+              if (!p.unset_env.empty()) {
+                r.stats = run_peer_in_child(c.name, p, threads, options, &r.kernel);
+              } else {
+                omp_set_num_threads(threads);
+                r.stats = time_work(p.setup(ctx), options);
+                r.kernel = p.kernel ? p.kernel() : std::string();
+              }
+            } catch (const std::exception& e) {
+              r.error = e.what();
+            }
+            omp_set_num_threads(threads);
+            peers.push_back(r);
+          }
+        }
+
+        const auto base_json = [&] {
+          nlohmann::json j;
+          j["case"] = c.name;
+          j["threads"] = threads;
+          j["reps"] = ours.reps;
+          j["median_s"] = ours.median_s;
+          j["min_s"] = ours.min_s;
+          j["max_s"] = ours.max_s;
+          j["gflops"] = gflops;
+          j["peak_fraction"] = peak_fraction;
+          j["peak_gflops"] = peak.gflops;
+          j["kernel"] = kernel;
+          return j;
+        };
+        if (json) {
+          bool any_peer = false;
+          for (const PeerResult& r : peers) {
+            nlohmann::json j = base_json();
+            j["peer"] = r.name;
+            if (!r.error.empty()) {
+              j["peer_error"] = r.error;
+            } else {
+              j["peer_median_s"] = r.stats.median_s;
+              j["peer_min_s"] = r.stats.min_s;
+              j["peer_max_s"] = r.stats.max_s;
+              j["peer_reps"] = r.stats.reps;
+              j["peer_gflops"] = gflops_of(flops, r.stats.median_s);
+              j["peer_kernel"] = r.kernel;
+              j["speedup"] = ours.median_s > 0 ? r.stats.median_s / ours.median_s : 0;
+            }
+            std::printf("%s\n", j.dump().c_str());
+            any_peer = true;
+          }
+          if (!any_peer) std::printf("%s\n", base_json().dump().c_str());
+        } else {
+          if (!header_printed) print_table_header();
+          header_printed = true;
+          const auto print_row = [&](const PeerResult* r) {
+            std::printf("%-24s %3d %-24s %10.3f %10.3f %10.3f %8.1f %5.1f%%", c.name.c_str(), threads, kernel.c_str(),
+                        ours.median_s * 1e3, ours.min_s * 1e3, ours.max_s * 1e3, gflops, 100 * peak_fraction);
+            if (r == nullptr) {
+              std::printf(" |\n");
+            } else if (!r->error.empty()) {
+              std::printf(" | %-9s error: %s\n", r->name.c_str(), r->error.c_str());
+            } else {
+              std::printf(" | %-9s %10.3f %8.1f %6.2fx  %s\n", r->name.c_str(), r->stats.median_s * 1e3,
+                          gflops_of(flops, r->stats.median_s), r->stats.median_s / ours.median_s, r->kernel.c_str());
+            }
+          };
+          if (peers.empty()) print_row(nullptr);
+          for (const PeerResult& r : peers) print_row(&r);
+        }
+        std::fflush(stdout);
+      }
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stacom-bench: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
