@@ -8,7 +8,8 @@ namespace stacom::wf {
 FormatError::FormatError(const std::string& file, const std::string& field, const std::string& problem)
     : std::runtime_error((file.empty() ? std::string("<memory>") : file) + ": " + field + ": " + problem),
       file_(file),
-      field_(field) {}
+      field_(field),
+      problem_(problem) {}
 
 namespace {
 struct DTypeInfo {

@@ -26,9 +26,10 @@ class FormatError : public std::runtime_error {
   FormatError(const std::string& file, const std::string& field, const std::string& problem);
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
+  const std::string& problem() const { return problem_; }
 
  private:
-  std::string file_, field_;
+  std::string file_, field_, problem_;
 };
 
 enum class DType { f32, f64, f16, bf16, i32, i64, u8, u16, b1 };
@@ -50,7 +51,7 @@ struct NpyArray {
   Tensor to_tensor(const std::string& file = "", const std::string& field = "") const;
   std::vector<float> to_float32() const;
   std::vector<double> to_float64() const;
-  std::vector<int64_t> to_int64() const;  // from integer/bool dtypes only
+  std::vector<int64_t> to_int64(const std::string& file = "", const std::string& field = "") const;  // integer/bool dtypes only
   // Reinterprets a '<u2' array as bfloat16 (the manifest says so).
   void reinterpret_bf16();
 
@@ -58,9 +59,17 @@ struct NpyArray {
   static NpyArray from_tensor(const Tensor& t);
   static NpyArray from_int64(const int64_t* data, std::vector<int64_t> shape);
   static NpyArray from_uint8(const uint8_t* data, std::vector<int64_t> shape);
+  // Any dtype from raw little-endian element bytes (numel(shape) * dtype_size(dtype) of them).
+  static NpyArray from_raw(DType dtype, std::vector<int64_t> shape, const void* data);
   template <class T>
   const T* as() const { return reinterpret_cast<const T*>(bytes.data()); }
 };
+
+// IEEE half and bfloat16 conversions (round to nearest even when narrowing; NaN stays NaN).
+float float16_to_float32(uint16_t h);
+uint16_t float32_to_float16(float f);
+float bfloat16_to_float32(uint16_t b);
+uint16_t float32_to_bfloat16(float f);
 
 // Limits that keep hostile files from allocating absurd memory.
 struct ReadLimits {
@@ -69,10 +78,12 @@ struct ReadLimits {
 };
 
 // .npy. `name` labels errors (a path, or "archive.npz:key.npy").
+// Accepts versions 1.0/2.0/3.0, byte orders '<' '=' '>' ('|' for 1-byte types), fortran_order
+// (transposed to C order on load) and the dtypes of DType; trailing bytes after the data are an error.
 NpyArray parse_npy(const uint8_t* data, size_t size, const std::string& name, const ReadLimits& = {});
 NpyArray read_npy(const std::string& path, const ReadLimits& = {});
 std::vector<uint8_t> serialize_npy(const NpyArray& a);  // format version 1.0 (2.0 if the header needs it)
-// Written to "<path>.tmp" and renamed: never a partial file.
+// Written to a temporary file beside `path` ("<path>.tmp.<pid>") and renamed: never a partial file.
 void write_npy(const std::string& path, const NpyArray& a);
 
 // .npz (zip of .npy; stored and deflate entries). Entries are read lazily by key; keys are the
@@ -88,9 +99,12 @@ class NpzReader {
   std::vector<std::string> keys() const;
   bool has(const std::string& key) const;
   NpyArray read(const std::string& key) const;  // FormatError "missing key" if absent
+  uint64_t entry_size(const std::string& key) const;  // uncompressed bytes of the member
   struct Impl;
 
  private:
+  explicit NpzReader(std::unique_ptr<Impl> impl);
+  friend NpzReader open_npz_memory(std::vector<uint8_t> bytes, const std::string& name, const ReadLimits&);
   std::unique_ptr<Impl> impl_;
 };
 
@@ -99,5 +113,9 @@ NpzReader open_npz_memory(std::vector<uint8_t> bytes, const std::string& name, c
 
 // Writes an .npz (deflate when `compress`, else stored), atomically (temporary name + rename).
 void write_npz(const std::string& path, const std::map<std::string, NpyArray>& arrays, bool compress = false);
+// The same archive as bytes. `force_zip64` writes ZIP64 extra fields even for small members (as
+// NumPy's savez does); it exists so that tests can exercise the ZIP64 path without 4 GiB files.
+std::vector<uint8_t> serialize_npz(const std::map<std::string, NpyArray>& arrays, bool compress = false,
+                                   bool force_zip64 = false);
 
 }  // namespace stacom::wf

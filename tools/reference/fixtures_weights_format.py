@@ -1,0 +1,70 @@
+#!/usr/bin/python3
+"""tools/reference/fixtures_weights_format.py — small .npy/.npz files written by NumPy itself, for
+the weights_format reader tests (tests/weights_format/test_numpy_files.cpp).
+
+Every array's values follow a formula of its flat C-order index i that the C++ test recomputes, so
+the test checks the reader against NumPy's writer, never against our own output:
+  floats:  (i % 17) * 0.5 - 4        (exact in float16)
+  signed:  i * 7 - 20
+  uint8:   (i * 7) % 256
+  uint16:  (i * 1000) % 65536
+  bool:    i % 3 == 0
+Run:  /usr/bin/python3 tools/reference/fixtures_weights_format.py [OUT_DIR]
+(make_fixtures.py calls generate(out_dir) with tests/fixtures/weights_format.)
+"""
+import os
+import sys
+
+import numpy as np
+
+
+def values(dtype, shape):
+    n = int(np.prod(shape, dtype=np.int64))
+    i = np.arange(n, dtype=np.int64)
+    kind = np.dtype(dtype).kind
+    if kind == "f":
+        v = (i % 17) * 0.5 - 4
+    elif kind == "i":
+        v = i * 7 - 20
+    elif kind == "u" and np.dtype(dtype).itemsize == 1:
+        v = (i * 7) % 256
+    elif kind == "u":
+        v = (i * 1000) % 65536
+    elif kind == "b":
+        v = i % 3 == 0
+    else:
+        raise ValueError(dtype)
+    return v.astype(dtype).reshape(shape)
+
+
+def save(path, array, version=None):
+    with open(path, "wb") as f:
+        np.lib.format.write_array(f, array, version=version, allow_pickle=False)
+
+
+def generate(out_dir):
+    os.makedirs(out_dir, exist_ok=True)
+    p = lambda name: os.path.join(out_dir, name)
+    # One file per dtype, format 1.0, shape (3, 5).
+    for code in ["<f4", "<f8", "<f2", "<i4", "<i8", "|u1", "|b1", "<u2"]:
+        save(p("dtype_%s.npy" % code[1:]), values(code, (3, 5)), version=(1, 0))
+    # Format versions 2.0 and 3.0 (3.0 = UTF-8 header text; NumPy accepts it for any array).
+    save(p("version2_f4.npy"), values("<f4", (2, 3, 4)), version=(2, 0))
+    save(p("version3_f4.npy"), values("<f4", (2, 3, 4)), version=(3, 0))
+    # Fortran order (column-major bytes on disk) and big-endian bytes.
+    np.save(p("fortran_f4.npy"), np.asfortranarray(values("<f4", (3, 4, 5))))
+    np.save(p("bigendian_f8.npy"), values(">f8", (4, 3)))
+    np.save(p("bigendian_i4.npy"), values(">i4", (7,)))
+    # Scalars, empty arrays and a rank-5 array (motion.npz holds 5-D arrays).
+    np.save(p("scalar_f4.npy"), values("<f4", ()))
+    np.save(p("empty_f4.npy"), values("<f4", (0, 3)))
+    np.save(p("rank5_f4.npy"), values("<f4", (2, 1, 3, 1, 2)))
+    # Archives: stored (np.savez) and deflate (np.savez_compressed) members.
+    np.savez(p("stored.npz"), alpha=values("<f4", (4, 4)), beta=values("<i8", (5,)), gamma=values("|u1", (10,)))
+    np.savez_compressed(p("deflate.npz"), alpha=values("<f4", (64, 33)), beta=values("<f2", (9,)))
+
+
+if __name__ == "__main__":
+    here = os.path.dirname(os.path.abspath(__file__))
+    default = os.path.join(here, "..", "..", "tests", "fixtures", "weights_format")
+    generate(sys.argv[1] if len(sys.argv) > 1 else default)
