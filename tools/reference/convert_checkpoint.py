@@ -191,6 +191,9 @@ def write_weights(out, architecture: str, config: dict, tensors: Dict[str, np.nd
             child.unlink()
         out.rmdir()
     os.replace(tmp, out)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(out, 0o777 & ~umask)   # mkdtemp made it private; a weights folder is an ordinary folder
     return out
 
 
