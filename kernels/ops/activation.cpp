@@ -1,0 +1,139 @@
+// kernels/ops/activation.cpp — pointwise activations (see activation.h): scalar loops for all, and
+// the dispatch of the vectorised GELU (erf form) kernels.
+#include "kernels/ops/activation.h"
+
+#include <cmath>
+
+namespace stacom {
+
+namespace {
+// Fixed chunking (independent of the thread count): every element is computed by the same code
+// path whichever thread runs its chunk, so results do not depend on OMP_NUM_THREADS.
+constexpr int64_t kChunk = 8192;  // a multiple of every vector width used
+constexpr float kSqrt1_2 = 0.70710678118654752440f;
+constexpr float kInvSqrt2Pi = 0.39894228040143267794f;  // 1/√(2π)
+constexpr float kSqrt2OverPi = 0.79788456080286535588f;
+
+inline float sigmoid(float x) {
+  if (x >= 0.f) return 1.f / (1.f + std::exp(-x));
+  const float e = std::exp(x);
+  return e / (1.f + e);
+}
+
+inline float forward_one(Activation act, float x, float slope) {
+  switch (act) {
+    case Activation::GeluErf: return x * 0.5f * (1.f + std::erf(x * kSqrt1_2));
+    case Activation::GeluTanh: {
+      const float u = kSqrt2OverPi * (x + 0.044715f * x * x * x);
+      return 0.5f * x * (1.f + std::tanh(u));
+    }
+    case Activation::Silu: return x * sigmoid(x);
+    case Activation::Relu: return x > 0.f ? x : 0.f;
+    case Activation::LeakyRelu: return x > 0.f ? x : slope * x;
+    case Activation::Sigmoid: return sigmoid(x);
+    case Activation::Tanh: return std::tanh(x);
+    case Activation::LogSigmoid: return std::fmin(x, 0.f) - std::log1p(std::exp(-std::fabs(x)));
+  }
+  return 0.f;
+}
+
+// f'(x); y = f(x) from the forward where that is cheaper.
+inline float derivative_one(Activation act, float x, float y, float slope) {
+  switch (act) {
+    case Activation::GeluErf: {  // inverts y = x·Φ(x): Φ(x) + x·φ(x)
+      const float cdf = 0.5f * (1.f + std::erf(x * kSqrt1_2));
+      return cdf + x * (kInvSqrt2Pi * std::exp(-0.5f * x * x));
+    }
+    case Activation::GeluTanh: {  // inverts y = ½x(1 + tanh u), u = √(2/π)(x + 0.044715x³)
+      const float u = kSqrt2OverPi * (x + 0.044715f * x * x * x);
+      const float th = std::tanh(u);
+      const float du = kSqrt2OverPi * (1.f + 3.f * 0.044715f * x * x);
+      return 0.5f * (1.f + th) + 0.5f * x * (1.f - th * th) * du;
+    }
+    case Activation::Silu: {  // inverts y = x·σ(x)
+      const float s = sigmoid(x);
+      return s * (1.f + x * (1.f - s));
+    }
+    case Activation::Relu: return x > 0.f ? 1.f : 0.f;
+    case Activation::LeakyRelu: return x > 0.f ? 1.f : slope;
+    case Activation::Sigmoid: return y * (1.f - y);  // inverts y = σ(x)
+    case Activation::Tanh: return 1.f - y * y;       // inverts y = tanh x
+    case Activation::LogSigmoid: return sigmoid(-x); // inverts y = log σ(x)
+  }
+  return 0.f;
+}
+
+void gelu_erf_forward_generic(const float* x, int64_t n, float* y) {
+  for (int64_t i = 0; i < n; ++i) y[i] = x[i] * 0.5f * (1.f + std::erf(x[i] * kSqrt1_2));
+}
+
+void gelu_erf_backward_generic(const float* x, const float* dy, int64_t n, float* dx) {
+  for (int64_t i = 0; i < n; ++i) dx[i] += dy[i] * derivative_one(Activation::GeluErf, x[i], 0.f, 0.f);
+}
+
+}  // namespace
+
+const char* activation_name(Activation a) {
+  switch (a) {
+    case Activation::GeluErf: return "gelu_erf";
+    case Activation::GeluTanh: return "gelu_tanh";
+    case Activation::Silu: return "silu";
+    case Activation::Relu: return "relu";
+    case Activation::LeakyRelu: return "leaky_relu";
+    case Activation::Sigmoid: return "sigmoid";
+    case Activation::Tanh: return "tanh";
+    case Activation::LogSigmoid: return "log_sigmoid";
+  }
+  return "?";
+}
+
+void gelu_erf_forward_f32(Isa isa, const float* x, int64_t n, float* y) {
+  if (!isa_supported(isa)) isa = Isa::Generic;
+  const int64_t chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t b = c * kChunk, len = (n - b < kChunk) ? n - b : kChunk;
+    switch (isa) {
+      case Isa::Avx512: gelu_erf_forward_f32_avx512(x + b, len, y + b); break;
+      case Isa::Avx2: gelu_erf_forward_f32_avx2(x + b, len, y + b); break;
+      case Isa::Generic: gelu_erf_forward_generic(x + b, len, y + b); break;
+    }
+  }
+}
+
+void gelu_erf_backward_f32(Isa isa, const float* x, const float* dy, int64_t n, float* dx) {
+  if (!isa_supported(isa)) isa = Isa::Generic;
+  const int64_t chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t b = c * kChunk, len = (n - b < kChunk) ? n - b : kChunk;
+    switch (isa) {
+      case Isa::Avx512: gelu_erf_backward_f32_avx512(x + b, dy + b, len, dx + b); break;
+      case Isa::Avx2: gelu_erf_backward_f32_avx2(x + b, dy + b, len, dx + b); break;
+      case Isa::Generic: gelu_erf_backward_generic(x + b, dy + b, len, dx + b); break;
+    }
+  }
+}
+
+void activation_forward_f32(Activation act, const float* x, int64_t n, float* y, float slope) {
+  if (act == Activation::GeluErf) return gelu_erf_forward_f32(active_isa(), x, n, y);
+  const int64_t chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t end = (c + 1) * kChunk < n ? (c + 1) * kChunk : n;
+    for (int64_t i = c * kChunk; i < end; ++i) y[i] = forward_one(act, x[i], slope);
+  }
+}
+
+void activation_backward_f32(Activation act, const float* x, const float* y, const float* dy, int64_t n, float* dx,
+                             float slope) {
+  if (act == Activation::GeluErf) return gelu_erf_backward_f32(active_isa(), x, dy, n, dx);
+  const int64_t chunks = (n + kChunk - 1) / kChunk;
+#pragma omp parallel for schedule(static) if (chunks > 1)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t end = (c + 1) * kChunk < n ? (c + 1) * kChunk : n;
+    for (int64_t i = c * kChunk; i < end; ++i) dx[i] += dy[i] * derivative_one(act, x[i], y ? y[i] : 0.f, slope);
+  }
+}
+
+}  // namespace stacom

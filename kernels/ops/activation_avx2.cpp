@@ -1,0 +1,107 @@
+// kernels/ops/activation_avx2.cpp — GELU (erf form) forward and backward, 8 floats per step
+// (compiled with -mavx2 -mfma; called only when active_isa() allows AVX2). Same math as
+// activation_avx512.cpp (A&S 7.1.26 for erfc, Cephes-style exp); see the comment there.
+#include <immintrin.h>
+
+#include "kernels/ops/activation.h"
+
+namespace stacom {
+
+namespace {
+
+constexpr float kSqrt1_2 = 0.70710678118654752440f;
+constexpr float kInvSqrt2Pi = 0.39894228040143267794f;
+constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f,
+                kA4 = -1.453152027f, kA5 = 1.061405429f;
+
+// e^x for x ≤ 0, clamped at −87 so 2^n stays a normal number (n ≥ −126).
+inline __m256 exp_nonpositive(__m256 x) {
+  x = _mm256_max_ps(x, _mm256_set1_ps(-87.0f));
+  const __m256 n = _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(1.44269504088896341f)),
+                                   _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  __m256 r = _mm256_fnmadd_ps(n, _mm256_set1_ps(0.693359375f), x);
+  r = _mm256_fnmadd_ps(n, _mm256_set1_ps(-2.12194440e-4f), r);
+  __m256 p = _mm256_set1_ps(1.9875691500e-4f);
+  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(1.3981999507e-3f));
+  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(8.3334519073e-3f));
+  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(4.1665795894e-2f));
+  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(1.6666665459e-1f));
+  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(5.0000001201e-1f));
+  const __m256 r2 = _mm256_mul_ps(r, r);
+  p = _mm256_fmadd_ps(p, r2, _mm256_add_ps(r, _mm256_set1_ps(1.0f)));
+  // 2^n as a float: the biased exponent n + 127 shifted into place.
+  const __m256i e = _mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23);
+  return _mm256_mul_ps(p, _mm256_castsi256_ps(e));
+}
+
+inline void normal_cdf(__m256 x, __m256& cdf, __m256& gauss) {
+  const __m256 sign_mask = _mm256_set1_ps(-0.0f);
+  const __m256 a = _mm256_andnot_ps(sign_mask, _mm256_mul_ps(x, _mm256_set1_ps(kSqrt1_2)));
+  const __m256 t = _mm256_div_ps(_mm256_set1_ps(1.0f), _mm256_fmadd_ps(_mm256_set1_ps(kP), a, _mm256_set1_ps(1.0f)));
+  __m256 poly = _mm256_set1_ps(kA5);
+  poly = _mm256_fmadd_ps(poly, t, _mm256_set1_ps(kA4));
+  poly = _mm256_fmadd_ps(poly, t, _mm256_set1_ps(kA3));
+  poly = _mm256_fmadd_ps(poly, t, _mm256_set1_ps(kA2));
+  poly = _mm256_fmadd_ps(poly, t, _mm256_set1_ps(kA1));
+  poly = _mm256_mul_ps(poly, t);
+  gauss = exp_nonpositive(_mm256_sub_ps(_mm256_setzero_ps(), _mm256_mul_ps(a, a)));
+  const __m256 half_erfc = _mm256_mul_ps(_mm256_mul_ps(poly, gauss), _mm256_set1_ps(0.5f));
+  const __m256 nonneg = _mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_GE_OQ);
+  cdf = _mm256_blendv_ps(half_erfc, _mm256_sub_ps(_mm256_set1_ps(1.0f), half_erfc), nonneg);
+}
+
+// The tail goes through an 8-float buffer so it runs the same arithmetic as full vectors.
+template <class F>
+inline void for_each_block(int64_t n, F&& body) {
+  int64_t i = 0;
+  for (; i + 8 <= n; i += 8) body(i, 8);
+  if (i < n) body(i, n - i);
+}
+
+}  // namespace
+
+void gelu_erf_forward_f32_avx2(const float* x, int64_t n, float* y) {
+  for_each_block(n, [&](int64_t i, int64_t len) {
+    alignas(32) float xb[8] = {0, 0, 0, 0, 0, 0, 0, 0}, yb[8];
+    const float* xp = x + i;
+    if (len < 8) {
+      for (int64_t k = 0; k < len; ++k) xb[k] = x[i + k];
+      xp = xb;
+    }
+    const __m256 v = _mm256_loadu_ps(xp);
+    __m256 cdf, gauss;
+    normal_cdf(v, cdf, gauss);
+    const __m256 out = _mm256_mul_ps(v, cdf);  // y = x·Φ(x)
+    if (len == 8) {
+      _mm256_storeu_ps(y + i, out);
+    } else {
+      _mm256_store_ps(yb, out);
+      for (int64_t k = 0; k < len; ++k) y[i + k] = yb[k];
+    }
+  });
+}
+
+void gelu_erf_backward_f32_avx2(const float* x, const float* dy, int64_t n, float* dx) {
+  for_each_block(n, [&](int64_t i, int64_t len) {
+    alignas(32) float xb[8] = {0, 0, 0, 0, 0, 0, 0, 0}, gb[8] = {0, 0, 0, 0, 0, 0, 0, 0}, db[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    const float *xp = x + i, *gp = dy + i, *dp = dx + i;
+    if (len < 8) {
+      for (int64_t k = 0; k < len; ++k) xb[k] = x[i + k], gb[k] = dy[i + k], db[k] = dx[i + k];
+      xp = xb, gp = gb, dp = db;
+    }
+    const __m256 v = _mm256_loadu_ps(xp);
+    __m256 cdf, gauss;
+    normal_cdf(v, cdf, gauss);
+    // Inverts y = x·Φ(x): dy/dx = Φ(x) + x·φ(x).
+    const __m256 deriv = _mm256_fmadd_ps(v, _mm256_mul_ps(gauss, _mm256_set1_ps(kInvSqrt2Pi)), cdf);
+    const __m256 acc = _mm256_fmadd_ps(_mm256_loadu_ps(gp), deriv, _mm256_loadu_ps(dp));
+    if (len == 8) {
+      _mm256_storeu_ps(dx + i, acc);
+    } else {
+      _mm256_store_ps(db, acc);
+      for (int64_t k = 0; k < len; ++k) dx[i + k] = db[k];
+    }
+  });
+}
+
+}  // namespace stacom
