@@ -62,6 +62,29 @@ def generate(out_dir):
     # Archives: stored (np.savez) and deflate (np.savez_compressed) members.
     np.savez(p("stored.npz"), alpha=values("<f4", (4, 4)), beta=values("<i8", (5,)), gamma=values("|u1", (10,)))
     np.savez_compressed(p("deflate.npz"), alpha=values("<f4", (64, 33)), beta=values("<f2", (9,)))
+    # The test-weight generator's NumPy twin (tools/reference/test_weights.py) for the bit-identity test.
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import test_weights
+    test_weights.generate_fixture(p("test_weights.npz"))
+    # A tiny model written by weights_io.py, as a folder and as an .npz: float32 tensors from the
+    # test-weight generator (seed 7), a float16 and a bfloat16 copy of "proj.weight", and statistics.
+    import weights_io
+    proj = test_weights.test_weight(7, "proj.weight", (3, 4))
+    tensors = {
+        "proj.weight": proj,
+        "proj.bias": test_weights.test_weight(7, "proj.bias", (3,)),
+        "norm.weight": test_weights.test_weight(7, "norm.weight", (4,)),
+        "proj_half.weight": proj.astype(np.float16),
+        "proj_bf16.weight": weights_io.BFloat16.from_float32(proj),
+        "mean": values("<f4", (4,)),
+        "std": np.full((4,), 2.0, np.float32),
+        "steps": np.array([30], np.int64),
+    }
+    config = {"d_in": 4, "d_out": 3, "activation": "gelu_erf", "eps": 1e-5}
+    provenance = {"source": "tools/reference/fixtures_weights_format.py", "seed": 7, "trained": False}
+    for as_npz in (False, True):
+        weights_io.write_weights(p("tiny_weights"), "test-mlp", config, tensors, {"mean": "mean", "std": "std"},
+                                 provenance, as_npz=as_npz)
 
 
 if __name__ == "__main__":
