@@ -35,6 +35,11 @@ sys.path.insert(0, str(HERE))
 
 import release_models as rm  # noqa: E402
 
+try:  # tools/reference/weights_io.py (the weights-format engineer's writer/reader); our own copy otherwise
+    import weights_io  # type: ignore  # noqa: E402
+except ImportError:
+    weights_io = None
+
 ARCHITECTURES = {
     "velocity": "stacom-release-velocity",
     "contact": "stacom-release-contact",
@@ -145,14 +150,13 @@ def write_weights(out, architecture: str, config: dict, tensors: Dict[str, np.nd
     entries (manifest.json stored as a uint8 entry). Written to a temporary name and renamed into place.
     normalisation: {"mean": tensor name, "std": tensor name} (the tensors are in `tensors`) or None.
     bps: {"basis": tensor name, "seed": 42, ...} or None."""
-    try:  # the weights-format engineer's writer is the contract when it exists (weights_format/SPEC.md)
-        import weights_io  # type: ignore
-        if hasattr(weights_io, "write_weights"):
+    if weights_io is not None:  # the format's own writer (weights_format/SPEC.md) is the contract
+        try:
             return pathlib.Path(weights_io.write_weights(out, architecture=architecture, config=config,
                                                          tensors=tensors, normalisation=normalisation,
                                                          provenance=provenance, as_npz=as_npz, bps=bps))
-    except ImportError:
-        pass
+        except weights_io.WeightsFormatError as err:
+            raise ConversionError(str(err))
     out = pathlib.Path(out)
     for name, array in tensors.items():
         if "/" in name or name.startswith(".") or name == "manifest.json":
@@ -199,6 +203,8 @@ def write_weights(out, architecture: str, config: dict, tensors: Dict[str, np.nd
 
 def read_weights(path) -> tuple:
     """Reads back what write_weights wrote (for tests): (manifest dict, {name: array})."""
+    if weights_io is not None:
+        return weights_io.read_weights(path)
     path = pathlib.Path(path)
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as z:

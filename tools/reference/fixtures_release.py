@@ -30,6 +30,10 @@ states). Arrays are float32 with a leading batch dimension B = 1.
   sampler_smooth_reduced.npz  30-step guided run of the REDUCED net (seed 1) with smoothness guidance only
                         (contact weight 0): out (de-normalised), x_step1, v_step0 (network velocity at x0, t 0),
                         smooth_grad_step1 (∂L_s/∂x_1)
+  guidance_step_reduced.npz  paper-mode guidance terms at x0, k = 10: prior_log_d (1,) and prior_grad (REDUCED
+                        discriminators, seeds 3/4, release_models.prior_log_d), smooth_loss_x1hat (1,),
+                        smooth_grad_x1hat (gradient through the REDUCED velocity net of the smoothness loss on
+                        x̂₁ = x + (1 − t)·f(x)) and v_guided_x1hat
   sampler_reduced.npz   the same with contact guidance (200) on, written only when tools/reference/lbs_reference.py
                         (the torch body model) is present: out, x_step1, v_step0, contact_grad_step0 (masked)
 
@@ -269,6 +273,41 @@ def sampler_case(out_dir, window, keypoints_fn, with_contact: bool):
     _save(out_dir, name, config, **arrays)
 
 
+def guidance_step_case(out_dir, window):
+    """One guidance step at x0, k = 10, of the paper-mode terms: the discriminator prior (REDUCED discriminators,
+    seeds 3 and 4) on x_k, and the smoothness loss on x̂₁ = x_k + (1 − t_k)·f(x_k) with its gradient through the
+    REDUCED velocity network."""
+    k = 10
+    model = mrw.build_test_model("velocity", "reduced", VELOCITY_SEED, window["global_mean"].numpy(),
+                                 window["global_std"].numpy())
+    body = mrw.build_test_model("body-disc", "reduced", BODY_DISC_SEED)
+    inter = mrw.build_test_model("interaction-disc", "reduced", INTERACTION_DISC_SEED)
+    with torch.no_grad():
+        cond, obj_tokens = model.condition_process(window["obj_pose"], window["obj_bps"], window["contact_points"],
+                                                   window["contact_valid"], window["contact_normals"])
+    x = window["x0"]
+    args = (cond, obj_tokens, window["obj_pose"], window["contact_points"], window["contact_valid"], None)
+    prior_opts = rm.SamplerOptions(contact_weight=0.0, smooth_weight=0.0, prior_weight=1.0)
+    _, _, _, _, prior_grad = rm.guidance_step(model, x, k, *args, prior_opts, None, body, inter)
+    prior_value = rm.prior_log_d(x, model, body, inter)
+    x1_opts = rm.SamplerOptions(contact_weight=0.0, guidance_target="x1_hat")
+    v_network, v_guided, _, smooth_grad_x1hat, _ = rm.guidance_step(model, x, k, *args, x1_opts)
+    t = rm.flow_time(k, 30)
+    smooth_value_x1hat = rm.smooth_loss(x + (1.0 - t) * v_network)
+    config = {"velocity": _case_config("velocity", model.cfg, VELOCITY_SEED),
+              "body": _case_config("body-disc", body.cfg, BODY_DISC_SEED),
+              "interaction": _case_config("interaction-disc", inter.cfg, INTERACTION_DISC_SEED),
+              "inputs": "sampler_inputs.npz; state = x0; k = 10 of 30 (t = flow_time(10, 30))",
+              "prior": "release_models.prior_log_d: mean body log D over frames/persons + mean interaction log D "
+                       "over frames, de-normalised inputs",
+              "smooth_x1hat": "smooth_loss(x + (1 - t) f(x)), gradient w.r.t. x through the network; "
+                              "v_guided_x1hat = f(x) - 400*k/30 * that gradient",
+              "tolerance": "max|diff| <= 1e-3 * max|ref|"}
+    _save(out_dir, "guidance_step_reduced", config, prior_log_d=prior_value.reshape(1), prior_grad=prior_grad,
+          smooth_loss_x1hat=smooth_value_x1hat.reshape(1), smooth_grad_x1hat=smooth_grad_x1hat,
+          v_guided_x1hat=v_guided)
+
+
 def generate(fixtures_root):
     torch.set_num_threads(max(1, min(2, torch.get_num_threads())))
     out_dir = pathlib.Path(fixtures_root) / "release"
@@ -286,6 +325,7 @@ def generate(fixtures_root):
     _save(out_dir, "sampler_inputs", {"frames": SAMPLER_FRAMES, "seed": 21, "x0_seed": 22, "synthetic": True},
           **sampling)
     sampler_case(out_dir, sampling, None, with_contact=False)
+    guidance_step_case(out_dir, sampling)
     keypoints_fn = _lbs_keypoints_fn()
     if keypoints_fn is None:
         print("  sampler_reduced.npz skipped: tools/reference/lbs_reference.py (torch body model) not available")

@@ -577,11 +577,42 @@ def smooth_loss(x, valid=None):
     return per_sample.sum()
 
 
+def prior_log_d(x, model, body_disc: Optional[AMPDiscriminator], interaction_disc: Optional[InteractionAMPDiscriminator],
+                valid=None):
+    """The paper's discriminator prior (not in the release; our definition, DESIGN.md §5), summed over samples:
+    L_p = mean over valid frames and persons of the body log D + mean over valid frames of the interaction log D.
+    Both discriminators see de-normalised values: the rotation matrices of SMPL joints 1..21 (from the 6D),
+    and for the interaction feature also betas and transl. x (B,T,2,235) normalised; valid (B,T) or None."""
+    B, T, A, _ = x.shape
+    mean, std = model.global_mean, model.global_std
+    real = x * std + mean                                                            # (B,T,A,235) de-normalised
+    rot = rotation_6d_to_matrix(real[..., :POSE_DIM].reshape(B, T, A, 24, 6))[..., 1:22, :, :]   # (B,T,A,21,3,3)
+    w = torch.ones(B, T, dtype=x.dtype) if valid is None else (valid.reshape(B, T) > 0.5).to(x.dtype)
+    frames = w.sum(dim=1).clamp_min(1.0)                                             # (B,)
+    total = torch.zeros((), dtype=x.dtype)
+    if body_disc is not None:
+        body = body_disc.log_d(rot.reshape(-1, 21, 3, 3)).reshape(B, T, A)           # (B,T,A)
+        total = total + ((body * w[..., None]).sum(dim=(1, 2)) / (A * frames)).sum()
+    if interaction_disc is not None:
+        betas = real[..., SHAPE_BEGIN:TRANS_BEGIN]                                   # (B,T,A,10)
+        transl = real[..., TRANS_BEGIN:HALPE_BEGIN]                                  # (B,T,A,3)
+        n = B * T
+        feats = interaction_features(rot[:, :, 0].reshape(n, 21, 3, 3), betas[:, :, 0].reshape(n, -1),
+                                     transl[:, :, 0].reshape(n, -1), rot[:, :, 1].reshape(n, 21, 3, 3),
+                                     betas[:, :, 1].reshape(n, -1), transl[:, :, 1].reshape(n, -1))   # (B·T,404)
+        inter = interaction_disc.log_d(feats).reshape(B, T)
+        total = total + ((inter * w).sum(dim=1) / frames).sum()
+    return total
+
+
 @dataclasses.dataclass
 class SamplerOptions:
     steps: int = 30
     contact_weight: float = 200.0      # release: v −= 200 · mask ⊙ ∂L_c/∂x_k
     smooth_weight: float = 400.0       # release: v −= 400·k/N · ∂L_s/∂x_k for 0 < k < N−2
+    prior_weight: float = 0.0          # paper η: v += η · ∂L_p/∂x_k at every step (0 = off, the release)
+    guidance_target: str = "x_k"       # "x_k" (release) or "x1_hat": losses on x̂₁ = x_k + (1 − t_k)·f(x_k),
+    #                                    gradients w.r.t. x_k through the velocity network
     release_hand_order: bool = False
     pose_format: str = "axis_angle"
     integration_strength: float = 1.0
@@ -595,6 +626,7 @@ class SampleResult:
     v_steps: List[torch.Tensor]        # K raw network velocities
     contact_grads: List[Optional[torch.Tensor]]   # K masked ∂L_c/∂x_k (None when off / no active contact)
     smooth_grads: List[Optional[torch.Tensor]]    # K ∂L_s/∂x_k (None when its weight is 0)
+    prior_grads: List[Optional[torch.Tensor]]     # K ∂L_p/∂x_k (None when off)
 
 
 def flow_time(k: int, steps: int) -> torch.Tensor:
@@ -602,39 +634,68 @@ def flow_time(k: int, steps: int) -> torch.Tensor:
     return torch.tensor(float(k), dtype=torch.float32) * torch.tensor(1.0 / steps, dtype=torch.float32)
 
 
+def smooth_weight_at(k: int, options: SamplerOptions) -> float:
+    """400·k/N for k < N−2, else 0 (computed in double as the release's Python does)."""
+    return options.smooth_weight * (k / options.steps) if k < options.steps - 2 else 0.0
+
+
+def guidance_step(model: VelocityTransformer, x, k: int, cond, obj_tokens, obj_pose, contact_points, contact_valid,
+                  keypoints_fn: Optional[KeypointsFn], options: SamplerOptions, valid=None,
+                  body_disc=None, interaction_disc=None):
+    """One step's network velocity and guidance gradients at state x (B,T,2,235) normalised.
+    Returns (v_network, guided v, masked contact grad or None, smooth grad or None, prior grad or None)."""
+    B = x.shape[0]
+    t = flow_time(k, options.steps).expand(B).contiguous()
+    through_network = options.guidance_target == "x1_hat"
+    if options.guidance_target not in ("x_k", "x1_hat"):
+        raise ValueError(f"guidance_target must be 'x_k' or 'x1_hat', got {options.guidance_target!r}")
+    use_contact = (options.contact_weight != 0 and keypoints_fn is not None and bool((contact_valid > 0).any()))
+    w_s = smooth_weight_at(k, options)
+    use_prior = options.prior_weight != 0 and (body_disc is not None or interaction_disc is not None)
+    grad_c = grad_s = grad_p = None
+    with torch.enable_grad():
+        xg = x.detach().requires_grad_(True)
+        if through_network:
+            v_graph = model.inference(xg, t, cond, obj_tokens, obj_pose)
+            target = xg + (1.0 - t).reshape(B, 1, 1, 1) * v_graph                     # x̂₁
+            v = v_graph.detach()
+        else:
+            with torch.no_grad():
+                v = model.inference(x, t, cond, obj_tokens, obj_pose)                # (B,T,2,235)
+            target = xg
+        v_network = v
+        if use_contact:
+            lc = contact_loss(target, model, contact_points, contact_valid, keypoints_fn,
+                              options.release_hand_order, options.pose_format)
+            (g,) = torch.autograd.grad(lc, xg, retain_graph=through_network)
+            grad_c = torch.where(contact_gradient_mask().to(x.device), g, torch.zeros_like(g))
+            v = v - options.contact_weight * grad_c
+        if w_s > 0:
+            (grad_s,) = torch.autograd.grad(smooth_loss(target, valid), xg, retain_graph=through_network)
+            v = v - w_s * grad_s
+        if use_prior:
+            (grad_p,) = torch.autograd.grad(prior_log_d(target, model, body_disc, interaction_disc, valid), xg)
+            v = v + options.prior_weight * grad_p
+    return v_network, v, grad_c, grad_s, grad_p
+
+
 def guided_sample(model: VelocityTransformer, x0, cond, obj_tokens, obj_pose, contact_points, contact_valid,
                   keypoints_fn: Optional[KeypointsFn], options: SamplerOptions = SamplerOptions(), valid=None,
-                  stage_hook: Optional[Callable[[int, torch.Tensor], torch.Tensor]] = None) -> SampleResult:
+                  stage_hook: Optional[Callable[[int, torch.Tensor], torch.Tensor]] = None,
+                  body_disc: Optional[AMPDiscriminator] = None,
+                  interaction_disc: Optional[InteractionAMPDiscriminator] = None) -> SampleResult:
     """The release's sample_with_condition (§1.5) with x0 injected: K Euler steps, guidance gradients w.r.t. the
-    current state x_k by torch.autograd.grad (no backprop through the network), the stage hook (physics) after
-    the update at k == K−2. x0 (B,T,2,235) normalised."""
+    current state x_k by torch.autograd.grad (no backprop through the network unless guidance_target is
+    "x1_hat"), the stage hook (physics) after the update at k == K−2. x0 (B,T,2,235) normalised."""
     N = options.steps
-    B = x0.shape[0]
     dt = 1.0 / N
-    mask = contact_gradient_mask().to(x0.device)
     x = x0.detach().clone()
     result = SampleResult(out=None, x_steps=[x.clone()] if options.record_steps else [], v_steps=[],
-                          contact_grads=[], smooth_grads=[])
-    use_contact = options.contact_weight != 0 and keypoints_fn is not None and bool((contact_valid > 0).any())
+                          contact_grads=[], smooth_grads=[], prior_grads=[])
     for k in range(N):
-        t = flow_time(k, N).expand(B).contiguous()
-        with torch.no_grad():
-            v = model.inference(x, t, cond, obj_tokens, obj_pose)                    # (B,T,2,235)
-        v_network = v
-        grad_c = grad_s = None
-        with torch.enable_grad():
-            xg = x.detach().requires_grad_(True)
-            if use_contact:
-                lc = contact_loss(xg, model, contact_points, contact_valid, keypoints_fn,
-                                  options.release_hand_order, options.pose_format)
-                (g,) = torch.autograd.grad(lc, xg)
-                grad_c = torch.where(mask, g, torch.zeros_like(g))
-                v = v - options.contact_weight * grad_c
-            w_s = options.smooth_weight * (k / N) if k < N - 2 else 0.0
-            if w_s > 0:
-                ls = smooth_loss(xg, valid)
-                (grad_s,) = torch.autograd.grad(ls, xg)
-                v = v - w_s * grad_s
+        v_network, v, grad_c, grad_s, grad_p = guidance_step(model, x, k, cond, obj_tokens, obj_pose, contact_points,
+                                                             contact_valid, keypoints_fn, options, valid,
+                                                             body_disc, interaction_disc)
         v = v * options.integration_strength
         x = (x + v * dt).detach()
         if stage_hook is not None and k == N - 2:
@@ -644,6 +705,7 @@ def guided_sample(model: VelocityTransformer, x0, cond, obj_tokens, obj_pose, co
             result.v_steps.append(v_network)
             result.contact_grads.append(grad_c)
             result.smooth_grads.append(grad_s)
+            result.prior_grads.append(grad_p)
     result.out = x * model.global_std + model.global_mean
     return result
 
