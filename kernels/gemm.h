@@ -12,12 +12,26 @@
 
 #include <cstdint>
 
+#include "kernels/cpu.h"
+
 namespace stacom {
 
 enum class Trans : uint8_t { No, Yes };
 
+// Bad arguments (negative sizes, a leading dimension smaller than the stored rows, null pointers
+// for a non-empty product) throw std::invalid_argument naming the argument. C is not read when
+// beta == 0 (it may hold NaN). Tiny problems take an unpacked single-threaded path.
 void gemm_f32(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
               const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
+
+// The same with the instruction set forced (tests, benchmarks); throws std::invalid_argument when
+// the CPU lacks it.
+void gemm_f32_isa(Isa isa, Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
+                  int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
+
+// The packed micro-kernel gemm_f32 uses (e.g. "gemm_f32_avx512_8x48"), or the one of isa.
+const char* gemm_f32_kernel_name();
+const char* gemm_f32_kernel_name(Isa isa);
 
 // Naive reference: C = alpha·op(A)·op(B) + beta·C, accumulating in T, k ascending.
 template <class T>

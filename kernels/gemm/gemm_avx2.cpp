@@ -1,0 +1,99 @@
+// kernels/gemm/gemm_avx2.cpp — AVX2 + FMA micro-kernels (MR rows × 8·NV columns of C in ymm
+// registers) and their packing routines; compiled with -mavx2 -mfma (kernels/CMakeLists.txt).
+// 16 ymm registers: MR·NV accumulators + NV B vectors + one broadcast, e.g. 6×16 = 12 + 2 + 1.
+#include <immintrin.h>
+
+#include <iterator>
+
+#include "kernels/gemm/gemm_internal.h"
+#include "kernels/gemm/gemm_pack.h"
+#include "kernels/gemm/gemm_pack_avx.h"
+
+namespace stacom::gemm_detail {
+
+namespace {
+
+// All-ones lanes for the columns of vector v (8v .. 8v+7) that lie within n columns.
+inline __m256i column_mask(int n, int v) {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(n - 8 * v), lane);
+}
+
+// ap: (kc, MR), bp: (kc, 8·NV) 32-byte aligned; C: (m, n) with row stride ldc.
+template <int MR, int NV>
+void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
+                       float alpha, float beta) {
+  constexpr int NR = 8 * NV;
+  static_assert(MR * NV + NV + 1 <= 16, "the tile must fit the 16 ymm registers");
+  __m256 acc[MR][NV];  // acc: (MR, NV·8), the C tile before alpha/beta
+#pragma GCC unroll 16
+  for (int i = 0; i < MR; ++i)
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) acc[i][v] = _mm256_setzero_ps();
+
+  for (int64_t k = 0; k < kc; ++k) {
+    __m256 b[NV];  // b: (NV·8,), row k of the B panel
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) b[v] = _mm256_load_ps(bp + k * NR + 8 * v);
+#pragma GCC unroll 16
+    for (int i = 0; i < MR; ++i) {
+      const __m256 a = _mm256_broadcast_ss(ap + k * MR + i);
+#pragma GCC unroll 4
+      for (int v = 0; v < NV; ++v) acc[i][v] = _mm256_fmadd_ps(a, b[v], acc[i][v]);
+    }
+  }
+
+  const __m256 alpha_v = _mm256_set1_ps(alpha), beta_v = _mm256_set1_ps(beta);
+  const bool full = n == NR;
+#pragma GCC unroll 16
+  for (int i = 0; i < MR; ++i) {
+    if (i >= m) break;
+    float* c = C + i * ldc;
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) {
+      __m256 r = _mm256_mul_ps(alpha_v, acc[i][v]);
+      if (full) {
+        if (beta != 0.f) r = _mm256_add_ps(r, _mm256_mul_ps(beta_v, _mm256_loadu_ps(c + 8 * v)));
+        _mm256_storeu_ps(c + 8 * v, r);
+      } else {
+        const __m256i mask = column_mask(n, v);
+        if (beta != 0.f) r = _mm256_add_ps(r, _mm256_mul_ps(beta_v, _mm256_maskload_ps(c + 8 * v, mask)));
+        _mm256_maskstore_ps(c + 8 * v, mask, r);
+      }
+    }
+  }
+}
+
+template <int MR, int NV>
+constexpr GemmKernel make_avx2_kernel(const char* name, int kc, int mc) {
+  constexpr int NR = 8 * NV;
+  GemmKernel k{};
+  k.name = name;
+  k.isa = Isa::Avx2;
+  k.mr = MR;
+  k.nr = NR;
+  k.kc = kc;
+  k.mc = mc;
+  if constexpr (MR % 8 == 0)
+    k.pack_a = pack_a_panels<MR, panel_from_rows_avx<MR>>;
+  else
+    k.pack_a = pack_a_panels<MR, panel_from_rows_scalar<MR>>;
+  k.pack_b = pack_b_panels<NR, panel_from_rows_avx<NR>>;
+  k.micro = micro_kernel_avx2<MR, NV>;
+  k.small = gemm_small<8>;
+  return k;
+}
+
+// The first entry is the default; every entry is tested.
+constexpr GemmKernel kAvx2Kernels[] = {
+    make_avx2_kernel<6, 2>("gemm_f32_avx2_6x16", 256, 252),
+    make_avx2_kernel<4, 3>("gemm_f32_avx2_4x24", 256, 256),
+};
+
+}  // namespace
+
+const GemmKernel& gemm_kernel_avx2() { return kAvx2Kernels[0]; }
+
+std::span<const GemmKernel> gemm_kernel_variants_avx2() { return {std::begin(kAvx2Kernels), std::end(kAvx2Kernels)}; }
+
+}  // namespace stacom::gemm_detail

@@ -1,0 +1,56 @@
+// kernels/gemm/gemm_internal.h — what the blocked GEMM driver (gemm_driver.cpp) needs from one
+// instruction set: its register-tile size, its packing routines and its micro-kernel. Each ISA file
+// (gemm_generic.cpp, gemm_avx2.cpp, gemm_avx512.cpp) fills one GemmKernel; the driver, compiled for
+// baseline x86-64, only calls through these pointers, so no ISA-specific instruction runs unless
+// dispatch chose that ISA.
+//
+// Packed layouts (BLIS/GotoBLAS style; zero-padded to whole panels so the micro-kernel never
+// branches on edges inside its k loop):
+//   A block  op(A)[i0 : i0+mc, k0 : k0+kc] → ap: (ceil(mc/MR), kc, MR)   panel p, step k, row r
+//   B block  op(B)[k0 : k0+kc, j0 : j0+nc] → bp: (ceil(nc/NR), kc, NR)   panel q, step k, column c
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "kernels/cpu.h"
+#include "kernels/gemm.h"
+
+namespace stacom::gemm_detail {
+
+struct GemmKernel {
+  const char* name;  // e.g. "gemm_f32_avx512_8x48"
+  Isa isa;
+  int mr, nr;        // register tile: MR rows of C × NR columns
+  int kc;            // k-block length: one B micro-panel (kc × NR floats) stays in L1
+  int mc;            // rows per A block: one packed A block (mc × kc floats) stays in L2
+
+  // Packs op(A)[i0 : i0+mc, k0 : k0+kc] into ap (layout above).
+  void (*pack_a)(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0, int64_t mc, int64_t kc, float* ap);
+  // Packs op(B)[k0 : k0+kc, j0 : j0+nc] into bp (layout above).
+  void (*pack_b)(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0, int64_t kc, int64_t nc, float* bp);
+  // C[0:m, 0:n] = alpha · (ap panel · bp panel) + beta · C, for m ≤ MR, n ≤ NR; C is not read when
+  // beta == 0. k runs 0..kc-1 in order, one fused multiply-add per step where the ISA has FMA.
+  void (*micro)(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n, float alpha,
+                float beta);
+  // The unpacked path for tiny problems (gemm_driver.cpp decides when): same contract as gemm_f32.
+  void (*small)(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
+                const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
+};
+
+// The default kernel of each ISA. Call the AVX ones only when isa_supported() says so.
+const GemmKernel& gemm_kernel_generic();
+const GemmKernel& gemm_kernel_avx2();
+const GemmKernel& gemm_kernel_avx512();
+// Every tile shape each ISA file provides (the default first), for tests and measurements.
+std::span<const GemmKernel> gemm_kernel_variants_generic();
+std::span<const GemmKernel> gemm_kernel_variants_avx2();
+std::span<const GemmKernel> gemm_kernel_variants_avx512();
+// The default kernel for isa (throws std::invalid_argument when the CPU lacks it).
+const GemmKernel& gemm_kernel_for(Isa isa);
+
+// The blocked, packed, OpenMP-parallel driver (gemm_driver.cpp).
+void gemm_packed(const GemmKernel& kernel, Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha,
+                 const float* A, int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
+
+}  // namespace stacom::gemm_detail

@@ -1,0 +1,154 @@
+// kernels/gemm/gemm_pack.h — portable packing routines, the portable micro-kernel and the small
+// unpacked path, as templates each ISA file instantiates with its own compiler flags.
+//
+// Everything here has internal linkage (an unnamed namespace): the same template compiled in
+// gemm_avx512.cpp with -mavx512f and in gemm_generic.cpp for baseline x86-64 must stay two
+// separate functions. With external linkage the linker would keep one copy, possibly the AVX-512
+// one, and the generic path would then crash on a CPU without AVX-512.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+
+#include "kernels/gemm.h"
+
+namespace stacom::gemm_detail {
+namespace {
+
+// dst[k·P + r] = src[r·ld + k] for r < rows, k < kc; zero for rows ≤ r < P.
+// (rows of the source are contiguous in k: op(A) with A not transposed, op(B) with B transposed.)
+// src: (rows, ld) with kc ≤ ld used; dst: (kc, P)
+template <int P>
+inline void panel_from_rows_scalar(const float* src, int64_t ld, int rows, int64_t kc, float* dst) {
+  for (int64_t k = 0; k < kc; ++k) {
+    float* d = dst + k * P;
+    for (int r = 0; r < rows; ++r) d[r] = src[r * ld + k];
+    for (int r = rows; r < P; ++r) d[r] = 0.f;
+  }
+}
+
+// dst[k·P + c] = src[k·ld + c] for c < cols, k < kc; zero for cols ≤ c < P.
+// (the source is contiguous along the panel: op(A) with A transposed, op(B) with B not transposed.)
+// src: (kc, ld) with cols ≤ ld used; dst: (kc, P)
+template <int P>
+inline void panel_from_cols(const float* src, int64_t ld, int cols, int64_t kc, float* dst) {
+  if (cols == P) {
+    for (int64_t k = 0; k < kc; ++k) {
+      const float* s = src + k * ld;
+      float* d = dst + k * P;
+      for (int c = 0; c < P; ++c) d[c] = s[c];  // fixed trip count: vectorised copy
+    }
+    return;
+  }
+  for (int64_t k = 0; k < kc; ++k) {
+    const float* s = src + k * ld;
+    float* d = dst + k * P;
+    for (int c = 0; c < cols; ++c) d[c] = s[c];
+    for (int c = cols; c < P; ++c) d[c] = 0.f;
+  }
+}
+
+// Packs op(A)[i0 : i0+mc, k0 : k0+kc] into MR-row panels (gemm_internal.h). RowsToPanel is the
+// transposing primitive (scalar here, 8×8 register transposes in the AVX files).
+template <int MR, void (*RowsToPanel)(const float*, int64_t, int, int64_t, float*)>
+void pack_a_panels(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0, int64_t mc, int64_t kc,
+                   float* ap) {
+  for (int64_t p = 0; p * MR < mc; ++p) {
+    const int rows = int(std::min<int64_t>(MR, mc - p * MR));
+    const int64_t i = i0 + p * MR;
+    float* dst = ap + p * kc * MR;
+    if (ta == Trans::No)
+      RowsToPanel(A + i * lda + k0, lda, rows, kc, dst);  // op(A)[i][k] = A[i·lda + k]
+    else
+      panel_from_cols<MR>(A + k0 * lda + i, lda, rows, kc, dst);  // op(A)[i][k] = A[k·lda + i]
+  }
+}
+
+// Packs op(B)[k0 : k0+kc, j0 : j0+nc] into NR-column panels.
+template <int NR, void (*RowsToPanel)(const float*, int64_t, int, int64_t, float*)>
+void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0, int64_t kc, int64_t nc,
+                   float* bp) {
+  for (int64_t q = 0; q * NR < nc; ++q) {
+    const int cols = int(std::min<int64_t>(NR, nc - q * NR));
+    const int64_t j = j0 + q * NR;
+    float* dst = bp + q * kc * NR;
+    if (tb == Trans::No)
+      panel_from_cols<NR>(B + k0 * ldb + j, ldb, cols, kc, dst);  // op(B)[k][j] = B[k·ldb + j]
+    else
+      RowsToPanel(B + j * ldb + k0, ldb, cols, kc, dst);  // op(B)[k][j] = B[j·ldb + k]
+  }
+}
+
+// Portable micro-kernel: plain loops over a register tile the compiler vectorises along NR.
+// ap: (kc, MR), bp: (kc, NR), C: (m, n) with row stride ldc.
+template <int MR, int NR>
+void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
+                           float alpha, float beta) {
+  float acc[MR][NR] = {};  // acc: (MR, NR), the C tile before alpha/beta
+  for (int64_t k = 0; k < kc; ++k) {
+    const float* a = ap + k * MR;
+    const float* b = bp + k * NR;
+#pragma GCC unroll 8
+    for (int i = 0; i < MR; ++i) {
+      const float ai = a[i];
+#pragma GCC unroll 16
+      for (int j = 0; j < NR; ++j) acc[i][j] += ai * b[j];
+    }
+  }
+  for (int i = 0; i < m; ++i) {
+    float* c = C + i * ldc;
+    if (beta == 0.f) {
+      for (int j = 0; j < n; ++j) c[j] = alpha * acc[i][j];
+    } else {
+      for (int j = 0; j < n; ++j) c[j] = alpha * acc[i][j] + beta * c[j];
+    }
+  }
+}
+
+// The unpacked path for tiny problems (too small to pay for packing or threads). Single-threaded;
+// every C element sums k = 0..K-1 in order, except the dot form (A rows and op(B) columns both
+// contiguous in k) which keeps LANES partial sums (element k goes to lane k % LANES) combined in
+// lane order at the end — fixed by the shape alone, never by the thread count.
+template <int LANES>
+void gemm_small(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
+                const float* B, int64_t ldb, float beta, float* C, int64_t ldc) {
+  const auto store = [&](float* c, float acc) { *c = beta == 0.f ? alpha * acc : alpha * acc + beta * *c; };
+  if (ta == Trans::No && tb == Trans::Yes) {
+    for (int64_t i = 0; i < M; ++i) {
+      const float* a = A + i * lda;  // a: (K,)
+      for (int64_t j = 0; j < N; ++j) {
+        const float* b = B + j * ldb;  // b: (K,), row j of B = column j of op(B)
+        float lanes[LANES] = {};
+        int64_t k = 0;
+        for (; k + LANES <= K; k += LANES)
+          for (int l = 0; l < LANES; ++l) lanes[l] += a[k + l] * b[k + l];
+        for (int l = 0; k < K; ++k, ++l) lanes[l] += a[k] * b[k];
+        float acc = 0.f;
+        for (int l = 0; l < LANES; ++l) acc += lanes[l];
+        store(C + i * ldc + j, acc);
+      }
+    }
+    return;
+  }
+  // axpy form: a block of one C row accumulates a(i,k)·op(B)[k, j-block] over k in order.
+  constexpr int64_t kBlock = 64;
+  for (int64_t i = 0; i < M; ++i) {
+    for (int64_t j0 = 0; j0 < N; j0 += kBlock) {
+      const int64_t nj = std::min(kBlock, N - j0);
+      float acc[kBlock] = {};  // acc: (nj,)
+      for (int64_t k = 0; k < K; ++k) {
+        const float a = ta == Trans::No ? A[i * lda + k] : A[k * lda + i];
+        if (tb == Trans::No) {
+          const float* b = B + k * ldb + j0;
+          for (int64_t j = 0; j < nj; ++j) acc[j] += a * b[j];
+        } else {
+          for (int64_t j = 0; j < nj; ++j) acc[j] += a * B[(j0 + j) * ldb + k];
+        }
+      }
+      for (int64_t j = 0; j < nj; ++j) store(C + i * ldc + j0 + j, acc[j]);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace stacom::gemm_detail
