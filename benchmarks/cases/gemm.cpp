@@ -1,0 +1,162 @@
+// benchmarks/cases/gemm.cpp — GEMM at the release velocity network's shapes (rows 256 = 2 persons ×
+// 128 frames, y = x·Wᵀ with W stored (out, in)) and a square 2048³ for reference, each against
+// OpenBLAS sgemm (in a child process without OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, so that it
+// picks its best kernel for this CPU) and Eigen on the same data. Also `tiles_*`: every micro-kernel
+// tile shape of every supported ISA on the model shapes, the measurement behind the default tiles.
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#ifdef STACOM_HAVE_OPENBLAS
+#include <cblas.h>
+#endif
+
+#include "benchmarks/harness.h"
+#include "kernels/cpu.h"
+#include "kernels/gemm.h"
+#include "kernels/gemm/gemm_internal.h"
+
+namespace {
+
+using namespace stacom;
+using namespace stacom::bench;
+
+struct GemmShape {
+  int64_t M, N, K;
+  Trans tb;  // Trans::Yes: a linear layer, B = W stored (N, K); Trans::No: plain row-major (K, N)
+  const char* what;
+};
+
+// The inputs of one case: x (M, K), W (N, K) or B (K, N), y (M, N); filled once, reused by every rep.
+struct GemmData {
+  GemmShape shape;
+  std::vector<float> a, b, c;
+  explicit GemmData(const GemmShape& s) : shape(s), a(size_t(s.M * s.K)), b(size_t(s.K * s.N)), c(size_t(s.M * s.N)) {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    for (float& v : a) v = u(rng);
+    for (float& v : b) v = u(rng);
+  }
+  int64_t ldb() const { return shape.tb == Trans::Yes ? shape.K : shape.N; }
+};
+
+const GemmShape kShapes[] = {
+    {256, 512, 512, Trans::Yes, "y = x·Wᵀ, x (256, 512), W (512, 512): attention projections"},
+    {256, 1024, 512, Trans::Yes, "y = x·Wᵀ, x (256, 512), W (1024, 512): MLP up"},
+    {256, 512, 1024, Trans::Yes, "y = x·Wᵀ, x (256, 1024), W (512, 1024): MLP down"},
+    {256, 1536, 512, Trans::Yes, "y = x·Wᵀ, x (256, 512), W (1536, 512): packed q,k,v in-projection"},
+    {2048, 2048, 2048, Trans::No, "C = A·B, square 2048³ row-major, for reference"},
+};
+
+std::string shape_name(const GemmShape& s) {
+  return std::to_string(s.M) + "x" + std::to_string(s.N) + "x" + std::to_string(s.K);
+}
+
+Peer openblas_peer(const GemmShape& s) {
+  Peer p;
+  p.name = "openblas";
+#ifdef STACOM_HAVE_OPENBLAS
+  p.unset_env = {"OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE"};
+  p.setup = [s](const Context& ctx) {
+    openblas_set_num_threads(ctx.threads);
+    auto d = std::make_shared<GemmData>(s);
+    return Work([d] {
+      const GemmShape& g = d->shape;
+      cblas_sgemm(CblasRowMajor, CblasNoTrans, g.tb == Trans::Yes ? CblasTrans : CblasNoTrans, int(g.M), int(g.N),
+                  int(g.K), 1.f, d->a.data(), int(g.K), d->b.data(), int(d->ldb()), 0.f, d->c.data(), int(g.N));
+      do_not_optimise(d->c.data());
+    });
+  };
+  p.kernel = [] { return std::string(openblas_get_corename()); };
+#else
+  p.setup = [](const Context&) -> Work { throw std::runtime_error("built without OpenBLAS (pkg-config openblas)"); };
+#endif
+  return p;
+}
+
+Peer eigen_peer(const GemmShape& s) {
+  Peer p;
+  p.name = "eigen";
+  p.setup = [s](const Context& ctx) {
+    Eigen::setNbThreads(ctx.threads);
+    auto d = std::make_shared<GemmData>(s);
+    return Work([d] {
+      using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+      const GemmShape& g = d->shape;
+      Eigen::Map<const RowMajor> x(d->a.data(), g.M, g.K);
+      Eigen::Map<RowMajor> y(d->c.data(), g.M, g.N);
+      if (g.tb == Trans::Yes) {
+        Eigen::Map<const RowMajor> w(d->b.data(), g.N, g.K);
+        y.noalias() = x * w.transpose();
+      } else {
+        Eigen::Map<const RowMajor> b(d->b.data(), g.K, g.N);
+        y.noalias() = x * b;
+      }
+      do_not_optimise(d->c.data());
+    });
+  };
+  p.kernel = [] { return std::string("eigen ") + std::to_string(EIGEN_WORLD_VERSION) + "." +
+                         std::to_string(EIGEN_MAJOR_VERSION) + "." + std::to_string(EIGEN_MINOR_VERSION) + " " +
+                         Eigen::SimdInstructionSetsInUse(); };
+  return p;
+}
+
+}  // namespace
+
+STACOM_BENCH_CASES(gemm) {
+  std::vector<Case> cases;
+  for (const GemmShape& s : kShapes) {
+    Case c;
+    c.name = "gemm_" + shape_name(s);
+    c.description = s.what;
+    c.flops = 2.0 * double(s.M) * double(s.N) * double(s.K);
+    c.setup = [s](const Context&) {
+      auto d = std::make_shared<GemmData>(s);
+      return Work([d] {
+        const GemmShape& g = d->shape;
+        gemm_f32(Trans::No, g.tb, g.M, g.N, g.K, 1.f, d->a.data(), g.K, d->b.data(), d->ldb(), 0.f, d->c.data(), g.N);
+        do_not_optimise(d->c.data());
+      });
+    };
+    c.kernel = [] { return std::string(gemm_f32_kernel_name()); };
+    c.peers = {openblas_peer(s), eigen_peer(s)};
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+// tiles_<kernel>_<shape>: one tile shape through the packed driver, no peers.
+STACOM_BENCH_CASES(gemm_tiles) {
+  std::vector<Case> cases;
+  std::vector<const gemm_detail::GemmKernel*> kernels;
+  for (const auto& k : gemm_detail::gemm_kernel_variants_generic()) kernels.push_back(&k);
+  if (isa_supported(Isa::Avx2))
+    for (const auto& k : gemm_detail::gemm_kernel_variants_avx2()) kernels.push_back(&k);
+  if (isa_supported(Isa::Avx512))
+    for (const auto& k : gemm_detail::gemm_kernel_variants_avx512()) kernels.push_back(&k);
+  for (const gemm_detail::GemmKernel* k : kernels) {
+    for (const GemmShape& s : kShapes) {
+      if (s.M == 2048) continue;
+      Case c;
+      c.name = std::string("tiles_") + (k->name + std::string("gemm_f32_").size()) + "_" + shape_name(s);
+      c.description = std::string(k->name) + " on " + s.what;
+      c.flops = 2.0 * double(s.M) * double(s.N) * double(s.K);
+      c.setup = [s, k](const Context&) {
+        auto d = std::make_shared<GemmData>(s);
+        return Work([d, k] {
+          const GemmShape& g = d->shape;
+          gemm_detail::gemm_packed(*k, Trans::No, g.tb, g.M, g.N, g.K, 1.f, d->a.data(), g.K, d->b.data(), d->ldb(),
+                                   0.f, d->c.data(), g.N);
+          do_not_optimise(d->c.data());
+        });
+      };
+      const std::string name = k->name;
+      c.kernel = [name] { return name; };
+      cases.push_back(std::move(c));
+    }
+  }
+  return cases;
+}
