@@ -256,8 +256,11 @@ TEST_CASE("synthetic body: written as .npz, loaded back identically") {
   CHECK(halpe.val == default_halpe_plan().regressor.val);
   CHECK(halpe.col == default_halpe_plan().regressor.col);
   CHECK_THROWS_AS(load_keypoint_regressor(dir + "/halpe.npy", m.num_vertices + 1), wf::FormatError);
-  // When asked (STACOM_WRITE_SYNTHETIC_BODY=path), leave a copy for tools/reference/fixtures_body.py.
-  if (const char* out = std::getenv("STACOM_WRITE_SYNTHETIC_BODY")) write_synthetic_body(out);
+  // When asked (STACOM_WRITE_SYNTHETIC_BODY=DIR), leave a copy for tools/reference/fixtures_body.py.
+  if (const char* out = std::getenv("STACOM_WRITE_SYNTHETIC_BODY")) {
+    std::filesystem::create_directories(out);
+    write_synthetic_body(std::string(out) + "/synthetic_smplx.npz", std::string(out) + "/synthetic_halpe.npy");
+  }
 }
 
 TEST_CASE("release Halpe regressor: loads sparse with 153 non-zeros") {
