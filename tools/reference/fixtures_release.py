@@ -34,13 +34,17 @@ states). Arrays are float32 with a leading batch dimension B = 1.
                         discriminators, seeds 3/4, release_models.prior_log_d), smooth_loss_x1hat (1,),
                         smooth_grad_x1hat (gradient through the REDUCED velocity net of the smoothness loss on
                         x̂₁ = x + (1 − t)·f(x)) and v_guided_x1hat
-  sampler_reduced.npz   the same with contact guidance (200) on, written only when tools/reference/lbs_reference.py
-                        (the torch body model) is present: out, x_step1, v_step0, contact_grad_step0 (masked)
+  sampler_reduced.npz   the same with contact guidance (200, default hand order: slot 0 = left wrist) on, on the
+                        project's synthetic body: out, x_step1, v_step0, contact_grad_step0 (masked),
+                        body_fingerprint. Regenerated only when the C++-written synthetic body is given:
+                          STACOM_WRITE_SYNTHETIC_BODY=DIR build/tests/test_body -tc="synthetic body: written*"
+                          STACOM_SYNTHETIC_BODY_DIR=DIR /usr/bin/python3 tools/reference/make_fixtures.py --only release
 
 Run: /usr/bin/python3 tools/reference/make_fixtures.py --only release   (or this file directly)
 """
 import dataclasses
 import json
+import os
 import pathlib
 import sys
 
@@ -231,14 +235,35 @@ def rotations_case(out_dir):
     _save(out_dir, "rotations", config, d6=d6, rotmats=rot, quaternions=quat, axis_angle=aa, r=r, grad_d6=grad)
 
 
-def _lbs_keypoints_fn():
-    """The torch body model of tools/reference/lbs_reference.py, adapted to keypoints(pose, betas, transl), or None."""
+def synthetic_body_keypoints_fn():
+    """keypoints(pose (N,22,3) axis-angle, betas (N,10), transl (N,3)) → (N,26,3) Halpe keypoints on the project's
+    synthetic body (written by the C++ test: STACOM_WRITE_SYNTHETIC_BODY=DIR build/tests/test_body
+    -tc="synthetic body: written*"), through the torch LBS of tools/reference/lbs_reference.py: axis-angle →
+    batch_rodrigues → SMPL-X LBS of all vertices → dense Halpe regressor, as the release's guidance does.
+    Returns (fn, fingerprint) or (None, reason)."""
+    folder = os.environ.get("STACOM_SYNTHETIC_BODY_DIR")
+    if not folder:
+        return None, "STACOM_SYNTHETIC_BODY_DIR is not set"
     try:
-        import lbs_reference  # type: ignore  # noqa: F401
+        import lbs_reference as ref  # type: ignore
     except ImportError:
-        return None
-    fn = getattr(lbs_reference, "release_keypoints_fn", None)
-    return fn() if callable(fn) else None
+        return None, "tools/reference/lbs_reference.py is missing"
+    folder = pathlib.Path(folder)
+    with np.load(folder / "synthetic_smplx.npz", allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    halpe = torch.from_numpy(np.load(folder / "synthetic_halpe.npy", allow_pickle=False).astype(np.float32))  # (26,V)
+    body = ref.TorchBody(arrays)
+    # The same fingerprint as tools/reference/fixtures_body.py, so the C++ test can detect a stale fixture.
+    fingerprint = np.array([np.float64(arrays["v_template"]).sum(), np.float64(arrays["weights"]).sum(),
+                            np.abs(np.float64(arrays["shapedirs"])).sum()], dtype=np.float32)
+
+    def keypoints(pose, betas, transl):
+        n = pose.shape[0]
+        rotations = ref.batch_rodrigues(pose.reshape(-1, 3)).reshape(n, -1, 3, 3)        # (N,22,3,3)
+        _, verts = body.forward(rotations, betas, transl)                                # (N,V,3), transl added
+        return torch.einsum("kv,nvc->nkc", halpe, verts)
+
+    return keypoints, fingerprint
 
 
 def sampler_window():
@@ -250,7 +275,7 @@ def sampler_window():
     return window
 
 
-def sampler_case(out_dir, window, keypoints_fn, with_contact: bool):
+def sampler_case(out_dir, window, keypoints_fn, with_contact: bool, fingerprint=None):
     model = mrw.build_test_model("velocity", "reduced", VELOCITY_SEED, window["global_mean"].numpy(),
                                  window["global_std"].numpy())
     with torch.no_grad():
@@ -263,11 +288,15 @@ def sampler_case(out_dir, window, keypoints_fn, with_contact: bool):
     config = _case_config("velocity", model.cfg, VELOCITY_SEED, sampler=dataclasses.asdict(options),
                           inputs="sampler_inputs.npz (x0 normalised noise, window, global_mean/global_std buffers)",
                           hand_order="default: slot 0 = Halpe 9 (left wrist)",
-                          body_model="tools/reference/lbs_reference.py" if with_contact else "none (contact off)",
+                          body_model=("the project's synthetic body (engine/body/synthetic_body.h) through "
+                                      "tools/reference/lbs_reference.py; keypoints = dense Halpe regressor @ posed "
+                                      "vertices; pose via axis-angle and batch_rodrigues") if with_contact
+                          else "none (contact off)",
                           tolerance="out: max|diff| <= 1e-3 * max|ref| (issue 4)")
     arrays = dict(out=res.out, x_step1=res.x_steps[1], v_step0=res.v_steps[0])
     if with_contact:
         arrays["contact_grad_step0"] = res.contact_grads[0]
+        arrays["body_fingerprint"] = fingerprint
     else:
         arrays["smooth_grad_step1"] = res.smooth_grads[1]
     _save(out_dir, name, config, **arrays)
@@ -326,11 +355,11 @@ def generate(fixtures_root):
           **sampling)
     sampler_case(out_dir, sampling, None, with_contact=False)
     guidance_step_case(out_dir, sampling)
-    keypoints_fn = _lbs_keypoints_fn()
+    keypoints_fn, fingerprint = synthetic_body_keypoints_fn()
     if keypoints_fn is None:
-        print("  sampler_reduced.npz skipped: tools/reference/lbs_reference.py (torch body model) not available")
+        print(f"  release/sampler_reduced.npz kept as is ({fingerprint}; see synthetic_body_keypoints_fn)")
     else:
-        sampler_case(out_dir, sampling, keypoints_fn, with_contact=True)
+        sampler_case(out_dir, sampling, keypoints_fn, with_contact=True, fingerprint=fingerprint)
 
 
 if __name__ == "__main__":
