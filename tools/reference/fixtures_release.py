@@ -13,7 +13,9 @@ states). Arrays are float32 with a leading batch dimension B = 1.
                         the release's eight 1e-6 std entries), x (1,128,2,235) normalised state, t (1,),
                         surface_points/surface_normals (1024,3) object frame, affordance (1024,)
   velocity_reduced.npz  REDUCED velocity net (seed 1) on the window: cond, obj_tokens, time_embedding (1,d),
-                        rel (1,128,2,3) object-in-root-frame feature, velocity (1,128,2,235), and
+                        rel (1,128,2,3) object-in-root-frame feature, tokens_head16 / block0_head16 (1,16,2,d) the
+                        motion tokens after the positional encoding and after block 0 (first 16 frames, both
+                        persons), velocity (1,128,2,235), and
                         dx_half_sq = ∂(½Σ velocity²)/∂x (backward through the whole network)
   velocity_full.npz     FULL-size velocity net (seed 1) on the window: velocity, time_embedding, and the first
                         16 frames of cond / obj_tokens (cond_head16, obj_tokens_head16)
@@ -36,7 +38,7 @@ states). Arrays are float32 with a leading batch dimension B = 1.
                         x̂₁ = x + (1 − t)·f(x)) and v_guided_x1hat
   sampler_reduced.npz   the same with contact guidance (200, default hand order: slot 0 = left wrist) on, on the
                         project's synthetic body: out, x_step1, v_step0, contact_grad_step0 (masked),
-                        body_fingerprint. Regenerated only when the C++-written synthetic body is given:
+                        contact_grad_step0_release_order (slot 0 = Halpe 10, --release-hand-order), body_fingerprint. Regenerated only when the C++-written synthetic body is given:
                           STACOM_WRITE_SYNTHETIC_BODY=DIR build/tests/test_body -tc="synthetic body: written*"
                           STACOM_SYNTHETIC_BODY_DIR=DIR /usr/bin/python3 tools/reference/make_fixtures.py --only release
 
@@ -156,14 +158,23 @@ def velocity_case(out_dir, window, size: str):
                                                    window["contact_valid"], window["contact_normals"])
         temb = model.time_embedding(window["t"])
         rel = torch.stack([model.object_in_root_frame(x[:, :, p], window["obj_pose"]) for p in range(2)], dim=2)
+        # Intermediates for localising a mismatch: the motion tokens after the positional encoding and the output
+        # of block 0, both persons (each module runs once per person, person 0 first).
+        seen = {"tokens": [], "block0": []}
+        hooks = [model.sequence_pos_encoder.register_forward_hook(lambda m, i, o: seen["tokens"].append(o)),
+                 model.blocks[0].register_forward_hook(lambda m, i, o: seen["block0"].append(o))]
         velocity = model.inference(x, window["t"], cond, obj_tokens, window["obj_pose"])
+        for h in hooks:
+            h.remove()
+        tokens_head16 = torch.stack(seen["tokens"], dim=2)[:, :16]                         # (1,16,2,d)
+        block0_head16 = torch.stack(seen["block0"], dim=2)[:, :16]                         # (1,16,2,d)
     config = _case_config("velocity", cfg, VELOCITY_SEED, inputs="window_inputs.npz (x, t, obj_pose, obj_bps, contact_*, "
                           "global_mean/global_std as the model's buffers)",
                           tolerance="max|diff| <= 1e-4 * max|ref| (issue 4)")
     if size == "reduced":
         (dx,) = torch.autograd.grad(0.5 * (velocity ** 2).sum(), x)
         _save(out_dir, "velocity_reduced", config, cond=cond, obj_tokens=obj_tokens, time_embedding=temb, rel=rel,
-              velocity=velocity, dx_half_sq=dx)
+              tokens_head16=tokens_head16, block0_head16=block0_head16, velocity=velocity, dx_half_sq=dx)
     else:
         _save(out_dir, "velocity_full", config, cond_head16=cond[:, :16], obj_tokens_head16=obj_tokens[:, :16],
               time_embedding=temb, rel=rel, velocity=velocity)
@@ -297,6 +308,11 @@ def sampler_case(out_dir, window, keypoints_fn, with_contact: bool, fingerprint=
     if with_contact:
         arrays["contact_grad_step0"] = res.contact_grads[0]
         arrays["body_fingerprint"] = fingerprint
+        release_order = dataclasses.replace(options, release_hand_order=True)
+        _, _, grad_release, _, _ = rm.guidance_step(model, window["x0"], 0, cond, obj_tokens, window["obj_pose"],
+                                                    window["contact_points"], window["contact_valid"], keypoints_fn,
+                                                    release_order)
+        arrays["contact_grad_step0_release_order"] = grad_release
     else:
         arrays["smooth_grad_step1"] = res.smooth_grads[1]
     _save(out_dir, name, config, **arrays)
