@@ -1,0 +1,61 @@
+// engine/output/motion_npz.h — motion.npz, the generated motion as arrays (DESIGN.md §5b): SMPL-X
+// parameters stacked as samples × persons × frames, the joints, frame validity, the object's poses, the
+// hand contacts in [left, right] order and a JSON metadata record. Written by `stacom generate`, read by
+// `stacom eval` (also for ground truth in the same layout) and by anyone with NumPy (np.load).
+//
+// Keys and shapes (S samples, P = 2 persons, T frames; float32 unless said):
+//   global_orient (S,P,T,3)   body_pose (S,P,T,21,3) axis-angle   betas (S,P,10)   transl (S,P,T,3)
+//   joints (S,P,T,55,3)       valid (T,) uint8 0/1 (0 on padded frames)   object_poses (T,4,4)
+//   contact_points (S,T,P,2,3)   contact_valid (S,T,P,2) 0/1   meta (N,) uint8, UTF-8 JSON object
+// The reader accepts float64 for the float arrays (widened) and bool for valid; it ignores extra keys.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace stacom::output {
+
+inline constexpr int64_t kMotionPersons = 2;
+inline constexpr int64_t kBodyPoseJoints = 21;  // SMPL-X body joints without the root
+inline constexpr int64_t kMotionBetas = 10;
+inline constexpr int64_t kMotionJoints = 55;    // SMPL-X joints
+inline constexpr int64_t kHands = 2;            // [left, right]
+
+struct MotionFile {
+  int64_t samples = 0;                // S ≥ 1
+  int64_t frames = 0;                 // T ≥ 1
+  std::vector<float> global_orient;   // global_orient: (S, P, T, 3) axis-angle
+  std::vector<float> body_pose;       // body_pose: (S, P, T, 21, 3) axis-angle
+  std::vector<float> betas;           // betas: (S, P, 10) mean over frames of the per-frame prediction
+  std::vector<float> transl;          // transl: (S, P, T, 3) metres
+  std::vector<float> joints;          // joints: (S, P, T, 55, 3) world metres
+  std::vector<uint8_t> valid;         // valid: (T,) 1 on real frames, 0 on padding
+  std::vector<float> object_poses;    // object_poses: (T, 4, 4) row-major world-from-object
+  std::vector<float> contact_points;  // contact_points: (S, T, P, 2, 3) world metres, [left, right]
+  std::vector<float> contact_valid;   // contact_valid: (S, T, P, 2) 0/1
+  std::string meta_json = "{}";       // a JSON object (seed, steps, mode, weights provenance, versions)
+
+  // A file of the given sizes with every array allocated (zeros; valid = 1).
+  static MotionFile zeros(int64_t samples, int64_t frames);
+};
+
+// Fields for the metadata record; make_motion_meta adds the library version.
+struct MotionMeta {
+  uint64_t seed = 0;
+  int64_t steps = 0;
+  std::string mode;                // "paper" or "release"
+  std::string weights_provenance;  // from the weights' manifest
+};
+std::string make_motion_meta(const MotionMeta& meta);
+
+// Checks every size, the 0/1 arrays, finiteness and that meta_json is a JSON object. Throws
+// std::invalid_argument "motion.npz: <field>: <expected>, got <found>".
+void check_motion(const MotionFile& motion);
+// check_motion, then writes the archive atomically (temporary name + rename).
+void write_motion_npz(const std::string& path, const MotionFile& motion);
+// Reads and validates every key's presence, dtype, shape (against S and T taken from global_orient),
+// finiteness and 0/1 values. Throws stacom::wf::FormatError "<path>: <key>: <problem>".
+MotionFile read_motion_npz(const std::string& path);
+
+}  // namespace stacom::output
