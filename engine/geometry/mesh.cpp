@@ -1,6 +1,7 @@
 // engine/geometry/mesh.cpp — the OBJ loader, the validation shared by every loader, per-mesh facts.
 // OBJ syntax facts from Wavefront's "Object Files (.obj)" appendix (Advanced Visualizer manual):
-// 1-based indices, negative indices count back from the last element defined so far.
+// 1-based indices, negative indices count back from the last element defined so far. Positive indices
+// are accepted before their element appears and checked against the whole file at the end.
 #include "engine/geometry/mesh.h"
 
 #include <algorithm>
@@ -58,9 +59,11 @@ bool parse_int(std::string_view s, int64_t& out) {
 
 std::string line_field(int64_t line_number) { return "line " + std::to_string(line_number); }
 
-// Resolves a 1-based or negative OBJ index against the `count` elements defined so far; -1 if invalid.
+// Resolves a 1-based or negative OBJ index; -1 if invalid. Negative indices count back from the
+// `count` elements defined so far; positive ones may refer to elements defined later in the file
+// (some exporters write faces first), so their upper bound is checked once the file is read.
 int64_t resolve_obj_index(int64_t index, int64_t count) {
-  if (index > 0 && index <= count) return index - 1;
+  if (index > 0 && index <= INT32_MAX) return index - 1;
   if (index < 0 && -index <= count) return count + index;
   return -1;
 }
@@ -76,6 +79,8 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
   int64_t texcoord_count = 0;
   // Per face corner: the vn index it names (-1 when none), to average normals per vertex.
   std::vector<std::array<int32_t, 3>> face_normal_indices;  // (F, 3)
+  std::vector<int64_t> face_lines;                          // (F,) source line, for error messages
+  int64_t max_texcoord_index = -1, max_texcoord_line = 0;   // the largest vt reference and its line
   int64_t polygons_fanned = 0, corners_without_normal = 0, corners_with_normal = 0;
   std::map<std::string, int64_t> skipped_statements;
 
@@ -144,10 +149,12 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
                             "vertex index " + std::to_string(raw) + " out of range (" +
                                 std::to_string(mesh.vertices.size()) + " vertices defined so far)");
         if (part_count >= 2 && !parts[1].empty()) {
-          if (!parse_int(parts[1], raw) || resolve_obj_index(raw, texcoord_count) < 0)
+          int64_t texcoord;
+          if (!parse_int(parts[1], raw) || (texcoord = resolve_obj_index(raw, texcoord_count)) < 0)
             throw FormatError(name, line_field(line_number),
                               "texture index '" + std::string(parts[1]) + "' out of range (" +
                                   std::to_string(texcoord_count) + " vt defined so far)");
+          if (texcoord > max_texcoord_index) max_texcoord_index = texcoord, max_texcoord_line = line_number;
         }
         int64_t normal = -1;
         if (part_count == 3 && !parts[2].empty()) {
@@ -166,6 +173,7 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
       for (size_t k = 1; k + 1 < corner_vertices.size(); ++k) {
         mesh.faces.push_back({int32_t(corner_vertices[0]), int32_t(corner_vertices[k]), int32_t(corner_vertices[k + 1])});
         face_normal_indices.push_back({int32_t(corner_normals[0]), int32_t(corner_normals[k]), int32_t(corner_normals[k + 1])});
+        face_lines.push_back(line_number);
       }
       for (int64_t n : corner_normals) (n >= 0 ? corners_with_normal : corners_without_normal)++;
     } else if (keyword == "o" || keyword == "g" || keyword == "s" || keyword == "usemtl" || keyword == "mtllib") {
@@ -174,6 +182,21 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
       skipped_statements[std::string(keyword)]++;
     }
   }
+
+  // Positive indices against the whole file.
+  const int64_t vertex_total = int64_t(mesh.vertices.size()), normal_total = int64_t(file_normals.size());
+  for (size_t f = 0; f < mesh.faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      if (mesh.faces[f][k] >= vertex_total)
+        throw FormatError(name, line_field(face_lines[f]), "vertex index " + std::to_string(mesh.faces[f][k] + 1) +
+                                                               " out of range (" + std::to_string(vertex_total) + " vertices)");
+      if (face_normal_indices[f][k] >= normal_total)
+        throw FormatError(name, line_field(face_lines[f]), "normal index " + std::to_string(face_normal_indices[f][k] + 1) +
+                                                               " out of range (" + std::to_string(normal_total) + " vn)");
+    }
+  if (max_texcoord_index >= texcoord_count)
+    throw FormatError(name, line_field(max_texcoord_line), "texture index " + std::to_string(max_texcoord_index + 1) +
+                                                               " out of range (" + std::to_string(texcoord_count) + " vt)");
 
   for (const auto& [keyword, count] : skipped_statements)
     result.warnings.push_back(name + ": skipped " + std::to_string(count) + " '" + keyword +

@@ -105,6 +105,28 @@ TEST_CASE("obj: v, vn, vt, every corner form, negative indices, polygons fanned"
   CHECK(mass_properties(m.mesh, 1.0).volume == doctest::Approx(1.0 / 3.0).epsilon(1e-12));
 }
 
+TEST_CASE("obj: faces may name vertices defined later in the file") {
+  const LoadedMesh m = parse_obj("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n", "forward.obj");
+  CHECK(m.mesh.faces.size() == 1);
+}
+
+TEST_CASE("validate_and_clean: meshes built in code") {
+  std::vector<std::string> warnings;
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  m.faces = {{0, 1, 3}};
+  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }), "code: face 0: vertex index 3 out of range [0, 3)"));
+  m.faces = {{0, 1, 2}};
+  m.vertices[1].y = NAN;
+  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }), "code: vertex 1: non-finite coordinate"));
+  m.vertices[1].y = 0;
+  m.vertex_normals = {{0, 0, 1}};
+  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }), "code: vertex_normals: expected 3 normals, got 1"));
+  m.vertex_normals.clear();
+  validate_and_clean(m, "code", warnings);
+  CHECK(warnings.empty());
+}
+
 TEST_CASE("obj: vertex normals averaged per vertex when every corner has one; scale option") {
   const std::string text = "v 0 0 0\nv 2 0 0\nv 0 2 0\nvn 0 0 2\nf 1//1 2//1 3//1\n";
   LoadOptions options;
@@ -131,11 +153,11 @@ TEST_CASE("obj: every error names the file and the line") {
   };
   CHECK(contains(err(""), "bad.obj: vertices: the mesh has no vertices"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "bad.obj: faces: the mesh has no triangles"));
-  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"), "bad.obj: line 4: vertex index 4 out of range"));
+  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"), "bad.obj: line 4: vertex index 4 out of range (3 vertices)"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n"), "line 4: vertex index 0 out of range"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 2 3\n"), "line 4: vertex index -4 out of range"));
-  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2 3\n"), "line 4: texture index '2' out of range"));
-  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//2 2 3\n"), "line 5: normal index '2' out of range"));
+  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2 3\n"), "line 4: texture index 2 out of range (0 vt)"));
+  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//2 2 3\n"), "line 5: normal index 2 out of range (1 vn)"));
   CHECK(contains(err("v 0 0 0\nv 1 nan 0\n"), "line 2: non-finite coordinate 'nan'"));
   CHECK(contains(err("v 0 0 inf\n"), "line 1: non-finite coordinate 'inf'"));
   CHECK(contains(err("v 0 0 1e999\n"), "line 1: bad number '1e999'"));
@@ -145,6 +167,8 @@ TEST_CASE("obj: every error names the file and the line") {
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n"), "line 4: bad face corner"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf a 2 3\n"), "line 4: bad vertex index"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"), "faces: every face is degenerate"));
+  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 99999999999\n"), "line 5: vertex index 99999999999 out of range"));
+  CHECK(contains(err("v 0 0 0\nvt 0 0\nf 1/-2 1 1\n"), "line 3: texture index '-2' out of range"));
   LoadOptions negative_scale;
   negative_scale.scale = -1;
   CHECK(contains(err("v 0 0 0\n", negative_scale), "bad.obj: scale: must be finite and > 0"));
