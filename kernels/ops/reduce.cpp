@@ -12,7 +12,6 @@ constexpr int64_t kBlock = 4096;  // full-reduction block; fixed, so the sum ord
 }  // namespace
 
 void reduce_dim_forward_f32(const float* x, int64_t outer, int64_t n, int64_t inner, bool mean, float* y) {
-  const double scale = mean && n > 0 ? 1.0 / double(n) : 1.0;
   if (inner == 1) {
     // Reducing the last dimension: one contiguous row per output.
 #pragma omp parallel for schedule(static) if (outer * n >= kParallelMin)
@@ -20,7 +19,7 @@ void reduce_dim_forward_f32(const float* x, int64_t outer, int64_t n, int64_t in
       const float* row = x + o * n;  // row: (n)
       double acc = 0;
       for (int64_t j = 0; j < n; ++j) acc += double(row[j]);
-      y[o] = float(mean ? acc * scale : acc);
+      y[o] = float(mean ? acc / double(n) : acc);
     }
     return;
   }
@@ -33,19 +32,20 @@ void reduce_dim_forward_f32(const float* x, int64_t outer, int64_t n, int64_t in
       for (int64_t i = 0; i < inner; ++i) acc[static_cast<size_t>(i)] += double(row[i]);
     }
     for (int64_t i = 0; i < inner; ++i)
-      y[o * inner + i] = float(mean ? acc[static_cast<size_t>(i)] * scale : acc[static_cast<size_t>(i)]);
+      y[o * inner + i] = float(mean ? acc[static_cast<size_t>(i)] / double(n) : acc[static_cast<size_t>(i)]);
   }
 }
 
 void reduce_dim_backward_f32(const float* dy, int64_t outer, int64_t n, int64_t inner, bool mean, float* dx) {
   // Inverts y[o,i] = Σ_j x[o,j,i] (·1/n): every x[o,j,i] received dy[o,i] (·1/n).
-  const float scale = mean && n > 0 ? float(1.0 / double(n)) : 1.f;
+  // Divides (rather than multiplying by a rounded 1/n) so each term is the correctly rounded dy/n.
+  const float count = float(n);
 #pragma omp parallel for schedule(static) if (outer * n * inner >= kParallelMin)
   for (int64_t o = 0; o < outer; ++o)
     for (int64_t j = 0; j < n; ++j) {
       float* row = dx + (o * n + j) * inner;  // row: (inner)
       const float* g = dy + o * inner;        // g: (inner)
-      for (int64_t i = 0; i < inner; ++i) row[i] += mean ? g[i] * scale : g[i];
+      for (int64_t i = 0; i < inner; ++i) row[i] += mean ? g[i] / count : g[i];
     }
 }
 
