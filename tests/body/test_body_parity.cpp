@@ -49,15 +49,15 @@ void check_against(const ParityResult& r, const wf::NpzReader& z, const std::str
                                                            {&r.verts, "_verts"}};
   for (const auto& [t, key] : forward) {
     const test::DiffReport d = test::compare(*t, z.read(mode + key).to_tensor());
-    if (std::getenv("STACOM_BODY_REPORT")) MESSAGE(mode << key << " " << d.str());
-    CHECK_MESSAGE(d.relative() <= 1e-5, mode << key << " " << d.str());
+    if (std::getenv("STACOM_BODY_REPORT")) MESSAGE(mode << std::string(key) << " " << d.str());
+    CHECK_MESSAGE(d.relative() <= 1e-5, mode << std::string(key) << " " << d.str());
   }
   const std::pair<const Tensor*, const char*> grads[] = {{&r.dd6, "_dd6"}, {&r.dbetas, "_dbetas"},
                                                          {&r.dtransl, "_dtransl"}};
   for (const auto& [t, key] : grads) {
     const test::DiffReport d = test::compare(*t, z.read(mode + key).to_tensor());
-    if (std::getenv("STACOM_BODY_REPORT")) MESSAGE(mode << key << " " << d.str());
-    CHECK_MESSAGE(d.relative() <= 1e-4, mode << key << " " << d.str());
+    if (std::getenv("STACOM_BODY_REPORT")) MESSAGE(mode << std::string(key) << " " << d.str());
+    CHECK_MESSAGE(d.relative() <= 1e-4, mode << std::string(key) << " " << d.str());
   }
 }
 
