@@ -18,6 +18,7 @@
 #include "engine/output/gltf_scene.h"
 #include "engine/output/palette.h"
 #include "tests/output/glb_reader.h"
+#include "tests/output/gltf_validator.h"
 #include "tests/output/synthetic_scene.h"
 #include "tests/test_support.h"
 
@@ -111,51 +112,6 @@ Evaluated evaluate_nodes(const test::Glb& glb, int64_t k) {
   };
   for (size_t i = 0; i < n; ++i) resolve(i);
   return out;
-}
-
-struct ValidatorRun {
-  bool ran = false;
-  json report;
-};
-
-// Runs tests/output/validate_gltf.mjs through node; ran = false (with a printed SKIP) when node or the
-// validator package is missing.
-ValidatorRun run_validator(const std::string& file) {
-  ValidatorRun run;
-  if (std::system("node --version > /dev/null 2>&1") != 0) {
-    std::fprintf(stderr, "SKIP: node not found; install nodejs (scripts/install-deps.sh)\n");
-    return run;
-  }
-  const char* env_dir = std::getenv("STACOM_GLTF_VALIDATOR_DIR");
-  const std::string dir = env_dir ? env_dir : std::string(STACOM_SOURCE_DIR) + "/build-cache/gltf-validator";
-  if (!std::filesystem::exists(dir + "/node_modules/gltf-validator/package.json")) {
-    std::fprintf(stderr, "SKIP: gltf-validator not found in %s; run scripts/install-gltf-validator.sh\n", dir.c_str());
-    return run;
-  }
-  const std::string command = "node '" + std::string(STACOM_SOURCE_DIR) + "/tests/output/validate_gltf.mjs' '" + file +
-                              "' '" + dir + "'";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  std::string text;
-  char buffer[4096];
-  size_t got;
-  while ((got = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) text.append(buffer, got);
-  const int status = pclose(pipe);
-  INFO("validator output: " << text);
-  REQUIRE(status == 0);
-  run.report = json::parse(text);
-  run.ran = true;
-  return run;
-}
-
-void print_issues(const std::string& label, const json& report) {
-  const auto& issues = report["issues"];
-  std::fprintf(stderr, "glTF validator on %s: %d errors, %d warnings, %d infos, %d hints\n", label.c_str(),
-               issues["numErrors"].get<int>(), issues["numWarnings"].get<int>(), issues["numInfos"].get<int>(),
-               issues["numHints"].get<int>());
-  for (const auto& m : issues["messages"])
-    std::fprintf(stderr, "  [severity %d] %s %s: %s\n", m["severity"].get<int>(), m["code"].get<std::string>().c_str(),
-                 m.value("pointer", std::string("")).c_str(), m["message"].get<std::string>().c_str());
 }
 
 }  // namespace
@@ -449,16 +405,81 @@ TEST_CASE("Khronos glTF validator: zero errors on the synthetic scene and on edg
       }
     cases.push_back({"padded trajectory, 90000-vertex object", scene});
   }
+  {
+    // A 300-joint chain: more than 256 joints, so JOINTS_0 must be UNSIGNED_SHORT.
+    auto scene = test::make_synthetic_scene(4).scene;
+    auto& body = scene.people[1];
+    const int joints = 300;
+    body.parents.resize(joints);
+    body.rest_joints.resize(size_t(joints) * 3);
+    body.joint_names.resize(joints);
+    for (int j = 0; j < joints; ++j) {
+      body.parents[size_t(j)] = j - 1;
+      body.rest_joints[size_t(j) * 3] = 0.01f * float(j);
+      body.rest_joints[size_t(j) * 3 + 1] = 1.f;
+      body.rest_joints[size_t(j) * 3 + 2] = 0.f;
+      body.joint_names[size_t(j)] = "link" + std::to_string(j);
+    }
+    const size_t vertex_count = body.rest_vertices.size() / 3;
+    for (size_t v = 0; v < vertex_count; ++v) {
+      body.influences.joints[v * 4] = uint16_t((v * 37) % joints);
+      body.influences.weights[v * 4] = 1.f;
+      for (int k = 1; k < 4; ++k) {
+        body.influences.joints[v * 4 + k] = 0;
+        body.influences.weights[v * 4 + k] = 0.f;
+      }
+    }
+    body.local_rotations.assign(size_t(scene.frames) * joints * 4, 0.f);
+    for (size_t q = 0; q < body.local_rotations.size() / 4; ++q) {
+      body.local_rotations[q * 4 + 2] = 0.0087f;  // about 1° about z per link
+      body.local_rotations[q * 4 + 3] = std::sqrt(1.f - 0.0087f * 0.0087f);
+    }
+    const test::Glb glb = test::parse_glb(output::build_scene_glb(scene));
+    const auto& attributes = glb.json["meshes"][1]["primitives"][0]["attributes"];
+    CHECK(glb.json["accessors"][attributes["JOINTS_0"].get<int>()]["componentType"] == 5123);
+    cases.push_back({"300-joint chain (UNSIGNED_SHORT joints)", scene});
+  }
   for (size_t i = 0; i < cases.size(); ++i) {
     const std::string path = dir + "/scene" + std::to_string(i) + ".glb";
     output::write_scene_glb(path, cases[i].scene);
-    const auto run = run_validator(path);
+    const auto run = test::run_gltf_validator(path);
     if (!run.ran) return;  // skip message printed
-    print_issues(cases[i].label, run.report);
+    test::print_validator_issues(cases[i].label, run.report);
     INFO(cases[i].label);
     CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
     CHECK(run.report["info"]["animationCount"].get<int>() == 1);
   }
+}
+
+TEST_CASE("the validator harness does report errors: a POSITION max that does not match the data") {
+  const test::Glb glb = test::parse_glb(output::build_scene_glb(test::make_synthetic_scene(3).scene));
+  json doc = glb.json;
+  const int position = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"].get<int>();
+  doc["accessors"][position]["max"][1] = 123.0;
+  // Re-assemble the GLB with the altered JSON (same BIN chunk).
+  std::string text = doc.dump();
+  while (text.size() % 4 != 0) text.push_back(' ');
+  std::vector<uint8_t> bytes;
+  auto put = [&bytes](uint32_t v) {
+    for (int i = 0; i < 4; ++i) bytes.push_back(uint8_t(v >> (8 * i)));
+  };
+  put(0x46546C67u);
+  put(2);
+  put(uint32_t(12 + 8 + text.size() + 8 + glb.bin.size()));
+  put(uint32_t(text.size()));
+  put(0x4E4F534Au);
+  bytes.insert(bytes.end(), text.begin(), text.end());
+  put(uint32_t(glb.bin.size()));
+  put(0x004E4942u);
+  bytes.insert(bytes.end(), glb.bin.begin(), glb.bin.end());
+  const std::string path = test::temp_dir("gltf_validator_negative") + "/broken.glb";
+  { std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size())); }
+  const auto run = test::run_gltf_validator(path);
+  if (!run.ran) return;
+  CHECK(run.report["issues"]["numErrors"].get<int>() >= 1);
+  bool found = false;
+  for (const auto& m : run.report["issues"]["messages"]) found |= m["code"] == "ACCESSOR_MAX_MISMATCH";
+  CHECK(found);
 }
 
 TEST_CASE("padding frames of the trajectory hold the neighbouring pose") {
