@@ -2,8 +2,8 @@
 // peers side by side, as a table or as one JSON object per line per (case, peer).
 //
 // JSON fields (other tools read them; keep the names): case, threads, reps, median_s, min_s, max_s,
-// gflops, peak_fraction (of the measured FMA peak × threads), peak_gflops, kernel; and on lines
-// with a peer: peer, peer_median_s, peer_min_s, peer_max_s, peer_reps, peer_gflops, peer_kernel,
+// gflops, peak_fraction (of the measured per-core FMA peak × threads), peak_gflops (that product),
+// kernel; and on lines with a peer: peer, peer_median_s, peer_min_s, peer_max_s, peer_reps, peer_gflops, peer_kernel,
 // speedup (peer_median_s / median_s). A case without peers gives one line without peer fields.
 #include <cstdio>
 #include <map>
@@ -100,13 +100,15 @@ int main(int argc, char** argv) {
       std::printf("cpu: %s; kernels use %s (STACOM_ISA overrides)\n", f.brand.c_str(),
                   stacom::isa_name(stacom::active_isa()));
     }
+    // The per-core peak, measured once on one thread; a run with N threads is compared with N × it
+    // (measuring N threads at once on a shared machine mostly measures the other processes).
+    const PeakResult core_peak = measure_fma_peak(1);
+    if (!json)
+      std::printf("measured fp32 FMA peak (%s) per core: %.1f GFLOP/s\n", core_peak.isa.c_str(), core_peak.gflops);
     bool header_printed = false;
     for (const int threads : thread_counts) {
       omp_set_num_threads(threads);
-      const PeakResult peak = measure_fma_peak(threads);
-      if (!json)
-        std::printf("measured fp32 FMA peak (%s), %d thread(s): %.1f GFLOP/s\n", peak.isa.c_str(), threads,
-                    peak.gflops);
+      const PeakResult peak{core_peak.gflops * threads, core_peak.isa};
       for (const Case& c : cases) {
         omp_set_num_threads(threads);
         Context ctx;

@@ -1,5 +1,5 @@
 // benchmarks/peak.cpp — the machine's measured fp32 FMA peak: the register-only loops of
-// peak_fma_*.cpp run on every thread at once; the best of a few trials is the peak (a peak is a
+// peak_fma_*.cpp run on every thread at once; the best of many short trials is the peak (a peak is a
 // maximum: slower trials are interference from other processes, not the machine).
 #include <chrono>
 #include <stdexcept>
@@ -56,9 +56,11 @@ PeakResult measure_fma_peak(int threads, const std::string& isa_wanted) {
     isa = *parsed;
   }
   const Loop loop = loop_for(isa);
-  const int64_t iterations = 2'000'000;  // ≈ 20-40 ms per thread at AVX-512 peak
+  // Many short trials (≈ 1 ms each at AVX-512 peak): on a shared machine a short trial is more
+  // likely to run undisturbed, and the best trial is the machine's peak.
+  const int64_t iterations = 160'000;
   double best = 0;
-  for (int trial = 0; trial < 5; ++trial) {
+  for (int trial = 0; trial < 60; ++trial) {
     std::vector<float> sink(size_t(threads), 0.f);
     const auto t0 = std::chrono::steady_clock::now();
 #pragma omp parallel num_threads(threads)

@@ -14,6 +14,9 @@ float fma_peak_loop_avx2(int64_t iterations, float seed) {
   for (int i = 0; i < kPeakAccumulatorsAvx2; ++i) acc[i] = _mm256_set1_ps(seed + float(i));
   const __m256 x = _mm256_set1_ps(0.999999f), y = _mm256_set1_ps(1e-7f);
   for (int64_t it = 0; it < iterations; ++it) {
+    // Fully unrolled so every accumulator lives in a register (a loop over the array would keep
+    // them in memory and measure store-to-load forwarding instead of the FMA units).
+#pragma GCC unroll 32
     for (int i = 0; i < kPeakAccumulatorsAvx2; ++i) acc[i] = _mm256_fmadd_ps(acc[i], x, y);
   }
   __m256 sum = acc[0];

@@ -16,6 +16,9 @@ float fma_peak_loop_avx512(int64_t iterations, float seed) {
   // x·acc + y with x slightly below 1 keeps the values bounded (no overflow, no denormals).
   const __m512 x = _mm512_set1_ps(0.999999f), y = _mm512_set1_ps(1e-7f);
   for (int64_t it = 0; it < iterations; ++it) {
+    // Fully unrolled so every accumulator lives in a register (a loop over the array would keep
+    // them in memory and measure store-to-load forwarding instead of the FMA units).
+#pragma GCC unroll 32
     for (int i = 0; i < kPeakAccumulatorsAvx512; ++i) acc[i] = _mm512_fmadd_ps(acc[i], x, y);
   }
   __m512 sum = acc[0];

@@ -4,7 +4,14 @@
 // The register tile: MR·NV accumulators + NV B vectors + one broadcast A value must fit the 32 zmm
 // registers. Per k step the kernel loads NV vectors of B and MR scalars of A (broadcast) for MR·NV
 // FMAs, so a tall-and-wide tile keeps the two FMA pipes busier than the load ports.
+// GCC 12 reports -Wmaybe-uninitialized inside its own AVX-512 intrinsics (their _mm512_undefined_ps
+// placeholder operand, GCC bug 105593) wherever they are inlined; the warning is about the header's
+// code, so it is silenced for the header only.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #include <immintrin.h>
+#pragma GCC diagnostic pop
 
 #include <iterator>
 
@@ -36,6 +43,15 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) acc[i][v] = _mm512_setzero_ps();
 
+  // Bring the C tile toward L1 while the k loop runs (it is read for beta ≠ 0 and written at the end).
+#pragma GCC unroll 16
+  for (int i = 0; i < MR; ++i) {
+    if (i >= m) break;
+    _mm_prefetch(reinterpret_cast<const char*>(C + i * ldc), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(C + i * ldc + NR - 1), _MM_HINT_T0);
+  }
+
+#pragma GCC unroll 2
   for (int64_t k = 0; k < kc; ++k) {
     __m512 b[NV];  // b: (NV·16,), row k of the B panel
 #pragma GCC unroll 4
@@ -66,6 +82,77 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
   }
 }
 
+// Transposes the 16×16 block in r[0..15] (r[i] = row i) in place: afterwards r[j] = column j.
+// Unpack and shuffle as in transpose8x8 (gemm_pack_avx.h) leave, in 128-bit lane L of u[4g + c],
+// rows 4g..4g+3 at column 4L + c; two rounds of 128-bit-lane shuffles then gather lane L of
+// u[c], u[4+c], u[8+c], u[12+c] into column 4L + c.
+inline void transpose16x16(__m512 r[16]) {
+  __m512 t[16], u[16];
+  for (int i = 0; i < 8; ++i) {
+    t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
+  }
+  for (int g = 0; g < 4; ++g) {
+    u[4 * g + 0] = _mm512_shuffle_ps(t[4 * g], t[4 * g + 2], 0x44);
+    u[4 * g + 1] = _mm512_shuffle_ps(t[4 * g], t[4 * g + 2], 0xEE);
+    u[4 * g + 2] = _mm512_shuffle_ps(t[4 * g + 1], t[4 * g + 3], 0x44);
+    u[4 * g + 3] = _mm512_shuffle_ps(t[4 * g + 1], t[4 * g + 3], 0xEE);
+  }
+  for (int c = 0; c < 4; ++c) {
+    const __m512 v0 = _mm512_shuffle_f32x4(u[c], u[4 + c], 0x44);       // lanes a0 a1 b0 b1
+    const __m512 v1 = _mm512_shuffle_f32x4(u[c], u[4 + c], 0xEE);       // lanes a2 a3 b2 b3
+    const __m512 w0 = _mm512_shuffle_f32x4(u[8 + c], u[12 + c], 0x44);  // lanes c0 c1 d0 d1
+    const __m512 w1 = _mm512_shuffle_f32x4(u[8 + c], u[12 + c], 0xEE);  // lanes c2 c3 d2 d3
+    r[0 + c] = _mm512_shuffle_f32x4(v0, w0, 0x88);   // lane 0 of a, b, c, d
+    r[4 + c] = _mm512_shuffle_f32x4(v0, w0, 0xDD);   // lane 1
+    r[8 + c] = _mm512_shuffle_f32x4(v1, w1, 0x88);   // lane 2
+    r[12 + c] = _mm512_shuffle_f32x4(v1, w1, 0xDD);  // lane 3
+  }
+}
+
+// Same contract as panel_from_rows_scalar<P> (gemm_pack.h); groups of 16 rows × 16 k go through
+// transpose16x16, the remaining rows through the 8×8 AVX version.
+// src: (rows, ld); dst: (kc, P)
+template <int P>
+void panel_from_rows_avx512(const float* src, int64_t ld, int rows, int64_t kc, float* dst) {
+  static_assert(P % 16 == 0, "16-row groups must tile the panel");
+  int r0 = 0;
+  for (; r0 + 16 <= rows; r0 += 16) {
+    const float* s = src + r0 * ld;
+    int64_t k = 0;
+    for (; k + 16 <= kc; k += 16) {
+      __m512 r[16];  // r: (16 rows, 16 k) → (16 k, 16 rows)
+      for (int i = 0; i < 16; ++i) r[i] = _mm512_loadu_ps(s + i * ld + k);
+      transpose16x16(r);
+      for (int i = 0; i < 16; ++i) _mm512_storeu_ps(dst + (k + i) * P + r0, r[i]);
+    }
+    for (; k < kc; ++k)
+      for (int i = 0; i < 16; ++i) dst[k * P + r0 + i] = s[i * ld + k];
+  }
+  if (r0 == P) return;
+  // The last rows < 16: as a narrower panel of the 8×8 routine, written at column offset r0.
+  // (panel_from_rows_avx zero-fills columns rows..P-1 of the sub-panel, which are ours to fill.)
+  const int rest = rows - r0;
+  if (rest >= 8) {
+    const float* s = src + r0 * ld;
+    int64_t k = 0;
+    for (; k + 8 <= kc; k += 8) {
+      __m256 r[8];
+      for (int i = 0; i < 8; ++i) r[i] = _mm256_loadu_ps(s + i * ld + k);
+      transpose8x8(r);
+      for (int i = 0; i < 8; ++i) _mm256_storeu_ps(dst + (k + i) * P + r0, r[i]);
+    }
+    for (; k < kc; ++k)
+      for (int i = 0; i < 8; ++i) dst[k * P + r0 + i] = s[i * ld + k];
+    r0 += 8;
+  }
+  for (int64_t k = 0; k < kc; ++k) {
+    float* d = dst + k * P;
+    for (int r = r0; r < rows; ++r) d[r] = src[r * ld + k];
+    for (int r = rows; r < P; ++r) d[r] = 0.f;
+  }
+}
+
 template <int MR, int NV>
 constexpr GemmKernel make_avx512_kernel(const char* name, int kc, int mc) {
   constexpr int NR = 16 * NV;
@@ -80,7 +167,7 @@ constexpr GemmKernel make_avx512_kernel(const char* name, int kc, int mc) {
     k.pack_a = pack_a_panels<MR, panel_from_rows_avx<MR>>;
   else
     k.pack_a = pack_a_panels<MR, panel_from_rows_scalar<MR>>;
-  k.pack_b = pack_b_panels<NR, panel_from_rows_avx<NR>>;
+  k.pack_b = pack_b_panels<NR, panel_from_rows_avx512<NR>>;
   k.micro = micro_kernel_avx512<MR, NV>;
   k.small = gemm_small<16>;
   return k;
@@ -89,8 +176,8 @@ constexpr GemmKernel make_avx512_kernel(const char* name, int kc, int mc) {
 // Tile shapes measured on the development machine (benchmarks: `stacom-bench --case gemm`);
 // the first is the default. Every entry is tested (tests/kernels/test_gemm.cpp).
 constexpr GemmKernel kAvx512Kernels[] = {
-    make_avx512_kernel<8, 3>("gemm_f32_avx512_8x48", 256, 256),
-    make_avx512_kernel<8, 2>("gemm_f32_avx512_8x32", 256, 256),
+    make_avx512_kernel<8, 3>("gemm_f32_avx512_8x48", 512, 256),
+    make_avx512_kernel<8, 2>("gemm_f32_avx512_8x32", 512, 256),
     make_avx512_kernel<14, 2>("gemm_f32_avx512_14x32", 256, 252),
     make_avx512_kernel<6, 4>("gemm_f32_avx512_6x64", 256, 252),
 };

@@ -2,17 +2,25 @@
 // its OpenMP work split. Compiled for baseline x86-64: the ISA-specific work happens behind the
 // GemmKernel pointers.
 //
-//   for jc over N in blocks of NC:                          (B chunk: kc × nc floats, L3)
+// Threads: C is cut into a grid of tm × tn blocks on whole-tile boundaries, one block per thread.
+// Each thread packs the A rows and B columns its block needs into its own buffers and runs the
+// loop nest below alone, so a GEMM has no barrier except the end of the parallel region (on a
+// loaded machine every barrier can cost a scheduler time slice). The price is that A is packed tn
+// times and B tm times; choose_grid() weighs that against load balance.
+//
+// Loop nest of one block (rows m0..m1, columns n0..n1):
+//   for jc over the columns in chunks of NC:                  (B chunk: kc × nc floats, L2/L3)
 //     for pc over K in k-blocks (fixed by K alone):
-//       pack op(B)[pc.., jc..] into NR-column panels          — parallel over panels
-//       for ic over M in blocks of MC:                      (A block: mc × kc floats, L2)
-//         pack op(A)[ic.., pc..] into MR-row panels           — parallel over panels
-//         micro-kernel on every (B panel, A panel) tile       — parallel over tiles, B-panel-major
+//       pack op(B)[pc.., jc..] into NR-column panels
+//       for ic over the rows in blocks of MC:                  (A block: mc × kc floats, L2)
+//         pack op(A)[ic.., pc..] into MR-row panels
+//         micro-kernel on every (B panel, A panel) tile, B panel outer (it stays in L1/L2 while
+//         the A panels stream)
 //
 // Determinism: every C element is computed by one micro-kernel call per k-block, the k-blocks are
-// applied in order (the first with the caller's beta, later ones with beta = 1), and the k-blocks
-// depend on K alone. Threads only decide WHICH tiles a thread computes, never how a tile sums, so
-// the result is bitwise the same for any thread count.
+// applied in order (the first with the caller's beta, later ones with beta = 1), the k-blocks
+// depend on K alone and the tile grid on (M, N, MR, NR) alone. Threads only decide WHICH tiles a
+// thread computes, never how a tile sums, so the result is bitwise the same for any thread count.
 #include <omp.h>
 
 #include <algorithm>
@@ -51,9 +59,8 @@ class PackBuffer {
   size_t capacity_ = 0;
 };
 
-// The calling thread's pack buffers. The packed A block and B chunk are shared by the OpenMP team
-// the call starts; a GEMM called from inside another parallel region runs on its own thread with
-// that thread's buffers, so concurrent GEMMs never share scratch.
+// Each thread's pack buffers (OpenMP's worker threads persist between parallel regions, and with
+// them these buffers). Per-thread scratch, never shared: concurrent GEMMs cannot collide.
 thread_local PackBuffer tls_packed_a;
 thread_local PackBuffer tls_packed_b;
 
@@ -61,8 +68,8 @@ constexpr int64_t kColumnsPerChunk = 4096;  // NC, rounded down to a multiple of
 
 int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 
-// K-block length: the kernel's kc, balanced so the last block is not a sliver (K = 300 → one block
-// of 300 rather than 256 + 44 when kc = 256 allows up to 1.25·kc). A function of K alone.
+// K-block length: the kernel's kc, balanced so the last block is not a sliver (K = 600 → one block
+// of 600 rather than 512 + 88 when kc = 512 allows up to 1.25·kc). A function of K alone.
 int64_t k_block_length(int64_t K, int64_t kc) {
   if (K <= kc + kc / 4) return K;
   return ceil_div(K, ceil_div(K, kc));
@@ -77,52 +84,89 @@ int useful_threads(int64_t M, int64_t N, int64_t K) {
   return int(std::min<int64_t>(omp_get_max_threads(), by_work));
 }
 
+// [begin, end) of part i when n items are cut into `parts` nearly equal contiguous parts.
+int64_t part_begin(int64_t n, int64_t parts, int64_t i) { return n * i / parts; }
+
+struct Grid {
+  int64_t tm = 1, tn = 1;  // thread blocks along M and N
+};
+
+// The tm × tn (tm·tn ≤ threads) split with the least estimated time of the slowest thread:
+// its tiles' FMAs at 32 a cycle plus its packing at about 0.7 cycles an element (measured order of
+// magnitude on AVX-512; the estimate only ranks the candidates).
+Grid choose_grid(int threads, int64_t m_panels, int64_t n_panels, int64_t MR, int64_t NR, int64_t K) {
+  Grid best;
+  double best_cost = -1;
+  for (int64_t tm = 1; tm <= threads; ++tm) {
+    const int64_t tn = threads / tm;
+    if (tm > m_panels || tn > n_panels) continue;
+    const double rows = double(ceil_div(m_panels, tm) * MR), cols = double(ceil_div(n_panels, tn) * NR);
+    const double cost = rows * cols * double(K) / 32.0 + 0.7 * (rows + cols) * double(K);
+    if (best_cost < 0 || cost < best_cost) {
+      best_cost = cost;
+      best = {tm, tn};
+    }
+  }
+  return best;
+}
+
+// The loop nest of the file comment for the C block rows [m0, m1) × columns [n0, n1), on the
+// calling thread with its own buffers. m0 and n0 are multiples of MR and NR.
+void gemm_block(const GemmKernel& kernel, Trans ta, Trans tb, int64_t m0, int64_t m1, int64_t n0, int64_t n1,
+                int64_t K, float alpha, const float* A, int64_t lda, const float* B, int64_t ldb, float beta, float* C,
+                int64_t ldc) {
+  const int64_t MR = kernel.mr, NR = kernel.nr;
+  const int64_t MC = std::max<int64_t>(MR, kernel.mc / MR * MR);
+  const int64_t NC = std::max<int64_t>(NR, kColumnsPerChunk / NR * NR);
+  const int64_t KC = k_block_length(K, kernel.kc);
+  const int64_t rows = m1 - m0, cols = n1 - n0;
+  // ap: (ceil(min(MC, rows)/MR), KC, MR); bp: (ceil(min(NC, cols)/NR), KC, NR)
+  float* ap = tls_packed_a.ensure(size_t(ceil_div(std::min(MC, rows), MR) * MR * KC));
+  float* bp = tls_packed_b.ensure(size_t(ceil_div(std::min(NC, cols), NR) * NR * KC));
+
+  for (int64_t jc = n0; jc < n1; jc += NC) {
+    const int64_t nc = std::min(NC, n1 - jc);
+    const int64_t b_panels = ceil_div(nc, NR);
+    for (int64_t pc = 0; pc < K; pc += KC) {
+      const int64_t kc = std::min(KC, K - pc);
+      const float beta_block = pc == 0 ? beta : 1.f;  // later k-blocks add onto the earlier ones
+      kernel.pack_b(tb, B, ldb, pc, jc, kc, nc, bp);
+      for (int64_t ic = m0; ic < m1; ic += MC) {
+        const int64_t mc = std::min(MC, m1 - ic);
+        const int64_t a_panels = ceil_div(mc, MR);
+        kernel.pack_a(ta, A, lda, ic, pc, mc, kc, ap);
+        for (int64_t q = 0; q < b_panels; ++q)
+          for (int64_t p = 0; p < a_panels; ++p)
+            kernel.micro(kc, ap + p * kc * MR, bp + q * kc * NR, C + (ic + p * MR) * ldc + jc + q * NR, ldc,
+                         int(std::min(MR, mc - p * MR)), int(std::min(NR, nc - q * NR)), alpha, beta_block);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void gemm_packed(const GemmKernel& kernel, Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha,
                  const float* A, int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc) {
   const int64_t MR = kernel.mr, NR = kernel.nr;
-  const int64_t MC = std::max<int64_t>(MR, kernel.mc / MR * MR);
-  const int64_t NC = std::max<int64_t>(NR, kColumnsPerChunk / NR * NR);
-  const int64_t KC = k_block_length(K, kernel.kc);
-
-  // ap: (ceil(min(MC, M)/MR), KC, MR); bp: (ceil(min(NC, N)/NR), KC, NR)
-  float* ap = tls_packed_a.ensure(size_t(ceil_div(std::min(MC, M), MR) * MR * KC));
-  float* bp = tls_packed_b.ensure(size_t(ceil_div(std::min(NC, N), NR) * NR * KC));
+  const int64_t m_panels = ceil_div(M, MR), n_panels = ceil_div(N, NR);
   const int threads = useful_threads(M, N, K);
+  const Grid grid = threads == 1 ? Grid{} : choose_grid(threads, m_panels, n_panels, MR, NR, K);
+  const int64_t blocks = grid.tm * grid.tn;
 
-#pragma omp parallel num_threads(threads)
-  for (int64_t jc = 0; jc < N; jc += NC) {
-    const int64_t nc = std::min(NC, N - jc);
-    const int64_t b_panels = ceil_div(nc, NR);
-    for (int64_t pc = 0; pc < K; pc += KC) {
-      const int64_t kc = std::min(KC, K - pc);
-      const float beta_block = pc == 0 ? beta : 1.f;  // later k-blocks add onto the earlier ones
-
-#pragma omp for schedule(static)
-      for (int64_t q = 0; q < b_panels; ++q)
-        kernel.pack_b(tb, B, ldb, pc, jc + q * NR, kc, std::min(NR, nc - q * NR), bp + q * kc * NR);
-      // (implicit barrier: every B panel is packed before any tile uses it)
-
-      for (int64_t ic = 0; ic < M; ic += MC) {
-        const int64_t mc = std::min(MC, M - ic);
-        const int64_t a_panels = ceil_div(mc, MR);
-#pragma omp for schedule(static)
-        for (int64_t p = 0; p < a_panels; ++p)
-          kernel.pack_a(ta, A, lda, ic + p * MR, pc, std::min(MR, mc - p * MR), kc, ap + p * kc * MR);
-
-        // Tiles B-panel-major: a thread's consecutive tiles share one B panel (kept in L1) and walk
-        // the A block (in L2). Static schedule: contiguous ranges of tiles per thread.
-#pragma omp for schedule(static)
-        for (int64_t t = 0; t < b_panels * a_panels; ++t) {
-          const int64_t q = t / a_panels, p = t % a_panels;
-          kernel.micro(kc, ap + p * kc * MR, bp + q * kc * NR, C + (ic + p * MR) * ldc + jc + q * NR, ldc,
-                       int(std::min(MR, mc - p * MR)), int(std::min(NR, nc - q * NR)), alpha, beta_block);
-        }
-        // (implicit barrier: the A block is repacked only after every tile that reads it is done)
-      }
-    }
+  const auto run = [&](int64_t b) {
+    const int64_t bi = b / grid.tn, bj = b % grid.tn;
+    const int64_t m0 = part_begin(m_panels, grid.tm, bi) * MR, m1 = std::min(M, part_begin(m_panels, grid.tm, bi + 1) * MR);
+    const int64_t n0 = part_begin(n_panels, grid.tn, bj) * NR, n1 = std::min(N, part_begin(n_panels, grid.tn, bj + 1) * NR);
+    if (m0 < m1 && n0 < n1) gemm_block(kernel, ta, tb, m0, m1, n0, n1, K, alpha, A, lda, B, ldb, beta, C, ldc);
+  };
+  if (blocks == 1) {
+    run(0);
+    return;
   }
+  // If OpenMP gives fewer threads than asked, the loop still covers every block.
+#pragma omp parallel num_threads(int(blocks))
+  for (int64_t b = omp_get_thread_num(); b < blocks; b += omp_get_num_threads()) run(b);
 }
 
 }  // namespace stacom::gemm_detail
