@@ -191,7 +191,7 @@ double MeshDistance::winding_node(int32_t index, const Vec3& q) const {
   const Node& node = nodes_[index];
   const Vec3 d = node.centre - q;
   const double r2 = squared_norm(d);
-  if (node.right >= 0 && r2 > options_.winding_beta * options_.winding_beta * node.radius * node.radius) {
+  if (r2 > options_.winding_beta * options_.winding_beta * node.radius * node.radius) {
     const double r = std::sqrt(r2), r3 = r2 * r, r5 = r3 * r2, r7 = r5 * r2;
     // Σ J_ij F_ji = tr(F)/r³ − 3 dᵀF d/r⁵
     const double* f = node.first_moment;
