@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "engine/geometry/sampling.h"
 #include "kernels/cpu.h"
 #include "weights_format/npy.h"
 
@@ -308,6 +309,11 @@ Tensor bps_deltas(const Tensor& basis, const Tensor& points, BpsKernel kernel) {
   Tensor d;
   bps_nearest(basis, points, kernel, nullptr, &d, nullptr);
   return d;
+}
+
+Tensor object_bps(const TriMesh& mesh, const Tensor& basis, Rng& rng, int64_t samples) {
+  const SurfaceSamples drawn = sample_surface(mesh, samples, rng);
+  return bps_distances(basis, normalise_points(drawn.points).points);
 }
 
 }  // namespace stacom::geometry

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/geometry/mesh.h"
 #include "engine/geometry/vec3.h"
 #include "engine/random.h"
 #include "kernels/tensor.h"
@@ -46,6 +47,10 @@ Tensor bps_deltas(const Tensor& basis, const Tensor& points, BpsKernel kernel = 
 // Both at once, with the nearest index per basis point: nearest (N,) may be null.
 void bps_nearest(const Tensor& basis, const Tensor& points, BpsKernel kernel, Tensor* distances, Tensor* deltas,
                  std::vector<int32_t>* nearest);
+
+// The release's object feature (RELEASE_ARCHITECTURE.md §3 _compute_obj_bps, §5): `samples` fresh
+// surface samples drawn from `rng`, normalised, then the distance from each basis point → (N,).
+Tensor object_bps(const TriMesh& mesh, const Tensor& basis, Rng& rng, int64_t samples = 4096);
 
 // The naive reference: the same arithmetic in T (float for parity with the kernels, double for
 // checking them). basis: (N, 3), points: (M, 3), row-major; out_distance (N,), out_index (N,).

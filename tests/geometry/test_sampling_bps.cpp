@@ -270,6 +270,10 @@ TEST_CASE("bps: the release basis on box001 against a double brute force; thread
   CHECK(worst_d2 < 1e-6);
   CHECK(index_mismatch <= 2);  // only exact near-ties may pick another sample
   CHECK(bps_deltas(basis, normalised.points).at(5, 1) == deltas.at(5, 1));
+  // object_bps: the same composition from the same generator state.
+  Rng same(42);
+  const Tensor composed = object_bps(load_mesh(*mesh_path).mesh, basis, same);
+  CHECK(std::equal(composed.data(), composed.data() + 1024, two_threads.data()));
 }
 
 TEST_CASE("bps: generated basis is uniform in the unit ball; normalisation of a single point") {
