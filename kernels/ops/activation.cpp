@@ -63,14 +63,6 @@ inline float derivative_one(Activation act, float x, float y, float slope) {
   return 0.f;
 }
 
-void gelu_erf_forward_generic(const float* x, int64_t n, float* y) {
-  for (int64_t i = 0; i < n; ++i) y[i] = x[i] * 0.5f * (1.f + std::erf(x[i] * kSqrt1_2));
-}
-
-void gelu_erf_backward_generic(const float* x, const float* dy, int64_t n, float* dx) {
-  for (int64_t i = 0; i < n; ++i) dx[i] += dy[i] * derivative_one(Activation::GeluErf, x[i], 0.f, 0.f);
-}
-
 }  // namespace
 
 const char* activation_name(Activation a) {
@@ -87,53 +79,51 @@ const char* activation_name(Activation a) {
   return "?";
 }
 
-void gelu_erf_forward_f32(Isa isa, const float* x, int64_t n, float* y) {
-  if (!isa_supported(isa)) isa = Isa::Generic;
+bool activation_has_vector_kernel(Activation act) {
+  return act == Activation::GeluErf || act == Activation::Silu || act == Activation::Sigmoid;
+}
+
+void activation_forward_f32(Isa isa, Activation act, const float* x, int64_t n, float* y, float slope) {
+  if (!isa_supported(isa) || !activation_has_vector_kernel(act)) isa = Isa::Generic;
   const int64_t chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel for schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
     const int64_t b = c * kChunk, len = (n - b < kChunk) ? n - b : kChunk;
     switch (isa) {
-      case Isa::Avx512: gelu_erf_forward_f32_avx512(x + b, len, y + b); break;
-      case Isa::Avx2: gelu_erf_forward_f32_avx2(x + b, len, y + b); break;
-      case Isa::Generic: gelu_erf_forward_generic(x + b, len, y + b); break;
+      case Isa::Avx512: activation_forward_f32_avx512(act, x + b, len, y + b); break;
+      case Isa::Avx2: activation_forward_f32_avx2(act, x + b, len, y + b); break;
+      case Isa::Generic:
+        for (int64_t i = b; i < b + len; ++i) y[i] = forward_one(act, x[i], slope);
+        break;
     }
   }
 }
 
-void gelu_erf_backward_f32(Isa isa, const float* x, const float* dy, int64_t n, float* dx) {
-  if (!isa_supported(isa)) isa = Isa::Generic;
+void activation_backward_f32(Isa isa, Activation act, const float* x, const float* y, const float* dy, int64_t n,
+                             float* dx, float slope) {
+  // Sigmoid's backward needs only y (no exp): the scalar loop is already memory-bound.
+  if (!isa_supported(isa) || !activation_has_vector_kernel(act) || act == Activation::Sigmoid) isa = Isa::Generic;
   const int64_t chunks = (n + kChunk - 1) / kChunk;
 #pragma omp parallel for schedule(static) if (chunks > 1)
   for (int64_t c = 0; c < chunks; ++c) {
     const int64_t b = c * kChunk, len = (n - b < kChunk) ? n - b : kChunk;
     switch (isa) {
-      case Isa::Avx512: gelu_erf_backward_f32_avx512(x + b, dy + b, len, dx + b); break;
-      case Isa::Avx2: gelu_erf_backward_f32_avx2(x + b, dy + b, len, dx + b); break;
-      case Isa::Generic: gelu_erf_backward_generic(x + b, dy + b, len, dx + b); break;
+      case Isa::Avx512: activation_backward_f32_avx512(act, x + b, dy + b, len, dx + b); break;
+      case Isa::Avx2: activation_backward_f32_avx2(act, x + b, dy + b, len, dx + b); break;
+      case Isa::Generic:
+        for (int64_t i = b; i < b + len; ++i) dx[i] += dy[i] * derivative_one(act, x[i], y ? y[i] : 0.f, slope);
+        break;
     }
   }
 }
 
 void activation_forward_f32(Activation act, const float* x, int64_t n, float* y, float slope) {
-  if (act == Activation::GeluErf) return gelu_erf_forward_f32(active_isa(), x, n, y);
-  const int64_t chunks = (n + kChunk - 1) / kChunk;
-#pragma omp parallel for schedule(static) if (chunks > 1)
-  for (int64_t c = 0; c < chunks; ++c) {
-    const int64_t end = (c + 1) * kChunk < n ? (c + 1) * kChunk : n;
-    for (int64_t i = c * kChunk; i < end; ++i) y[i] = forward_one(act, x[i], slope);
-  }
+  activation_forward_f32(active_isa(), act, x, n, y, slope);
 }
 
 void activation_backward_f32(Activation act, const float* x, const float* y, const float* dy, int64_t n, float* dx,
                              float slope) {
-  if (act == Activation::GeluErf) return gelu_erf_backward_f32(active_isa(), x, dy, n, dx);
-  const int64_t chunks = (n + kChunk - 1) / kChunk;
-#pragma omp parallel for schedule(static) if (chunks > 1)
-  for (int64_t c = 0; c < chunks; ++c) {
-    const int64_t end = (c + 1) * kChunk < n ? (c + 1) * kChunk : n;
-    for (int64_t i = c * kChunk; i < end; ++i) dx[i] += dy[i] * derivative_one(act, x[i], y ? y[i] : 0.f, slope);
-  }
+  activation_backward_f32(active_isa(), act, x, y, dy, n, dx, slope);
 }
 
 }  // namespace stacom

@@ -10,8 +10,9 @@
 //   Tanh       y = tanh x                                   torch.tanh
 //   LogSigmoid y = log σ(x) = min(x, 0) − log1p(e^−|x|)     torch F.logsigmoid (the discriminator score log D)
 //
-// GeluErf is on the hot path (every FFN of the velocity network): it has AVX-512 and AVX2 kernels
-// (activation_avx512.cpp, activation_avx2.cpp) chosen by active_isa(); the rest are plain loops.
+// GeluErf (every FFN of the velocity network), Silu (every AdaLN) and Sigmoid have AVX-512 and AVX2
+// kernels (activation_avx512.cpp, activation_avx2.cpp) chosen by active_isa(): scalar libm calls cost
+// 40-250 ns an element on this VM. The rest are plain scalar loops.
 // Backward kernels ADD dy·f'(x) into dx.
 #pragma once
 
@@ -30,16 +31,19 @@ void activation_forward_f32(Activation act, const float* x, int64_t n, float* y,
 void activation_backward_f32(Activation act, const float* x, const float* y, const float* dy, int64_t n, float* dx,
                              float slope = 0.01f);
 
-// The GELU (erf form) kernels for one instruction set, for tests and benchmarks; the functions
-// above call the active_isa() one. Isa::Generic is the scalar loop over std::erf.
-void gelu_erf_forward_f32(Isa isa, const float* x, int64_t n, float* y);
-void gelu_erf_backward_f32(Isa isa, const float* x, const float* dy, int64_t n, float* dx);
+// With an explicit instruction set (tests, benchmarks); the overloads above use active_isa().
+// GeluErf, Silu and Sigmoid have vector kernels; the other activations run the scalar loop on any ISA.
+// An ISA the CPU lacks falls back to Isa::Generic (the scalar loops over <cmath>).
+void activation_forward_f32(Isa isa, Activation act, const float* x, int64_t n, float* y, float slope = 0.01f);
+void activation_backward_f32(Isa isa, Activation act, const float* x, const float* y, const float* dy, int64_t n,
+                             float* dx, float slope = 0.01f);
+bool activation_has_vector_kernel(Activation act);
 
-// Per-ISA entry points (defined in the _avx512 / _avx2 files; call only when the ISA is supported).
-// They process one chunk serially; the threading is done by the callers above.
-void gelu_erf_forward_f32_avx512(const float* x, int64_t n, float* y);
-void gelu_erf_backward_f32_avx512(const float* x, const float* dy, int64_t n, float* dx);
-void gelu_erf_forward_f32_avx2(const float* x, int64_t n, float* y);
-void gelu_erf_backward_f32_avx2(const float* x, const float* dy, int64_t n, float* dx);
+// Per-ISA vector kernels for the activations above that have one (defined in activation_avx512.cpp /
+// activation_avx2.cpp; call only when the ISA is supported). Serial over one chunk: the callers thread.
+void activation_forward_f32_avx512(Activation act, const float* x, int64_t n, float* y);
+void activation_backward_f32_avx512(Activation act, const float* x, const float* dy, int64_t n, float* dx);
+void activation_forward_f32_avx2(Activation act, const float* x, int64_t n, float* y);
+void activation_backward_f32_avx2(Activation act, const float* x, const float* dy, int64_t n, float* dx);
 
 }  // namespace stacom

@@ -3,9 +3,12 @@
 // (or of the reduced input in the backward), each element owned by one thread.
 #include "kernels/ops/elementwise.h"
 
+#include <omp.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace stacom {
 
@@ -119,44 +122,60 @@ inline double grad_term(BinaryOp op, bool wrt_a, double g, double av, double bv)
   return 0;
 }
 
-// dx += Σ over the dims x was broadcast along of grad_term(...). Each x element is owned by one
-// thread and sums its terms in ascending output order, so the result is thread-count independent
-// and equal to the reference's.
+// dx += Σ over the dims x was broadcast along of grad_term(...). Every x element sums its terms in
+// ascending output order (in double), exactly as the reference does, so the result is bitwise the
+// reference's and independent of the thread count.
 void backward_one(BinaryOp op, bool wrt_a, const float* a, const float* b, const float* dy, const Broadcast& bc,
                   float* dx) {
   const std::array<int64_t, 4>& xs = wrt_a ? bc.a_stride : bc.b_stride;
-  std::array<int64_t, 4> ext{}, ostride{};  // x's padded extents; output's contiguous strides
-  int64_t s = 1;
-  for (int d = 3; d >= 0; --d) {
-    ext[d] = (xs[d] == 0) ? 1 : bc.out[d];
-    ostride[d] = s;
-    s *= bc.out[d];
-  }
-  const int64_t nx = ext[0] * ext[1] * ext[2] * ext[3];
-  // Ranges over the output per dim: the x element's own index on kept dims, everything on broadcast dims.
+  const int64_t n3 = bc.out[3], rows = bc.out[0] * bc.out[1] * bc.out[2];
+  const bool broadcast = (xs[0] == 0 && bc.out[0] > 1) || (xs[1] == 0 && bc.out[1] > 1) ||
+                         (xs[2] == 0 && bc.out[2] > 1) || (xs[3] == 0 && bc.out[3] > 1);
+  // Offsets of a, b and x for the first element of output row r.
+  const auto row_offsets = [&](int64_t r, int64_t& oa, int64_t& ob, int64_t& ox) {
+    const int64_t i2 = r % bc.out[2], i1 = (r / bc.out[2]) % bc.out[1], i0 = r / (bc.out[2] * bc.out[1]);
+    oa = i0 * bc.a_stride[0] + i1 * bc.a_stride[1] + i2 * bc.a_stride[2];
+    ob = i0 * bc.b_stride[0] + i1 * bc.b_stride[1] + i2 * bc.b_stride[2];
+    ox = i0 * xs[0] + i1 * xs[1] + i2 * xs[2];
+  };
+  const int64_t sa = bc.a_stride[3], sb = bc.b_stride[3];
+  if (!broadcast) {
+    // x has the output's shape: one term per element, rows split across threads.
 #pragma omp parallel for schedule(static) if (bc.numel() >= kParallelMin)
-  for (int64_t e = 0; e < nx; ++e) {
-    std::array<int64_t, 4> idx{}, lo{}, hi{};
-    int64_t rem = e;
-    for (int d = 3; d >= 0; --d) {
-      idx[d] = rem % ext[d];
-      rem /= ext[d];
-      const bool broadcast = xs[d] == 0;
-      lo[d] = broadcast ? 0 : idx[d];
-      hi[d] = broadcast ? bc.out[d] : idx[d] + 1;
+    for (int64_t r = 0; r < rows; ++r) {
+      int64_t oa, ob, ox;
+      row_offsets(r, oa, ob, ox);
+      const float* g = dy + r * n3;  // g: (n3)
+      for (int64_t j = 0; j < n3; ++j)
+        dx[ox + j] += float(grad_term(op, wrt_a, double(g[j]), double(a[oa + j * sa]), double(b[ob + j * sb])));
     }
-    double acc = 0;
-    for (int64_t i0 = lo[0]; i0 < hi[0]; ++i0)
-      for (int64_t i1 = lo[1]; i1 < hi[1]; ++i1)
-        for (int64_t i2 = lo[2]; i2 < hi[2]; ++i2)
-          for (int64_t i3 = lo[3]; i3 < hi[3]; ++i3) {
-            const int64_t o = i0 * ostride[0] + i1 * ostride[1] + i2 * ostride[2] + i3 * ostride[3];
-            const int64_t oa = i0 * bc.a_stride[0] + i1 * bc.a_stride[1] + i2 * bc.a_stride[2] + i3 * bc.a_stride[3];
-            const int64_t ob = i0 * bc.b_stride[0] + i1 * bc.b_stride[1] + i2 * bc.b_stride[2] + i3 * bc.b_stride[3];
-            acc += grad_term(op, wrt_a, double(dy[o]), double(a[oa]), double(b[ob]));
-          }
-    dx[e] += float(acc);
+    return;
   }
+  // x is broadcast: accumulate in double over the output rows in ascending order. When x keeps the
+  // last dim, threads split its columns (each x element still owned by one thread); otherwise serial.
+  const int64_t nx = (xs[3] == 0 ? 1 : n3) * ((xs[0] == 0 ? 1 : bc.out[0]) * (xs[1] == 0 ? 1 : bc.out[1]) *
+                                              (xs[2] == 0 ? 1 : bc.out[2]));
+  std::vector<double> acc(static_cast<size_t>(nx), 0.0);  // acc: (numel of x)
+  const int64_t sx = xs[3];
+  const bool split_columns = sx != 0 && bc.numel() >= kParallelMin;
+#pragma omp parallel if (split_columns)
+  {
+    int64_t j0 = 0, j1 = n3;
+    if (split_columns) {
+      const int64_t nt = omp_get_num_threads(), t = omp_get_thread_num();
+      j0 = n3 * t / nt;
+      j1 = n3 * (t + 1) / nt;
+    }
+    for (int64_t r = 0; r < rows; ++r) {
+      int64_t oa, ob, ox;
+      row_offsets(r, oa, ob, ox);
+      const float* g = dy + r * n3;
+      for (int64_t j = j0; j < j1; ++j)
+        acc[static_cast<size_t>(ox + j * sx)] +=
+            grad_term(op, wrt_a, double(g[j]), double(a[oa + j * sa]), double(b[ob + j * sb]));
+    }
+  }
+  for (int64_t e = 0; e < nx; ++e) dx[e] += float(acc[static_cast<size_t>(e)]);
 }
 
 }  // namespace

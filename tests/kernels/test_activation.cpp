@@ -1,5 +1,5 @@
-// tests/kernels/test_activation.cpp — activations: optimised GELU (AVX-512 / AVX2 / generic) against the
-// double reference, every activation's backward against central differences in double, the tape op
+// tests/kernels/test_activation.cpp — activations: the vector kernels (GELU erf, SiLU, sigmoid on
+// AVX-512 / AVX2 / generic) against the double reference, every activation's backward against central differences in double, the tape op
 // against torch fixtures (F.gelu erf/tanh, F.silu, F.relu, F.leaky_relu, sigmoid, tanh, F.logsigmoid),
 // and 1 vs 2 threads bit for bit.
 #include <doctest/doctest.h>
@@ -21,36 +21,47 @@ const Activation kAll[] = {Activation::GeluErf, Activation::GeluTanh, Activation
 
 }  // namespace
 
-TEST_CASE("gelu erf: every ISA kernel against the double reference, sizes 1..1000 and values to ±1e4") {
+TEST_CASE("vector kernels (GELU erf, SiLU, sigmoid) on every ISA against the double reference, sizes 1..20000, values to ±1e4") {
   for (Isa isa : {Isa::Generic, Isa::Avx2, Isa::Avx512}) {
     if (!isa_supported(isa)) {
-      MESSAGE("skipping GELU ", isa_name(isa), ": not supported by this CPU");
+      MESSAGE("skipping ", isa_name(isa), ": not supported by this CPU");
       continue;
     }
-    for (int64_t n : {1, 3, 17, 255, 1000, 20000}) {
-      const Tensor x = n == 1000 ? test::wide_range_tensor({n}, 40 + n) : test::random_tensor({n}, 40 + n, -8.f, 8.f);
-      Tensor y({n}), dx({n});
-      const Tensor dy = test::random_tensor({n}, 90 + n);
-      gelu_erf_forward_f32(isa, x.data(), n, y.data());
-      gelu_erf_backward_f32(isa, x.data(), dy.data(), n, dx.data());
-      // Per element: A&S 7.1.26 bounds |erf error| by 1.5e-7, so Φ is within 7.5e-8 and
-      // y = x·Φ within 7.5e-8·|x| plus float32 rounding of y (≈ 1.2e-7·|y|).
-      double worst_fwd = 0, worst_bwd = 0;
-      for (int64_t i = 0; i < n; ++i) {
-        const double xv = x.data()[i];
-        const double yr = ref::activation_ref<double>(Activation::GeluErf, xv, 0.0);
-        const double dr = double(dy.data()[i]) * ref::activation_derivative_ref<double>(Activation::GeluErf, xv, 0.0);
-        const double bound_y = 1.5e-7 * std::fabs(xv) + 2.4e-7 * std::fabs(yr) + 1e-30;
-        // φ(x)·x adds the same order of error again, relative to |x|·φ ≤ 0.25 and Φ ≤ 1.
-        const double bound_d = std::fabs(double(dy.data()[i])) * (3e-7 * (1.0 + std::fabs(xv) * std::exp(-0.5 * xv * xv)));
-        worst_fwd = std::fmax(worst_fwd, std::fabs(double(y.data()[i]) - yr) / bound_y);
-        worst_bwd = std::fmax(worst_bwd, std::fabs(double(dx.data()[i]) - dr) / (bound_d + 1e-30));
+    for (Activation act : {Activation::GeluErf, Activation::Silu, Activation::Sigmoid})
+      for (int64_t n : {1, 3, 17, 255, 1000, 20000}) {
+        const Tensor x = n == 1000 ? test::wide_range_tensor({n}, 40 + n) : test::random_tensor({n}, 40 + n, -12.f, 12.f);
+        Tensor y({n}), dx({n});
+        const Tensor dy = test::random_tensor({n}, 90 + n);
+        activation_forward_f32(isa, act, x.data(), n, y.data());
+        activation_backward_f32(isa, act, x.data(), y.data(), dy.data(), n, dx.data());
+        constexpr double eps = 5.9604644775390625e-08;  // 2^-24
+        double worst_fwd = 0, worst_bwd = 0;
+        for (int64_t i = 0; i < n; ++i) {
+          const double xv = x.data()[i], g = std::fabs(double(dy.data()[i]));
+          const double yr = ref::activation_ref<double>(act, xv, 0.0);
+          const double dr = double(dy.data()[i]) * ref::activation_derivative_ref<double>(act, xv, 0.0);
+          double bound_y = 0, bound_d = 0;
+          if (act == Activation::GeluErf) {
+            // A&S 7.1.26 bounds |erf error| by 1.5e-7: Φ within 7.5e-8, y = x·Φ within 7.5e-8·|x|,
+            // plus float32 rounding of y; the derivative Φ + x·φ gets the same order per term.
+            bound_y = 1.5e-7 * std::fabs(xv) + 4 * eps * std::fabs(yr);
+            bound_d = g * 3e-7 * (1.0 + std::fabs(xv) * std::exp(-0.5 * xv * xv));
+          } else {
+            // exp within ~2 ulp (Cephes polynomial), then one add, one divide, one multiply: 8 ulp of the
+            // terms; e^x is clamped at e^-87 (≈ 1.6e-38) far out, hence the absolute floor.
+            const double s = ref::sigmoid_ref<double>(xv);
+            bound_y = 8 * eps * std::fabs(yr) + 1e-35 * (1 + std::fabs(xv));
+            const double terms = act == Activation::Silu ? s + std::fabs(xv) * s * (1 - s) + s * s * std::fabs(xv) : s;
+            bound_d = g * (8 * eps * terms + 1e-35 * (1 + std::fabs(xv)));
+          }
+          worst_fwd = std::fmax(worst_fwd, std::fabs(double(y.data()[i]) - yr) / (bound_y + 1e-300));
+          worst_bwd = std::fmax(worst_bwd, std::fabs(double(dx.data()[i]) - dr) / (bound_d + 1e-300));
+        }
+        INFO(isa_name(isa) << " " << activation_name(act) << " n=" << n << " worst forward error / bound = "
+                           << worst_fwd << ", backward error / bound = " << worst_bwd);
+        CHECK(worst_fwd <= 1.0);
+        CHECK(worst_bwd <= 1.0);
       }
-      INFO(isa_name(isa) << " n=" << n << " worst forward error / bound = " << worst_fwd
-                         << ", backward error / bound = " << worst_bwd);
-      CHECK(worst_fwd <= 1.0);
-      CHECK(worst_bwd <= 1.0);
-    }
   }
 }
 
