@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace stacom::test {
 
@@ -13,6 +14,8 @@ struct ValidatorRun {
   nlohmann::json report;
 };
 ValidatorRun run_gltf_validator(const std::string& file);
+// Several files in one node process; reports in the order of the files (empty when it did not run).
+std::vector<nlohmann::json> run_gltf_validator(const std::vector<std::string>& files);
 // Prints the counts and every message of a report to stderr.
 void print_validator_issues(const std::string& label, const nlohmann::json& report);
 

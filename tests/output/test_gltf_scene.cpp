@@ -439,15 +439,18 @@ TEST_CASE("Khronos glTF validator: zero errors on the synthetic scene and on edg
     CHECK(glb.json["accessors"][attributes["JOINTS_0"].get<int>()]["componentType"] == 5123);
     cases.push_back({"300-joint chain (UNSIGNED_SHORT joints)", scene});
   }
+  std::vector<std::string> paths;
   for (size_t i = 0; i < cases.size(); ++i) {
-    const std::string path = dir + "/scene" + std::to_string(i) + ".glb";
-    output::write_scene_glb(path, cases[i].scene);
-    const auto run = test::run_gltf_validator(path);
-    if (!run.ran) return;  // skip message printed
-    test::print_validator_issues(cases[i].label, run.report);
+    paths.push_back(dir + "/scene" + std::to_string(i) + ".glb");
+    output::write_scene_glb(paths.back(), cases[i].scene);
+  }
+  const auto reports = test::run_gltf_validator(paths);
+  if (reports.empty()) return;  // skip message printed
+  for (size_t i = 0; i < cases.size(); ++i) {
+    test::print_validator_issues(cases[i].label, reports[i]);
     INFO(cases[i].label);
-    CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
-    CHECK(run.report["info"]["animationCount"].get<int>() == 1);
+    CHECK(reports[i]["issues"]["numErrors"].get<int>() == 0);
+    CHECK(reports[i]["info"]["animationCount"].get<int>() == 1);
   }
 }
 

@@ -1,14 +1,15 @@
-// tests/output/validate_gltf.mjs — validates one .glb/.gltf with Khronos' glTF validator and prints its
-// report as JSON on stdout (exit 0 when the validator ran, whatever it found; 2 when it could not run).
-//   node validate_gltf.mjs FILE VALIDATOR_DIR
+// tests/output/validate_gltf.mjs — validates .glb/.gltf files with Khronos' glTF validator and prints each
+// report as one line of JSON on stdout, in the order of the files (exit 0 when the validator ran, whatever
+// it found; 2 when it could not run). One node process for many files: loading the validator costs seconds.
+//   node validate_gltf.mjs VALIDATOR_DIR FILE...
 // VALIDATOR_DIR is the npm prefix that scripts/install-gltf-validator.sh installed gltf-validator into.
 import { createRequire } from 'node:module';
 import { readFileSync } from 'node:fs';
 import { resolve, basename } from 'node:path';
 
-const [file, validatorDir] = process.argv.slice(2);
-if (!file || !validatorDir) {
-  console.error('usage: node validate_gltf.mjs FILE VALIDATOR_DIR');
+const [validatorDir, ...files] = process.argv.slice(2);
+if (!validatorDir || files.length === 0) {
+  console.error('usage: node validate_gltf.mjs VALIDATOR_DIR FILE...');
   process.exit(2);
 }
 let validator;
@@ -18,12 +19,14 @@ try {
   console.error(`validate_gltf: cannot load gltf-validator from ${validatorDir}: ${e.message}`);
   process.exit(2);
 }
-try {
-  const bytes = new Uint8Array(readFileSync(file));
-  // maxIssues 0 means no limit: the test wants to report every warning.
-  const report = await validator.validateBytes(bytes, { uri: basename(file), maxIssues: 0 });
-  console.log(JSON.stringify(report));
-} catch (e) {
-  console.error(`validate_gltf: ${file}: ${e.message ?? e}`);
-  process.exit(2);
+for (const file of files) {
+  try {
+    const bytes = new Uint8Array(readFileSync(file));
+    // maxIssues 0 means no limit: the tests report every warning.
+    const report = await validator.validateBytes(bytes, { uri: basename(file), maxIssues: 0 });
+    console.log(JSON.stringify(report));
+  } catch (e) {
+    console.error(`validate_gltf: ${file}: ${e.message ?? e}`);
+    process.exit(2);
+  }
 }
