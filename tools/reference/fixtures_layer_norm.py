@@ -7,7 +7,11 @@ inputs and stores, as tests/fixtures/kernels/<case>.npz:
   y                  the forward output
   r                  the seeded random weights of the scalar loss  loss = Σ y·r
   dx                 d(loss)/dx from torch.autograd.grad
-Everything is float32. Run through tools/reference/make_fixtures.py (or directly).
+Everything is stored as float32. The inputs and parameters are drawn in float32; y and dx are then
+computed by the same torch module/function in float64 from those float32 values, so the fixture holds
+the op's exact result rather than torch's float32 rounding of it (torch's float32 LayerNorm is itself
+7e-5·max|y| off on rows with a large mean, more than the 1e-5 the parity tests require).
+Run through tools/reference/make_fixtures.py (or directly).
 """
 import pathlib
 
@@ -25,13 +29,14 @@ def _save(out_dir, name, **arrays):
 def _loss_grad(y, x, seed):
     gen = torch.Generator().manual_seed(seed)
     r = torch.randn(y.shape, generator=gen, dtype=torch.float32)
-    (dx,) = torch.autograd.grad((y * r).sum(), x)
+    (dx,) = torch.autograd.grad((y * r.to(y.dtype)).sum(), x)
     return r, dx
 
 
 def _layer_norm_case(out_dir, name, rows, d, eps, affine, offset, scale, seed):
     gen = torch.Generator().manual_seed(seed)
-    x = (offset + scale * torch.randn(rows, d, generator=gen)).requires_grad_(True)
+    x32 = offset + scale * torch.randn(rows, d, generator=gen)
+    x = x32.double().requires_grad_(True)
     ln = torch.nn.LayerNorm(d, eps=eps, elementwise_affine=affine)
     arrays = {}
     if affine:
@@ -40,7 +45,7 @@ def _layer_norm_case(out_dir, name, rows, d, eps, affine, offset, scale, seed):
             ln.bias.copy_(0.5 * torch.randn(d, generator=gen))
         arrays["gamma"] = ln.weight
         arrays["beta"] = ln.bias
-    y = ln(x)
+    y = ln.double()(x)
     r, dx = _loss_grad(y, x, seed + 1000)
     _save(out_dir, name, x=x, y=y, r=r, dx=dx, **arrays)
 
@@ -51,7 +56,7 @@ def _softmax_case(out_dir, name, rows, n, scale, seed, neg_inf_every=0):
     if neg_inf_every:
         # -inf entries (masked keys) must give exactly 0 probability; never a whole row.
         x[:, ::neg_inf_every] = float("-inf")
-    x.requires_grad_(True)
+    x = x.double().requires_grad_(True)
     y = F.softmax(x, dim=-1)
     r, dx = _loss_grad(y, x, seed + 1000)
     # The gradient at -inf entries is 0 in torch; store the input with -inf as is.

@@ -1,0 +1,92 @@
+// kernels/ops/softmax.cpp — softmax dispatch over rows and the portable (baseline x86-64) row
+// kernels. The AVX-512 row kernels are in softmax_avx512.cpp.
+#include "kernels/ops/softmax.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "kernels/cpu.h"
+
+namespace stacom {
+
+namespace {
+
+constexpr int kLanes = 8;
+
+float fold(const float (&lane)[kLanes]) {
+  return ((lane[0] + lane[4]) + (lane[1] + lane[5])) + ((lane[2] + lane[6]) + (lane[3] + lane[7]));
+}
+
+bool use_avx512() { return active_isa() >= Isa::Avx512; }
+
+}  // namespace
+
+void softmax_row_generic(const float* x, int64_t n, float* y) {
+  // x, y: (n).
+  float m = -std::numeric_limits<float>::infinity();
+  bool has_nan = false;
+  for (int64_t j = 0; j < n; ++j) {
+    m = x[j] > m ? x[j] : m;
+    has_nan = has_nan || std::isnan(x[j]);
+  }
+  if (has_nan || m == -std::numeric_limits<float>::infinity()) {
+    for (int64_t j = 0; j < n; ++j) y[j] = std::numeric_limits<float>::quiet_NaN();
+    return;
+  }
+  float lane[kLanes] = {};
+  int64_t j = 0;
+  for (; j + kLanes <= n; j += kLanes)
+    for (int l = 0; l < kLanes; ++l) {
+      y[j + l] = std::exp(x[j + l] - m);
+      lane[l] += y[j + l];
+    }
+  float sum = fold(lane);
+  for (; j < n; ++j) {
+    y[j] = std::exp(x[j] - m);
+    sum += y[j];
+  }
+  const float inv = 1.f / sum;
+  for (j = 0; j < n; ++j) y[j] *= inv;
+}
+
+void softmax_backward_row_generic(const float* y, const float* dy, int64_t n, float* dx) {
+  // y, dy, dx: (n).
+  float lane[kLanes] = {};
+  int64_t j = 0;
+  for (; j + kLanes <= n; j += kLanes)
+    for (int l = 0; l < kLanes; ++l) lane[l] += y[j + l] * dy[j + l];
+  float dot = fold(lane);
+  for (; j < n; ++j) dot += y[j] * dy[j];
+  for (j = 0; j < n; ++j) dx[j] += y[j] * (dy[j] - dot);
+}
+
+void softmax_row_f32(const float* x, int64_t n, float* y) {
+  if (use_avx512())
+    softmax_row_avx512(x, n, y);
+  else
+    softmax_row_generic(x, n, y);
+}
+
+void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx) {
+  if (use_avx512())
+    softmax_backward_row_avx512(y, dy, n, dx);
+  else
+    softmax_backward_row_generic(y, dy, n, dx);
+}
+
+const char* softmax_variant() { return use_avx512() ? "avx512" : "generic"; }
+
+void softmax_forward_f32(const float* x, int64_t rows, int64_t n, float* y) {
+  if (rows < 0 || n <= 0) throw std::invalid_argument("softmax_forward_f32: need rows >= 0 and n > 0");
+#pragma omp parallel for schedule(static) if (rows * n >= 32768)
+  for (int64_t i = 0; i < rows; ++i) softmax_row_f32(x + i * n, n, y + i * n);
+}
+
+void softmax_backward_f32(const float* y, const float* dy, int64_t rows, int64_t n, float* dx) {
+  if (rows < 0 || n <= 0) throw std::invalid_argument("softmax_backward_f32: need rows >= 0 and n > 0");
+#pragma omp parallel for schedule(static) if (rows * n >= 32768)
+  for (int64_t i = 0; i < rows; ++i) softmax_backward_row_f32(y + i * n, dy + i * n, n, dx + i * n);
+}
+
+}  // namespace stacom

@@ -1,0 +1,164 @@
+// tests/kernels/test_softmax.cpp — softmax: optimised rows vs the double reference (odd sizes,
+// logits up to ±1e4, −inf entries), the reference backward vs central differences in double, the
+// tape op vs F.softmax fixtures (tools/reference/fixtures_layer_norm.py), 1 vs 2 threads bit for bit.
+#include <doctest/doctest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <limits>
+#include <vector>
+
+#include "kernels/autodiff/softmax.h"
+#include "kernels/cpu.h"
+#include "kernels/ops/reference/softmax_ref.h"
+#include "kernels/ops/softmax.h"
+#include "kernels/tape.h"
+#include "tests/test_support.h"
+#include "weights_format/npy.h"
+
+using namespace stacom;
+
+namespace {
+
+std::vector<double> to_double(const Tensor& t) {
+  std::vector<double> v(size_t(t.numel()));
+  for (int64_t i = 0; i < t.numel(); ++i) v[size_t(i)] = t.data()[i];
+  return v;
+}
+
+struct Variant {
+  const char* name;
+  void (*forward)(const float*, int64_t, float*);
+  void (*backward)(const float*, const float*, int64_t, float*);
+  bool available;
+};
+
+std::vector<Variant> variants() {
+  return {{"generic", softmax_row_generic, softmax_backward_row_generic, true},
+          {"avx512", softmax_row_avx512, softmax_backward_row_avx512, isa_supported(Isa::Avx512)}};
+}
+
+}  // namespace
+
+TEST_CASE("softmax row kernels match the double reference (odd sizes, logits up to 1e4, -inf entries)") {
+  uint64_t seed = 200;
+  const float neg_inf = -std::numeric_limits<float>::infinity();
+  for (const Variant& var : variants()) {
+    if (!var.available) {
+      MESSAGE("SKIP: softmax variant " << var.name << " not supported on this CPU");
+      continue;
+    }
+    for (int64_t n : {1, 3, 17, 129, 255, 1000})
+      for (float scale : {1.f, 30.f, 1e4f})
+        for (bool masked : {false, true}) {
+          CAPTURE(std::string(var.name));
+          CAPTURE(n);
+          CAPTURE(scale);
+          CAPTURE(masked);
+          const int64_t rows = 4;
+          Tensor x = test::random_tensor({rows, n}, ++seed, -scale, scale);
+          if (masked)  // every third entry masked, never a whole row (entry 1 of each row stays)
+            for (int64_t i = 0; i < rows; ++i)
+              for (int64_t j = 0; j < n; j += 3) x.at(i, j) = n > 1 ? neg_inf : x.at(i, j);
+          const Tensor dy = test::random_tensor({rows, n}, ++seed);
+          std::vector<double> xd = to_double(x), dyd = to_double(dy), yref(size_t(rows * n)), dxref(size_t(rows * n));
+          softmax_forward_ref<double>(xd.data(), rows, n, yref.data());
+          softmax_backward_ref<double>(yref.data(), dyd.data(), rows, n, dxref.data());
+          Tensor y({rows, n}), dx = Tensor::full({rows, n}, 0.5f);  // the backward ADDS
+          for (int64_t i = 0; i < rows; ++i) {
+            var.forward(x.data() + i * n, n, y.data() + i * n);
+            var.backward(y.data() + i * n, dy.data() + i * n, n, dx.data() + i * n);
+          }
+          std::vector<double> dxf = to_double(dx);
+          for (double& v : dxf) v -= 0.5;
+          const auto fr = test::compare(to_double(y).data(), yref.data(), rows * n);
+          CHECK_MESSAGE(fr.max_abs_diff <= 1e-5 * fr.max_abs_ref, fr.str());
+          const auto br = test::compare(dxf.data(), dxref.data(), rows * n);
+          CHECK_MESSAGE(br.max_abs_diff <= 1e-4 * br.max_abs_ref + 1e-7, br.str());
+          if (masked && n > 1)
+            for (int64_t i = 0; i < rows; ++i) CHECK(y.at(i, 0) == 0.f);  // exactly 0, not tiny
+          for (int64_t i = 0; i < rows; ++i) {
+            double sum = 0;
+            for (int64_t j = 0; j < n; ++j) sum += y.at(i, j);
+            CHECK(sum == doctest::Approx(1.0).epsilon(1e-6));
+          }
+        }
+    // In place (y = x), as attention uses it.
+    Tensor x = test::random_tensor({1, 129}, 9, -5, 5), y({1, 129});
+    var.forward(x.data(), 129, y.data());
+    var.forward(x.data(), 129, x.data());
+    CHECK(std::memcmp(x.data(), y.data(), 129 * sizeof(float)) == 0);
+    // A row that is -inf everywhere, or holds a NaN, gives NaN (as torch), never a crash.
+    Tensor bad = Tensor::full({1, 5}, neg_inf), out({1, 5});
+    var.forward(bad.data(), 5, out.data());
+    CHECK(std::isnan(out.at(0, 2)));
+    bad = test::random_tensor({1, 20}, 10);
+    bad.at(0, 17) = std::numeric_limits<float>::quiet_NaN();
+    Tensor out2({1, 20});
+    var.forward(bad.data(), 20, out2.data());
+    CHECK(std::isnan(out2.at(0, 0)));
+  }
+}
+
+TEST_CASE("softmax reference backward matches central differences in double") {
+  for (int64_t n : {1, 2, 5, 40}) {
+    CAPTURE(n);
+    const int64_t rows = 3;
+    std::vector<double> x = test::random_doubles(size_t(rows * n), 30 + uint64_t(n), -4, 4);
+    std::vector<double> r = test::random_doubles(size_t(rows * n), 31);
+    auto loss = [&](const std::vector<double>& xin) {
+      std::vector<double> y(xin.size());
+      softmax_forward_ref<double>(xin.data(), rows, n, y.data());
+      double l = 0;
+      for (size_t i = 0; i < y.size(); ++i) l += y[i] * r[i];
+      return l;
+    };
+    std::vector<double> y(x.size()), dx(x.size(), 0.0), numeric(x.size());
+    softmax_forward_ref<double>(x.data(), rows, n, y.data());
+    softmax_backward_ref<double>(y.data(), r.data(), rows, n, dx.data());
+    const double h = 1e-6;
+    for (size_t i = 0; i < x.size(); ++i) {
+      std::vector<double> xp = x, xm = x;
+      xp[i] += h;
+      xm[i] -= h;
+      numeric[i] = (loss(xp) - loss(xm)) / (2 * h);
+    }
+    const auto rep = test::compare(dx.data(), numeric.data(), int64_t(x.size()));
+    CHECK_MESSAGE(rep.max_abs_diff <= 1e-7 * rep.max_abs_ref + 1e-9, rep.str());
+  }
+}
+
+TEST_CASE("softmax tape op matches F.softmax fixtures") {
+  for (const char* name : {"softmax_129", "softmax_large_17", "softmax_masked_33"}) {
+    CAPTURE(name);
+    wf::NpzReader npz(test::fixture_path(std::string("kernels/") + name + ".npz"));
+    const Tensor x = npz.read("x").to_tensor(), y_ref = npz.read("y").to_tensor(), r = npz.read("r").to_tensor(),
+                 dx_ref = npz.read("dx").to_tensor();
+    Tape tape;
+    Var vx = tape.input(x, true);
+    Var vy = softmax(tape, vx);
+    tape.backward(vy, &r);
+    const auto fr = test::compare(tape.value(vy), y_ref);
+    CHECK_MESSAGE(fr.max_abs_diff <= 1e-5 * fr.max_abs_ref, fr.str());
+    const auto br = test::compare(tape.grad(vx), dx_ref);
+    CHECK_MESSAGE(br.max_abs_diff <= 1e-4 * br.max_abs_ref, br.str());
+  }
+}
+
+TEST_CASE("softmax gives the same bits with 1 and 2 OpenMP threads") {
+  const int64_t rows = 8 * 128, n = 129;  // the release's attention rows: 8 heads × 128 queries, 129 keys
+  const Tensor x = test::random_tensor({rows, n}, 11, -8, 8), dy = test::random_tensor({rows, n}, 12);
+  Tensor y[2] = {Tensor({rows, n}), Tensor({rows, n})}, dx[2] = {Tensor({rows, n}), Tensor({rows, n})};
+  const int saved = omp_get_max_threads();
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    softmax_forward_f32(x.data(), rows, n, y[t].data());
+    softmax_backward_f32(y[t].data(), dy.data(), rows, n, dx[t].data());
+  }
+  omp_set_num_threads(saved);
+  CHECK(std::memcmp(y[0].data(), y[1].data(), size_t(rows * n) * sizeof(float)) == 0);
+  CHECK(std::memcmp(dx[0].data(), dx[1].data(), size_t(rows * n) * sizeof(float)) == 0);
+  MESSAGE("softmax variant: " << std::string(softmax_variant()));
+}
