@@ -7,5 +7,6 @@
 namespace stacom::cli {
 
 void add_info_command(CLI::App& app);
+void add_inspect_commands(CLI::App& app);  // inspect, make-test-weights (inspect.cpp)
 
 }  // namespace stacom::cli

@@ -127,6 +127,9 @@ def write_weights(out, architecture: str, config: Optional[dict], tensors: Dict[
         try:
             with os.fdopen(fd, "wb") as f:
                 np.savez(f, **entries)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file ordinary permissions
             os.replace(tmp, target)
         except BaseException:
             if os.path.exists(tmp):
