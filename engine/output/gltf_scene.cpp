@@ -189,7 +189,10 @@ class GlbBuilder {
     while (text.size() % 4 != 0) text.push_back(' ');
 
     std::vector<uint8_t> out;
-    const uint32_t total = uint32_t(12 + 8 + text.size() + 8 + bin.size());
+    const uint64_t total64 = uint64_t(12 + 8 + text.size() + 8 + bin.size());
+    if (total64 > 0xFFFFFFFFull)  // the GLB header stores the length in 32 bits
+      fail("scene", "size", "the GLB would be " + std::to_string(total64) + " bytes, more than GLB's 4 GiB limit");
+    const uint32_t total = uint32_t(total64);
     auto put_u32 = [&out](uint32_t v) {
       for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));  // little-endian
     };

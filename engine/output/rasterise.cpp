@@ -56,7 +56,7 @@ void fill_triangle(const View& view, const ClipVertex& a, const ClipVertex& b, c
   const double sx[3] = {view.cx + view.focal * a.x * iz[0], view.cx + view.focal * b.x * iz[1], view.cx + view.focal * c.x * iz[2]};
   const double sy[3] = {view.cy - view.focal * a.y * iz[0], view.cy - view.focal * b.y * iz[1], view.cy - view.focal * c.y * iz[2]};
   const double area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sx[2] - sx[0]) * (sy[1] - sy[0]);
-  if (!(std::fabs(area) > 1e-12)) return;  // degenerate on screen (also rejects NaN)
+  if (!(std::fabs(area) > 1e-12) || !std::isfinite(area)) return;  // degenerate on screen, or overflowed
   // Bounding box within the panel; clamped as doubles first, since a corner just past the near plane can
   // project far beyond the range of int.
   auto clamp_x = [&](double x) { return int(std::clamp(x, double(x0), double(x0 + width - 1))); };

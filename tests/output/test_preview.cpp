@@ -164,6 +164,16 @@ TEST_CASE("triangles crossing the near plane are clipped, not dropped or smeared
   CHECK(classify(image.pixel(80, 119)) == Hue::green);
 }
 
+TEST_CASE("extreme but finite coordinates neither crash nor hide the rest of the scene") {
+  output::DrawMesh huge;
+  huge.vertices = {1e30f, 5.f, -1e30f, -1e30f, 5.f, -1e30f, 0.f, 5.f, 1e30f};  // a plane at y = 5, above the view
+  huge.triangles = {0, 1, 2};
+  huge.colour = {0.1f, 0.1f, 0.9f};
+  output::Image image(160, 120);
+  output::render_view({huge, quad(-0.5, 0.5, 0.5, 1.5, 1.0, {0.9f, 0.1f, 0.1f})}, front_camera(), {}, image, 0, 0, 160, 120);
+  CHECK(classify(image.pixel(80, 60)) == Hue::red);
+}
+
 TEST_CASE("the ground shows grid lines and hides geometry below y = 0") {
   output::Image image(200, 150);
   output::Camera camera = front_camera();
