@@ -152,11 +152,14 @@ def write_weights(out, architecture: str, config: dict, tensors: Dict[str, np.nd
     bps: {"basis": tensor name, "seed": 42, ...} or None."""
     if weights_io is not None:  # the format's own writer (weights_format/SPEC.md) is the contract
         try:
-            return pathlib.Path(weights_io.write_weights(out, architecture=architecture, config=config,
-                                                         tensors=tensors, normalisation=normalisation,
-                                                         provenance=provenance, as_npz=as_npz, bps=bps))
+            written = pathlib.Path(weights_io.write_weights(out, architecture=architecture, config=config,
+                                                            tensors=tensors, normalisation=normalisation,
+                                                            provenance=provenance, as_npz=as_npz, bps=bps))
         except weights_io.WeightsFormatError as err:
             raise ConversionError(str(err))
+        if written.is_dir():
+            _make_ordinary_folder(written)
+        return written
     out = pathlib.Path(out)
     for name, array in tensors.items():
         if "/" in name or name.startswith(".") or name == "manifest.json":
@@ -195,10 +198,15 @@ def write_weights(out, architecture: str, config: dict, tensors: Dict[str, np.nd
             child.unlink()
         out.rmdir()
     os.replace(tmp, out)
+    _make_ordinary_folder(out)
+    return out
+
+
+def _make_ordinary_folder(path: pathlib.Path):
+    # tempfile.mkdtemp creates the folder private (0700); a weights folder is an ordinary folder (umask applies).
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(out, 0o777 & ~umask)   # mkdtemp made it private; a weights folder is an ordinary folder
-    return out
+    os.chmod(path, 0o777 & ~umask)
 
 
 def read_weights(path) -> tuple:
