@@ -5,12 +5,15 @@
 //                                guidance step's body work, DESIGN.md §10);
 //   body_fullmesh_fwd_bwd_256    the same gradient by skinning the full mesh first (the release's algorithm);
 //   body_fullmesh_fwd_256        full-mesh forward (vertices + joints + keypoints), no tape.
+//   *_posedirs                   the same on the synthetic body with seeded non-zero pose correctives (the real
+//                                SMPL-X model has them; the synthetic one's are zero and skipped).
 #include <memory>
 
 #include "benchmarks/harness.h"
 #include "engine/body/body_model.h"
 #include "engine/body/rotations.h"
 #include "engine/body/synthetic_body.h"
+#include "weights_format/npy.h"
 #include "kernels/arena.h"
 #include "kernels/tape.h"
 
@@ -39,9 +42,21 @@ struct GuidanceState {
   Arena arena;
 };
 
-Work guidance_work(bool full_mesh) {
+// The synthetic body with seeded pose correctives of the real model's size (P = 486 per vertex coordinate).
+const body::BodyModel& body_with_posedirs() {
+  static const body::BodyModel model = [] {
+    body::SyntheticBody b = body::make_synthetic_body();
+    wf::NpyArray& pd = b.arrays.at("posedirs");
+    const Tensor values = seeded({pd.numel()}, 5, 0.01f);
+    pd = wf::NpyArray::from_float32(values.data(), pd.shape);
+    return body::body_model_from_arrays(b.arrays, "synthetic+posedirs");
+  }();
+  return model;
+}
+
+Work guidance_work(bool full_mesh, bool posedirs) {
   auto st = std::make_shared<GuidanceState>();
-  const body::BodyModel& model = body::default_body_model();
+  const body::BodyModel& model = posedirs ? body_with_posedirs() : body::default_body_model();
   const body::KeypointPlan& plan = body::default_halpe_plan();
   return Work([st, &model, &plan, full_mesh] {
     st->arena.reset();
@@ -54,12 +69,13 @@ Work guidance_work(bool full_mesh) {
   });
 }
 
-Case guidance_case(bool full_mesh) {
+Case guidance_case(bool full_mesh, bool posedirs) {
   Case c;
-  c.name = full_mesh ? "body_fullmesh_fwd_bwd_256" : "body_joints_fwd_bwd_256";
-  c.description = std::string("synthetic body, 256 bodies: 6D → Halpe-26 keypoints + backward, ") +
+  c.name = std::string(full_mesh ? "body_fullmesh_fwd_bwd_256" : "body_joints_fwd_bwd_256") + (posedirs ? "_posedirs" : "");
+  c.description = std::string("synthetic body") + (posedirs ? " + pose correctives" : "") +
+                  ", 256 bodies: 6D → Halpe-26 keypoints + backward, " +
                   (full_mesh ? "full-mesh skinning (the release's algorithm)" : "skinning only the regressor's vertices");
-  c.setup = [full_mesh](const Context&) { return guidance_work(full_mesh); };
+  c.setup = [full_mesh, posedirs](const Context&) { return guidance_work(full_mesh, posedirs); };
   return c;
 }
 
@@ -67,8 +83,10 @@ Case guidance_case(bool full_mesh) {
 
 STACOM_BENCH_CASES(body) {
   std::vector<Case> cases;
-  cases.push_back(guidance_case(false));
-  cases.push_back(guidance_case(true));
+  for (bool posedirs : {false, true}) {
+    cases.push_back(guidance_case(false, posedirs));
+    cases.push_back(guidance_case(true, posedirs));
+  }
   Case full;
   full.name = "body_fullmesh_fwd_256";
   full.description = "synthetic body, 256 bodies: full-mesh forward (vertices, joints, Halpe-26), no tape";

@@ -2,7 +2,7 @@
 // SMPL-X .npz format, made in memory at first use (never committed, never downloaded).
 //
 // It has the real SMPL-X tree (55 joints, SMPL-X names and parents), adult proportions (1.70 m standing, Y up,
-// facing +Z, rest T-pose with joints near the real model's), a closed surface of about 4,800 vertices built from
+// facing +Z, rest T-pose with joints near the real model's), a closed surface of 4,328 vertices and 8,456 triangles built from
 // closed swept tubes and ellipsoids (torso, neck, head with jaw and eyes, collars, arms, palms, 30 finger
 // segments, legs, feet) that overlap at the joints, smooth skinning weights, 10 shape directions (stature, girth,
 // leg and arm length, shoulder and hip width, belly, torso length, head size, limb thickness) plus 10 zero
