@@ -136,6 +136,13 @@ void mha_backward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, 
                       const float* dy, float* dquery, float* dkey, float* dvalue, Arena& arena) {
   check_inputs(s, w, inputs, nullptr, "mha_backward_f32");
   if (!saved.probs) throw std::invalid_argument("mha_backward_f32: the forward kept no probabilities");
+  // Which projected gradients are needed: key/value ones only when an input gradient wants them
+  // (cross-attention on constant object tokens needs the query's alone).
+  const bool need_q = dquery != nullptr;
+  const bool need_kv = inputs == MhaInputs::SelfAttention    ? need_q
+                       : inputs == MhaInputs::SharedKeyValue ? dkey != nullptr
+                                                             : (dkey != nullptr || dvalue != nullptr);
+  if (!need_q && !need_kv) return;
   const int64_t E = s.embed_dim, H = s.num_heads, D = s.head_dim(), L = s.q_len, S = s.kv_len, Sz = s.key_count();
   const float scale = 1.f / std::sqrt(float(D));
   // y = ctx·W_outᵀ + b_out  →  dctx = dy·W_out.  dctx: (B·L, E) in the query's layout.
@@ -178,21 +185,29 @@ void mha_backward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, 
     // ctx = P·v  →  dP = dctx·vᵀ,  dv = Pᵀ·dctx   (the zero value's column of dP is 0)
     gemm_f32(Trans::No, Trans::Yes, L, S, D, 1.f, dctx_bh, dctx.row_stride, v.at(b, 0) + h * D, v.row_stride, 0.f, ds,
              Sz);
-    gemm_f32(Trans::Yes, Trans::No, S, D, L, 1.f, p, Sz, dctx_bh, dctx.row_stride, 0.f, dv.at(b, 0) + h * D,
-             dv.row_stride);
+    if (need_kv)
+      gemm_f32(Trans::Yes, Trans::No, S, D, L, 1.f, p, Sz, dctx_bh, dctx.row_stride, 0.f, dv.at(b, 0) + h * D,
+               dv.row_stride);
     // P = softmax(logits)  →  dlogits = P ⊙ (dP − Σ_j P·dP), times 1/√D for logits = (q·kᵀ)/√D.
+    // (The zero key's dP is 0, so the sum runs over the S real keys.) Eight lanes, folded in a fixed order.
     for (int64_t i = 0; i < L; ++i) {
       const float* pi = p + i * Sz;
       float* di = ds + i * Sz;
-      float dot = 0.f;
-      for (int64_t j = 0; j < S; ++j) dot += pi[j] * di[j];
-      for (int64_t j = 0; j < S; ++j) di[j] = scale * (pi[j] * (di[j] - dot));
+      float lane[8] = {};
+      int64_t j = 0;
+      for (; j + 8 <= S; j += 8)
+        for (int l = 0; l < 8; ++l) lane[l] += pi[j + l] * di[j + l];
+      float dot = ((lane[0] + lane[4]) + (lane[1] + lane[5])) + ((lane[2] + lane[6]) + (lane[3] + lane[7]));
+      for (; j < S; ++j) dot += pi[j] * di[j];
+      for (j = 0; j < S; ++j) di[j] = scale * (pi[j] * (di[j] - dot));
     }
     // logits = (q·kᵀ)/√D  →  dq = dlogits·k,  dk = dlogitsᵀ·q   (the zero key is a constant)
-    gemm_f32(Trans::No, Trans::No, L, D, S, 1.f, ds, Sz, k.at(b, 0) + h * D, k.row_stride, 0.f, dq.at(b, 0) + h * D,
-             dq.row_stride);
-    gemm_f32(Trans::Yes, Trans::No, S, D, L, 1.f, ds, Sz, q.at(b, 0) + h * D, q.row_stride, 0.f, dk.at(b, 0) + h * D,
-             dk.row_stride);
+    if (need_q)
+      gemm_f32(Trans::No, Trans::No, L, D, S, 1.f, ds, Sz, k.at(b, 0) + h * D, k.row_stride, 0.f, dq.at(b, 0) + h * D,
+               dq.row_stride);
+    if (need_kv)
+      gemm_f32(Trans::Yes, Trans::No, S, D, L, 1.f, ds, Sz, q.at(b, 0) + h * D, q.row_stride, 0.f,
+               dk.at(b, 0) + h * D, dk.row_stride);
   }
   // q = query·W_qᵀ + b_q etc.  →  dquery += dq·W_q (biases do not reach the inputs).
   const float* W = w.in_proj_weight;

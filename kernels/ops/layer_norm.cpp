@@ -1,5 +1,5 @@
 // kernels/ops/layer_norm.cpp — layer norm dispatch over rows and the portable (baseline x86-64) row
-// kernels. The AVX-512 row kernels are in layer_norm_avx512.cpp.
+// kernels. The AVX-512 and AVX2 row kernels are in layer_norm_avx512.cpp and layer_norm_avx2.cpp.
 #include "kernels/ops/layer_norm.h"
 
 #include <cmath>
@@ -19,7 +19,22 @@ float fold(const float (&lane)[kLanes]) {
   return ((lane[0] + lane[4]) + (lane[1] + lane[5])) + ((lane[2] + lane[6]) + (lane[3] + lane[7]));
 }
 
-bool use_avx512() { return active_isa() >= Isa::Avx512; }
+using RowForward = LayerNormRowStats (*)(const float*, int64_t, const float*, const float*, float, float*);
+using RowBackward = void (*)(const float*, const LayerNormRowStats&, const float*, int64_t, const float*, float*);
+
+RowForward row_forward() {
+  const Isa isa = active_isa();
+  return isa >= Isa::Avx512 ? layer_norm_forward_row_avx512
+         : isa >= Isa::Avx2 ? layer_norm_forward_row_avx2
+                            : layer_norm_forward_row_generic;
+}
+
+RowBackward row_backward() {
+  const Isa isa = active_isa();
+  return isa >= Isa::Avx512 ? layer_norm_backward_row_avx512
+         : isa >= Isa::Avx2 ? layer_norm_backward_row_avx2
+                            : layer_norm_backward_row_generic;
+}
 
 }  // namespace
 
@@ -84,18 +99,20 @@ void layer_norm_backward_row_generic(const float* x, const LayerNormRowStats& st
   }
 }
 
-const char* layer_norm_variant() { return use_avx512() ? "avx512" : "generic"; }
+const char* layer_norm_variant() {
+  const Isa isa = active_isa();
+  return isa >= Isa::Avx512 ? "avx512" : isa >= Isa::Avx2 ? "avx2" : "generic";
+}
 
 void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float* gamma, const float* beta,
                             float eps, float* y, LayerNormRowStats* stats) {
   if (rows < 0 || d <= 0) throw std::invalid_argument("layer_norm_forward_f32: need rows >= 0 and d > 0");
   if (!(eps >= 0.f)) throw std::invalid_argument("layer_norm_forward_f32: eps must be >= 0");
-  const bool avx512 = use_avx512();
+  const RowForward forward = row_forward();
   // One row per iteration, one thread per row: the thread count cannot change a result.
 #pragma omp parallel for schedule(static) if (rows * d >= 32768)
   for (int64_t i = 0; i < rows; ++i) {
-    const LayerNormRowStats st = avx512 ? layer_norm_forward_row_avx512(x + i * d, d, gamma, beta, eps, y + i * d)
-                                        : layer_norm_forward_row_generic(x + i * d, d, gamma, beta, eps, y + i * d);
+    const LayerNormRowStats st = forward(x + i * d, d, gamma, beta, eps, y + i * d);
     if (stats) stats[i] = st;
   }
 }
@@ -103,14 +120,9 @@ void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float
 void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows,
                              int64_t d, const float* gamma, float* dx) {
   if (rows < 0 || d <= 0) throw std::invalid_argument("layer_norm_backward_f32: need rows >= 0 and d > 0");
-  const bool avx512 = use_avx512();
+  const RowBackward backward = row_backward();
 #pragma omp parallel for schedule(static) if (rows * d >= 32768)
-  for (int64_t i = 0; i < rows; ++i) {
-    if (avx512)
-      layer_norm_backward_row_avx512(x + i * d, stats[i], dy + i * d, d, gamma, dx + i * d);
-    else
-      layer_norm_backward_row_generic(x + i * d, stats[i], dy + i * d, d, gamma, dx + i * d);
-  }
+  for (int64_t i = 0; i < rows; ++i) backward(x + i * d, stats[i], dy + i * d, d, gamma, dx + i * d);
 }
 
 }  // namespace stacom

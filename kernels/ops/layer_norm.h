@@ -46,8 +46,12 @@ LayerNormRowStats layer_norm_forward_row_avx512(const float* x, int64_t d, const
                                                 float eps, float* y);
 void layer_norm_backward_row_avx512(const float* x, const LayerNormRowStats& stats, const float* dy, int64_t d,
                                     const float* gamma, float* dx);
+LayerNormRowStats layer_norm_forward_row_avx2(const float* x, int64_t d, const float* gamma, const float* beta,
+                                              float eps, float* y);
+void layer_norm_backward_row_avx2(const float* x, const LayerNormRowStats& stats, const float* dy, int64_t d,
+                                  const float* gamma, float* dx);
 
-// Which variant layer_norm_*_f32 use: "avx512" or "generic" (from kernels/cpu.h active_isa()).
+// Which variant layer_norm_*_f32 use: "avx512", "avx2" or "generic" (from kernels/cpu.h active_isa()).
 const char* layer_norm_variant();
 
 }  // namespace stacom

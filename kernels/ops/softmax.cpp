@@ -1,5 +1,5 @@
 // kernels/ops/softmax.cpp — softmax dispatch over rows and the portable (baseline x86-64) row
-// kernels. The AVX-512 row kernels are in softmax_avx512.cpp.
+// kernels. The AVX-512 and AVX2 row kernels are in softmax_avx512.cpp and softmax_avx2.cpp.
 #include "kernels/ops/softmax.h"
 
 #include <cmath>
@@ -18,7 +18,6 @@ float fold(const float (&lane)[kLanes]) {
   return ((lane[0] + lane[4]) + (lane[1] + lane[5])) + ((lane[2] + lane[6]) + (lane[3] + lane[7]));
 }
 
-bool use_avx512() { return active_isa() >= Isa::Avx512; }
 
 }  // namespace
 
@@ -62,20 +61,29 @@ void softmax_backward_row_generic(const float* y, const float* dy, int64_t n, fl
 }
 
 void softmax_row_f32(const float* x, int64_t n, float* y) {
-  if (use_avx512())
+  const Isa isa = active_isa();
+  if (isa >= Isa::Avx512)
     softmax_row_avx512(x, n, y);
+  else if (isa >= Isa::Avx2)
+    softmax_row_avx2(x, n, y);
   else
     softmax_row_generic(x, n, y);
 }
 
 void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx) {
-  if (use_avx512())
+  const Isa isa = active_isa();
+  if (isa >= Isa::Avx512)
     softmax_backward_row_avx512(y, dy, n, dx);
+  else if (isa >= Isa::Avx2)
+    softmax_backward_row_avx2(y, dy, n, dx);
   else
     softmax_backward_row_generic(y, dy, n, dx);
 }
 
-const char* softmax_variant() { return use_avx512() ? "avx512" : "generic"; }
+const char* softmax_variant() {
+  const Isa isa = active_isa();
+  return isa >= Isa::Avx512 ? "avx512" : isa >= Isa::Avx2 ? "avx2" : "generic";
+}
 
 void softmax_forward_f32(const float* x, int64_t rows, int64_t n, float* y) {
   if (rows < 0 || n <= 0) throw std::invalid_argument("softmax_forward_f32: need rows >= 0 and n > 0");

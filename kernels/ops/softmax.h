@@ -5,8 +5,8 @@
 //
 // −inf entries (masked logits) give exactly 0; a row that is −inf everywhere gives NaN, as torch
 // does (callers such as attention reject such rows before they get here). NaN inputs propagate.
-// The AVX-512 kernel uses its own vector exp (Cephes' expf polynomial, ≤ 2 ulp on the reduced
-// range; see softmax_avx512.cpp). Each row is computed by one thread in a fixed order.
+// The AVX-512 and AVX2 kernels use their own vector exp (Cephes' expf polynomial, ≤ 2 ulp on the
+// reduced range; see softmax_avx512.cpp, softmax_avx2.cpp). Each row is computed by one thread in a fixed order.
 #pragma once
 
 #include <cstdint>
@@ -25,12 +25,14 @@ void softmax_backward_f32(const float* y, const float* dy, int64_t rows, int64_t
 void softmax_row_f32(const float* x, int64_t n, float* y);  // dispatches
 void softmax_row_generic(const float* x, int64_t n, float* y);
 void softmax_row_avx512(const float* x, int64_t n, float* y);
+void softmax_row_avx2(const float* x, int64_t n, float* y);
 // dx += y·(dy − Σ y·dy) for one row.
 void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx);  // dispatches
 void softmax_backward_row_generic(const float* y, const float* dy, int64_t n, float* dx);
 void softmax_backward_row_avx512(const float* y, const float* dy, int64_t n, float* dx);
+void softmax_backward_row_avx2(const float* y, const float* dy, int64_t n, float* dx);
 
-// Which variant the dispatching functions use: "avx512" or "generic".
+// Which variant the dispatching functions use: "avx512", "avx2" or "generic".
 const char* softmax_variant();
 
 }  // namespace stacom

@@ -206,6 +206,12 @@ TEST_CASE("mha optimised forward and backward match the double reference") {
       check_close(minus_half(to_double(dq)), ref.dquery, 1e-4, "dquery");
       if (c.inputs != MhaInputs::SelfAttention) check_close(minus_half(to_double(dk)), ref.dkey, 1e-4, "dkey");
       if (c.inputs == MhaInputs::Distinct) check_close(minus_half(to_double(dv)), ref.dvalue, 1e-4, "dvalue");
+      // Only the query's gradient (keys/values constant, e.g. object tokens): the key/value work is skipped.
+      if (c.inputs != MhaInputs::SelfAttention) {
+        Tensor dq_only(p.q_shape());
+        mha_backward_f32(s, w, c.inputs, saved, dy.data(), dq_only.data(), nullptr, nullptr, arena);
+        check_close(to_double(dq_only), ref.dquery, 1e-4, "dquery alone");
+      }
       // The inference path gives the same bits as the training forward.
       Tensor y_inf;
       mha_inference_f32(params, p.query, p.k(), p.v(), p.mask_ptr(), y_inf, arena);

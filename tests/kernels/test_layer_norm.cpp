@@ -38,7 +38,8 @@ struct Variant {
 
 std::vector<Variant> variants() {
   return {{"generic", layer_norm_forward_row_generic, layer_norm_backward_row_generic, true},
-          {"avx512", layer_norm_forward_row_avx512, layer_norm_backward_row_avx512, isa_supported(Isa::Avx512)}};
+          {"avx512", layer_norm_forward_row_avx512, layer_norm_backward_row_avx512, isa_supported(Isa::Avx512)},
+          {"avx2", layer_norm_forward_row_avx2, layer_norm_backward_row_avx2, isa_supported(Isa::Avx2)}};
 }
 
 }  // namespace

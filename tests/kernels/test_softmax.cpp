@@ -37,7 +37,8 @@ struct Variant {
 
 std::vector<Variant> variants() {
   return {{"generic", softmax_row_generic, softmax_backward_row_generic, true},
-          {"avx512", softmax_row_avx512, softmax_backward_row_avx512, isa_supported(Isa::Avx512)}};
+          {"avx512", softmax_row_avx512, softmax_backward_row_avx512, isa_supported(Isa::Avx512)},
+          {"avx2", softmax_row_avx2, softmax_backward_row_avx2, isa_supported(Isa::Avx2)}};
 }
 
 }  // namespace
