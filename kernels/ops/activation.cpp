@@ -1,5 +1,6 @@
-// kernels/ops/activation.cpp — pointwise activations (see activation.h): scalar loops for all, and
-// the dispatch of the vectorised GELU (erf form) kernels.
+// kernels/ops/activation.cpp — pointwise activations (see activation.h): the scalar loops (every
+// activation; the Isa::Generic path) and the dispatch to the AVX-512 / AVX2 kernels of GELU (erf),
+// SiLU and sigmoid, in fixed chunks spread over OpenMP threads.
 #include "kernels/ops/activation.h"
 
 #include <cmath>

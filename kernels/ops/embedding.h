@@ -7,8 +7,8 @@
 // Time embedding (SinusoidalPosEmb(dim)), all sines first, then all cosines:
 //   h = dim/2,  f_i = exp(−i · ln 10000 / (h − 1)),  e[n] = [sin(t_n f_0..f_{h−1}), cos(t_n f_0..f_{h−1})].
 // torch forms the float32 products (2i·c, i·c, pos·div, t·f) in float32 and then calls exp/sin/cos;
-// we do the same products in float32 and evaluate exp/sin/cos in double rounded to float32
-// (correctly rounded, within 1 ulp of torch's vectorised float functions).
+// we do the same products in float32 and evaluate exp/sin/cos in double, rounded to float32 (within
+// about half an ulp of the exact value; torch's vectorised float32 functions are within 1 ulp).
 #pragma once
 
 #include <cstdint>
