@@ -5,9 +5,10 @@
 // Window-based API: the conditioning of one window (object pose, BPS, contact points) is computed once
 // with condition(); the velocity v = f(x, t) is then evaluated many times (every Euler step, every
 // sample) with velocity(). Everything that depends only on the window (cond, object tokens, the
-// per-frame feature embedding, every block's OCA keys/values of the object tokens) is cached in the
-// Window; everything that depends only on t (time embedding, hence the AdaLN modulations) is computed
-// once per call and shared by all samples and both persons.
+// per-frame feature embedding) is cached in the
+// Window; everything that depends only on (window, t) — the AdaLN modulations of every block and the
+// object tokens' OCA keys/values (the OCA xf_norm is modulated by the t-dependent embedding) — is
+// computed once per call and shared by all samples and both persons.
 //
 // Shapes (P = 2 persons, the release's only case; S ≥ 1 samples; T frames; F = 235 features):
 //   x, v      (S, T, P, F)   normalised state / velocity (the release's layout (b, t, agent, feature))
@@ -70,8 +71,6 @@ class VelocityTransformer {
     Tensor obj_tokens;    // (T, d)         object_feature_proj output
     Tensor obj_pose;      // (T, 4, 4)      copy of the input (object-in-root-frame feature, §1.4.2)
     Tensor feature_emb;   // (T, d)         feature_embed(cond): the time-independent part of the AdaLN input
-    std::vector<Tensor> oca_keys;    // per block: (T + 1, d) object tokens' OCA keys (zero row appended)
-    std::vector<Tensor> oca_values;  // per block: (T + 1, d) object tokens' OCA values (zero row appended)
   };
 
   // Loads and validates every tensor (names and shapes exactly the release's; the first mismatch is
@@ -114,6 +113,15 @@ class VelocityTransformer {
  private:
   VelocityConfig cfg_;
   std::map<std::string, Tensor> params_;  // state_dict key → tensor (contiguous, owned)
+  // Every AdaLN's emb_layers.1 stacked, so that all modulations of one call are one GEMM:
+  // adaln_weight (L·6·2d, d), adaln_bias (L·6·2d); per block the order is sa.norm, ca.norm, ca.xf_norm,
+  // oca.norm, oca.xf_norm, ffn.norm.
+  Tensor adaln_weight_;
+  Tensor adaln_bias_;
+  const Tensor& p(const std::string& name) const { return param(name); }
+  // The fused forward: out gets (S, T, 2, 235) (reused when it already has that shape); every
+  // temporary from `arena`; trace (optional) receives the intermediates.
+  void run(const Window& w, const Tensor& x, float t, Tensor& out, Arena& arena, Trace* trace) const;
 };
 
 }  // namespace stacom::models

@@ -1,0 +1,34 @@
+// engine/models/model_zoo.cpp — see model_zoo.h. The buffer rules follow
+// tools/reference/make_random_weights.py (ARCHITECTURE_BUFFERS) and release_models.py.
+#include "engine/models/model_zoo.h"
+
+#include <stdexcept>
+
+#include "kernels/ops/embedding.h"
+#include "weights_format/test_weights.h"
+
+namespace stacom::models {
+
+VelocityTransformer make_test_velocity(const VelocityConfig& cfg, uint64_t seed, const Tensor& mean,
+                                       const Tensor& std) {
+  auto statistic = [](const Tensor& given, float fallback, const char* what) {
+    if (given.empty()) return Tensor::full({kFeatureDim}, fallback);
+    if (given.shape() != Shape{kFeatureDim})
+      throw std::invalid_argument(std::string("make_test_velocity: ") + what + ": expected (235), got " +
+                                  given.shape().str());
+    return given.clone();
+  };
+  const Tensor mean_t = statistic(mean, 0.f, "mean"), std_t = statistic(std, 1.f, "std");
+  return VelocityTransformer(cfg, [&](const std::string& name, const Shape& shape) -> Tensor {
+    if (name == "global_mean") return mean_t;
+    if (name == "global_std") return std_t;
+    if (name == "sequence_pos_encoder.pe") {
+      Tensor pe(shape);  // pe: (max_len, d)
+      positional_encoding_f32(shape[0], shape[1], pe.data());
+      return pe;
+    }
+    return wf::test_weight_tensor(seed, name, shape);
+  });
+}
+
+}  // namespace stacom::models

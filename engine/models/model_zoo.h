@@ -1,0 +1,19 @@
+// engine/models/model_zoo.h — random-weight release-architecture models built in memory, exactly as
+// tools/reference/make_random_weights.py builds them: every parameter from the test-weight generator
+// (weights_format/test_weights.h, keyed by seed and state_dict name), the buffers by the architecture
+// (sequence_pos_encoder.pe the interleaved sinusoid table, global_mean/global_std given or 0/1).
+// Tests and benchmarks use these so that no weights file is needed.
+#pragma once
+
+#include <cstdint>
+
+#include "engine/models/velocity_transformer.h"
+#include "kernels/tensor.h"
+
+namespace stacom::models {
+
+// mean, std: (235,) normalisation statistics, or empty for mean 0 / std 1.
+VelocityTransformer make_test_velocity(const VelocityConfig& cfg, uint64_t seed, const Tensor& mean = Tensor(),
+                                       const Tensor& std = Tensor());
+
+}  // namespace stacom::models

@@ -1,0 +1,531 @@
+// engine/models/velocity_transformer.cpp — the release's velocity network, fused inference path.
+//
+// Facts from RELEASE_ARCHITECTURE.md §1.1–1.4 and the PyTorch reference
+// tools/reference/release_models.py (VelocityTransformer.condition_process / inference). Internally the
+// motion tokens are kept person-major, h: (S, P, T, d), so that each (sample, person) sequence is one
+// contiguous attention batch item; the output is written back in the release's (S, T, P, F) order.
+//
+// Work shared per call (DESIGN.md §10): the time embedding and every block's six AdaLN modulations
+// (one stacked GEMM of width L·6·2d on the T per-frame embeddings, used by both persons and all samples);
+// the object tokens' OCA keys/values per block (one (T, 2d) projection, read by every sample and person
+// through a zero batch stride); CA keys/values are projected once for all rows, written person-swapped
+// so that person p's queries read the other person's keys in the same batch index.
+#include "engine/models/velocity_transformer.h"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "kernels/gemm.h"
+#include "kernels/ops/activation.h"
+#include "kernels/ops/attention.h"
+#include "kernels/ops/embedding.h"
+#include "kernels/ops/layer_norm.h"
+#include "kernels/ops/linear.h"
+
+namespace stacom::models {
+
+namespace {
+
+constexpr int kAdaLnPerBlock = 6;  // sa.norm, ca.norm, ca.xf_norm, oca.norm, oca.xf_norm, ffn.norm
+const char* const kAdaLnNames[kAdaLnPerBlock] = {"sa_block.norm",          "ca_block.norm",
+                                                 "ca_block.xf_norm",       "object_ca_block.norm",
+                                                 "object_ca_block.xf_norm", "ffn.norm"};
+constexpr int kPoseDim = 144, kShapeDim = 10, kTransDim = 3, kHalpeDim = 78;
+constexpr int kTransBegin = kPoseDim + kShapeDim;  // 154
+constexpr int kContactCondDim = 16;                // 12 points + 4 validities
+constexpr int kObjectPoseDim = 12;                 // R row-major (9) + translation (3)
+
+std::string block_key(int i, const std::string& rest) { return "blocks." + std::to_string(i) + "." + rest; }
+
+void add_linear(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t in, int64_t out) {
+  s.push_back({prefix + ".weight", {out, in}});
+  s.push_back({prefix + ".bias", {out}});
+}
+void add_layer_norm(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t d) {
+  s.push_back({prefix + ".weight", {d}});
+  s.push_back({prefix + ".bias", {d}});
+}
+void add_mha(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t d) {
+  s.push_back({prefix + ".in_proj_weight", {3 * d, d}});
+  s.push_back({prefix + ".in_proj_bias", {3 * d}});
+  add_linear(s, prefix + ".out_proj", d, d);
+}
+
+int json_int(const nlohmann::json& c, const char* key, int fallback, const std::string& file) {
+  if (!c.contains(key)) return fallback;
+  const auto& v = c.at(key);
+  if (!v.is_number_integer() || v.get<int64_t>() <= 0 || v.get<int64_t>() > (1 << 24))
+    throw wf::FormatError(file, std::string("config.") + key, "expected a positive integer, got " + v.dump());
+  return v.get<int>();
+}
+float json_float(const nlohmann::json& c, const char* key, float fallback, const std::string& file) {
+  if (!c.contains(key)) return fallback;
+  const auto& v = c.at(key);
+  if (!v.is_number() || !(v.get<double>() > 0))
+    throw wf::FormatError(file, std::string("config.") + key, "expected a positive number, got " + v.dump());
+  return v.get<float>();
+}
+
+// y (rows, d) = LN(x)·(1 + scale[t]) + shift[t], the release's AdaLN (non-affine LN). Row r of x
+// belongs to frame r % T. mod: (T, 2d) [scale | shift] with row stride mod_stride. Destination row of
+// source row r is dest_row(r) (identity, or the person swap of the CA keys).
+template <class DestRow>
+void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, const float* mod, int64_t mod_stride,
+                float* y, DestRow dest_row) {
+#pragma omp parallel for schedule(static)
+  for (int64_t r = 0; r < rows; ++r) {
+    float* out = y + dest_row(r) * d;
+    layer_norm_forward_f32(x + r * d, 1, d, nullptr, nullptr, eps, out, nullptr);
+    const float* scale = mod + (r % T) * mod_stride;  // scale: (d)
+    const float* shift = scale + d;                   // shift: (d)
+    for (int64_t e = 0; e < d; ++e) out[e] = out[e] * (1.f + scale[e]) + shift[e];
+  }
+}
+
+// Affine LayerNorm then Linear (the release's nn.Sequential(LayerNorm, Linear) projections).
+void ln_linear(const float* x, int64_t rows, int64_t in, int64_t out, const Tensor& gamma, const Tensor& beta,
+               float eps, const Tensor& w, const Tensor& b, float* normed, float* y) {
+  layer_norm_forward_f32(x, rows, in, gamma.data(), beta.data(), eps, normed, nullptr);
+  linear_forward_f32(normed, w.data(), b.data(), rows, in, out, y);
+}
+
+void require_shape(const Tensor& t, const Shape& s, const char* what) {
+  if (t.shape() != s)
+    throw std::invalid_argument(std::string("velocity transformer: ") + what + ": expected " + s.str() + ", got " +
+                                t.shape().str());
+}
+
+}  // namespace
+
+VelocityConfig VelocityConfig::full() { return VelocityConfig{}; }
+
+VelocityConfig VelocityConfig::reduced() {
+  VelocityConfig c;
+  c.d_model = 64;
+  c.num_heads = 4;
+  c.num_layers = 2;
+  c.ff_size = 128;
+  c.cond_dim = 32;
+  c.time_fourier_dim = 32;
+  return c;
+}
+
+VelocityConfig VelocityConfig::from_json(const nlohmann::json& config, const std::string& file) {
+  if (!config.is_object()) throw wf::FormatError(file, "config", "expected an object");
+  VelocityConfig c;
+  c.d_model = json_int(config, "d_model", c.d_model, file);
+  c.num_heads = json_int(config, "num_heads", c.num_heads, file);
+  c.num_layers = json_int(config, "num_layers", c.num_layers, file);
+  c.ff_size = json_int(config, "ff_size", c.ff_size, file);
+  c.cond_dim = json_int(config, "cond_dim", c.cond_dim, file);
+  c.time_fourier_dim = json_int(config, "time_fourier_dim", c.time_fourier_dim, file);
+  c.bps_dim = json_int(config, "bps_dim", c.bps_dim, file);
+  c.max_len = json_int(config, "max_len", c.max_len, file);
+  c.layer_norm_eps = json_float(config, "layer_norm_eps", c.layer_norm_eps, file);
+  c.adaln_eps = json_float(config, "adaln_eps", c.adaln_eps, file);
+  if (c.d_model % c.num_heads != 0)
+    throw wf::FormatError(file, "config.num_heads", "d_model " + std::to_string(c.d_model) + " is not divisible by " +
+                                                        std::to_string(c.num_heads) + " heads");
+  if (c.d_model % 2 != 0) throw wf::FormatError(file, "config.d_model", "must be even (positional encoding)");
+  if (c.time_fourier_dim % 2 != 0 || c.time_fourier_dim < 4)
+    throw wf::FormatError(file, "config.time_fourier_dim", "must be even and >= 4");
+  if (config.contains("feature_dim") && config.at("feature_dim") != kFeatureDim)
+    throw wf::FormatError(file, "config.feature_dim", "expected 235, got " + config.at("feature_dim").dump());
+  return c;
+}
+
+std::vector<wf::TensorSpec> velocity_tensor_specs(const VelocityConfig& cfg) {
+  const int64_t d = cfg.d_model, c = cfg.cond_dim;
+  std::vector<wf::TensorSpec> s;
+  // state_dict order: the root's buffers, then the children in registration order (release_models.py).
+  s.push_back({"global_mean", {kFeatureDim}});
+  s.push_back({"global_std", {kFeatureDim}});
+  s.push_back({"sequence_pos_encoder.pe", {cfg.max_len, d}});
+  add_linear(s, "time_mlp.1", cfg.time_fourier_dim, d);
+  add_linear(s, "time_mlp.3", d, d);
+  add_linear(s, "motion_embed", kFeatureDim + 3, d);
+  add_linear(s, "cond_fusion", 3 * c, c);
+  add_linear(s, "feature_embed", c, d);
+  for (int i = 0; i < cfg.num_layers; ++i) {
+    add_linear(s, block_key(i, "sa_block.norm.emb_layers.1"), d, 2 * d);
+    add_mha(s, block_key(i, "sa_block.attention"), d);
+    for (const char* ca : {"ca_block", "object_ca_block"}) {
+      add_linear(s, block_key(i, std::string(ca) + ".norm.emb_layers.1"), d, 2 * d);
+      add_linear(s, block_key(i, std::string(ca) + ".xf_norm.emb_layers.1"), d, 2 * d);
+      add_mha(s, block_key(i, std::string(ca) + ".attention"), d);
+    }
+    add_linear(s, block_key(i, "ffn.norm.emb_layers.1"), d, 2 * d);
+    add_linear(s, block_key(i, "ffn.linear1"), d, cfg.ff_size);
+    add_linear(s, block_key(i, "ffn.linear2"), cfg.ff_size, d);
+  }
+  add_linear(s, "out.linear", d, kFeatureDim);
+  const int64_t object_cond_dim = kObjectPoseDim + cfg.bps_dim + kPersons * 2 * 7;
+  add_layer_norm(s, "project.0", kObjectPoseDim);
+  add_linear(s, "project.1", kObjectPoseDim, c);
+  add_layer_norm(s, "bps_project.0", cfg.bps_dim);
+  add_linear(s, "bps_project.1", cfg.bps_dim, c);
+  add_layer_norm(s, "contact_project.0", kContactCondDim);
+  add_linear(s, "contact_project.1", kContactCondDim, c);
+  add_layer_norm(s, "object_feature_proj.0", object_cond_dim);
+  add_linear(s, "object_feature_proj.1", object_cond_dim, d);
+  add_linear(s, "object_feature_proj.3", d, d);
+  add_layer_norm(s, "head.0", d);
+  add_linear(s, "head.1", d, kPoseDim);
+  add_layer_norm(s, "cam_head.0", d);
+  add_linear(s, "cam_head.1", d, kTransDim);
+  add_layer_norm(s, "shape_head.0", d);
+  add_linear(s, "shape_head.1", d, kShapeDim);
+  add_layer_norm(s, "joints_head.0", d);
+  add_linear(s, "joints_head.1", d, kHalpeDim);
+  return s;
+}
+
+VelocityTransformer::VelocityTransformer(const VelocityConfig& cfg, const TensorSource& source) : cfg_(cfg) {
+  for (const auto& spec : velocity_tensor_specs(cfg)) {
+    Shape shape;
+    shape.nd = int(spec.shape.size());
+    for (int i = 0; i < shape.nd; ++i) shape.d[i] = spec.shape[i];
+    Tensor t = source(spec.name, shape).contiguous();
+    if (t.shape() != shape)
+      throw std::invalid_argument("velocity transformer: tensor " + spec.name + ": expected " + shape.str() +
+                                  ", got " + t.shape().str());
+    params_[spec.name] = t.clone();
+  }
+  // Stack the AdaLN modulation layers: adaln_weight_ (L·6·2d, d), adaln_bias_ (L·6·2d).
+  const int64_t d = cfg.d_model, L = cfg.num_layers;
+  adaln_weight_ = Tensor({L * kAdaLnPerBlock * 2 * d, d});
+  adaln_bias_ = Tensor({L * kAdaLnPerBlock * 2 * d});
+  for (int64_t i = 0; i < L; ++i)
+    for (int j = 0; j < kAdaLnPerBlock; ++j) {
+      const std::string prefix = block_key(int(i), std::string(kAdaLnNames[j]) + ".emb_layers.1");
+      const int64_t row0 = (i * kAdaLnPerBlock + j) * 2 * d;
+      std::memcpy(adaln_weight_.data() + row0 * d, param(prefix + ".weight").data(), sizeof(float) * 2 * d * d);
+      std::memcpy(adaln_bias_.data() + row0, param(prefix + ".bias").data(), sizeof(float) * 2 * d);
+    }
+}
+
+VelocityTransformer VelocityTransformer::load(const wf::WeightsFile& file) {
+  const auto& m = file.manifest();
+  if (m.architecture != kVelocityArchitecture)
+    throw wf::FormatError(file.path(), "architecture",
+                          std::string("expected \"") + kVelocityArchitecture + "\", got \"" + m.architecture + "\"");
+  const VelocityConfig cfg = VelocityConfig::from_json(m.config, file.path());
+  file.validate(velocity_tensor_specs(cfg));
+  return VelocityTransformer(cfg, [&](const std::string& name, const Shape&) { return file.load(name); });
+}
+
+VelocityTransformer VelocityTransformer::load(const std::string& path) { return load(wf::WeightsFile::open(path)); }
+
+const Tensor& VelocityTransformer::param(const std::string& name) const {
+  auto it = params_.find(name);
+  if (it == params_.end()) throw std::out_of_range("velocity transformer: no tensor named " + name);
+  return it->second;
+}
+const Tensor& VelocityTransformer::global_mean() const { return param("global_mean"); }
+const Tensor& VelocityTransformer::global_std() const { return param("global_std"); }
+
+VelocityTransformer::Window VelocityTransformer::condition(const Tensor& obj_pose_in, const Tensor& obj_bps_in,
+                                                           const Tensor& contact_points_in,
+                                                           const Tensor& contact_valid_in,
+                                                           const Tensor& contact_normals_in) const {
+  const int64_t T = obj_pose_in.ndim() > 0 ? obj_pose_in.dim(0) : 0;
+  if (T <= 0 || T > cfg_.max_len)
+    throw std::invalid_argument("velocity transformer: obj_pose: expected (T, 4, 4) with 1 <= T <= " +
+                                std::to_string(cfg_.max_len) + ", got " + obj_pose_in.shape().str());
+  require_shape(obj_pose_in, {T, 4, 4}, "obj_pose");
+  const int64_t B = cfg_.bps_dim, c = cfg_.cond_dim, d = cfg_.d_model;
+  const bool bps_per_frame = obj_bps_in.ndim() == 2;
+  require_shape(obj_bps_in, bps_per_frame ? Shape{T, B} : Shape{B}, "obj_bps");
+  require_shape(contact_points_in, {T, 2, 2, 3}, "contact_points");
+  require_shape(contact_valid_in, {T, 2, 2}, "contact_valid");
+  if (!contact_normals_in.empty()) require_shape(contact_normals_in, {T, 2, 2, 3}, "contact_normals");
+  const Tensor obj_pose = obj_pose_in.contiguous(), bps = obj_bps_in.contiguous();
+  const Tensor points = contact_points_in.contiguous(), valid = contact_valid_in.contiguous();
+  const Tensor normals = contact_normals_in.empty() ? Tensor() : contact_normals_in.contiguous();
+
+  const int64_t object_cond_dim = kObjectPoseDim + B + 28;
+  Tensor pose12({T, kObjectPoseDim});          // pose12: (T, 12)
+  Tensor bps_rows({T, B});                     // bps_rows: (T, bps_dim)
+  Tensor contact_in({T, kContactCondDim});     // contact_in: (T, 16) = [points (12), valid (4)]
+  Tensor object_in({T, object_cond_dim});      // object_in: (T, 1064) = [pose12, bps, points, normals, valid]
+  for (int64_t t = 0; t < T; ++t) {
+    const float* m = obj_pose.data() + t * 16;
+    float* p12 = pose12.data() + t * kObjectPoseDim;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) p12[r * 3 + k] = m[r * 4 + k];
+    for (int r = 0; r < 3; ++r) p12[9 + r] = m[r * 4 + 3];
+    const float* b = bps.data() + (bps_per_frame ? t * B : 0);
+    std::memcpy(bps_rows.data() + t * B, b, sizeof(float) * B);
+    float* ci = contact_in.data() + t * kContactCondDim;
+    std::memcpy(ci, points.data() + t * 12, sizeof(float) * 12);
+    std::memcpy(ci + 12, valid.data() + t * 4, sizeof(float) * 4);
+    float* oi = object_in.data() + t * object_cond_dim;
+    std::memcpy(oi, p12, sizeof(float) * kObjectPoseDim);
+    std::memcpy(oi + kObjectPoseDim, b, sizeof(float) * B);
+    std::memcpy(oi + kObjectPoseDim + B, points.data() + t * 12, sizeof(float) * 12);
+    if (normals.empty())
+      std::memset(oi + kObjectPoseDim + B + 12, 0, sizeof(float) * 12);
+    else
+      std::memcpy(oi + kObjectPoseDim + B + 12, normals.data() + t * 12, sizeof(float) * 12);
+    std::memcpy(oi + kObjectPoseDim + B + 24, valid.data() + t * 4, sizeof(float) * 4);
+  }
+  Tensor fused({T, 3 * c});  // fused: (T, 3c) = [traj, bps_c, con]
+  {
+    Tensor normed({T, object_cond_dim});  // normed: scratch for the LayerNorm outputs (widest input)
+    Tensor part({T, c});                  // part: (T, c)
+    const struct {
+      const Tensor* x;
+      int64_t in;
+      const char* name;
+    } parts[3] = {{&pose12, kObjectPoseDim, "project"}, {&bps_rows, B, "bps_project"},
+                  {&contact_in, kContactCondDim, "contact_project"}};
+    for (int k = 0; k < 3; ++k) {
+      const std::string n = parts[k].name;
+      ln_linear(parts[k].x->data(), T, parts[k].in, c, p(n + ".0.weight"), p(n + ".0.bias"), cfg_.layer_norm_eps,
+                p(n + ".1.weight"), p(n + ".1.bias"), normed.data(), part.data());
+      for (int64_t t = 0; t < T; ++t) std::memcpy(fused.data() + t * 3 * c + k * c, part.data() + t * c, sizeof(float) * c);
+    }
+  }
+  Window w;
+  w.frames = T;
+  w.obj_pose = obj_pose.clone();
+  w.cond = Tensor({T, c});
+  linear_forward_f32(fused.data(), p("cond_fusion.weight").data(), p("cond_fusion.bias").data(), T, 3 * c, c,
+                     w.cond.data());
+  w.feature_emb = Tensor({T, d});
+  linear_forward_f32(w.cond.data(), p("feature_embed.weight").data(), p("feature_embed.bias").data(), T, c, d,
+                     w.feature_emb.data());
+  // object_feature_proj: LN → Linear → GELU → Linear.
+  Tensor normed({T, object_cond_dim});  // normed: (T, 1064)
+  Tensor hidden({T, d});                // hidden: (T, d)
+  ln_linear(object_in.data(), T, object_cond_dim, d, p("object_feature_proj.0.weight"),
+            p("object_feature_proj.0.bias"), cfg_.layer_norm_eps, p("object_feature_proj.1.weight"),
+            p("object_feature_proj.1.bias"), normed.data(), hidden.data());
+  activation_forward_f32(Activation::GeluErf, hidden.data(), T * d, hidden.data());
+  w.obj_tokens = Tensor({T, d});
+  linear_forward_f32(hidden.data(), p("object_feature_proj.3.weight").data(), p("object_feature_proj.3.bias").data(),
+                     T, d, d, w.obj_tokens.data());
+  return w;
+}
+
+Tensor VelocityTransformer::time_embedding(float t) const {
+  const int64_t d = cfg_.d_model, fd = cfg_.time_fourier_dim;
+  Tensor fourier({fd});  // fourier: (fd) = [sin(t f), cos(t f)]
+  timestep_embedding_forward_f32(&t, 1, fd, fourier.data());
+  Tensor hidden({d});  // hidden: (d)
+  linear_forward_f32(fourier.data(), p("time_mlp.1.weight").data(), p("time_mlp.1.bias").data(), 1, fd, d,
+                     hidden.data());
+  activation_forward_f32(Activation::GeluErf, hidden.data(), d, hidden.data());
+  Tensor out({d});  // out: (d)
+  linear_forward_f32(hidden.data(), p("time_mlp.3.weight").data(), p("time_mlp.3.bias").data(), 1, d, d, out.data());
+  return out;
+}
+
+void VelocityTransformer::velocity(const Window& w, const Tensor& x, float t, Tensor& out, Arena& scratch) const {
+  scratch.reset();
+  run(w, x, t, out, scratch, nullptr);
+}
+
+Tensor VelocityTransformer::velocity(const Window& w, const Tensor& x, float t) const {
+  Arena arena;
+  Tensor out;
+  run(w, x, t, out, arena, nullptr);
+  return out;
+}
+
+Tensor VelocityTransformer::velocity_traced(const Window& w, const Tensor& x, float t, Trace* trace) const {
+  Arena arena;
+  Tensor out;
+  run(w, x, t, out, arena, trace);
+  return out;
+}
+
+void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tensor& out, Arena& arena,
+                              Trace* trace) const {
+  const int64_t T = w.frames, d = cfg_.d_model, H = cfg_.num_heads, L = cfg_.num_layers, F = kFeatureDim;
+  if (x_in.ndim() != 4 || x_in.dim(1) != T || x_in.dim(2) != kPersons || x_in.dim(3) != F || x_in.dim(0) < 1)
+    throw std::invalid_argument("velocity transformer: x: expected (S, " + std::to_string(T) + ", 2, 235), got " +
+                                x_in.shape().str());
+  const int64_t S = x_in.dim(0), SP = S * kPersons, R = SP * T;  // R token rows, person-major (s, p, t)
+  const Tensor x = x_in.contiguous();
+  const Shape out_shape{S, T, kPersons, F};
+  if (out.empty() || out.shape() != out_shape || !out.is_contiguous()) out = Tensor(out_shape);
+
+  // emb: (T, d) = time_mlp(t) + feature_embed(cond); silu_emb = SiLU(emb).
+  const Tensor temb = time_embedding(t);
+  float* silu_emb = arena.alloc({T, d}).data();
+  for (int64_t f = 0; f < T; ++f)
+    for (int64_t e = 0; e < d; ++e) silu_emb[f * d + e] = w.feature_emb.data()[f * d + e] + temb.data()[e];
+  activation_forward_f32(Activation::Silu, silu_emb, T * d, silu_emb);
+  // mods: (T, L·6·2d) every AdaLN's [scale | shift] for every frame, one GEMM for the whole network.
+  const int64_t mod_width = L * kAdaLnPerBlock * 2 * d;
+  float* mods = arena.alloc({T, mod_width}).data();
+  linear_forward_f32(silu_emb, adaln_weight_.data(), adaln_bias_.data(), T, d, mod_width, mods);
+  auto mod_of = [&](int64_t block, int j) { return mods + (block * kAdaLnPerBlock + j) * 2 * d; };
+
+  // Token embedding: motion_in (R, 238) = [x_p, rel_p]; rel = R_rootᵀ (obj translation − transl), de-normalised.
+  const float* mean = global_mean().data();
+  const float* std_ = global_std().data();
+  float* motion_in = arena.alloc({R, F + 3}).data();
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t pp = 0; pp < kPersons; ++pp)
+      for (int64_t f = 0; f < T; ++f) {
+        const float* xp = x.data() + ((s * T + f) * kPersons + pp) * F;  // xp: (235)
+        float* row = motion_in + ((s * kPersons + pp) * T + f) * (F + 3);
+        std::memcpy(row, xp, sizeof(float) * F);
+        float d6[6];
+        for (int k = 0; k < 6; ++k) d6[k] = xp[k] * std_[k] + mean[k];
+        // rotation_6d_to_matrix: rows b1, b2, b3 (F.normalize with eps 1e-12).
+        float b1[3], b2[3], b3[3];
+        float n1 = std::sqrt(d6[0] * d6[0] + d6[1] * d6[1] + d6[2] * d6[2]);
+        n1 = std::max(n1, 1e-12f);
+        for (int k = 0; k < 3; ++k) b1[k] = d6[k] / n1;
+        const float dot = b1[0] * d6[3] + b1[1] * d6[4] + b1[2] * d6[5];
+        float u[3];
+        for (int k = 0; k < 3; ++k) u[k] = d6[3 + k] - dot * b1[k];
+        float n2 = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        n2 = std::max(n2, 1e-12f);
+        for (int k = 0; k < 3; ++k) b2[k] = u[k] / n2;
+        b3[0] = b1[1] * b2[2] - b1[2] * b2[1];
+        b3[1] = b1[2] * b2[0] - b1[0] * b2[2];
+        b3[2] = b1[0] * b2[1] - b1[1] * b2[0];
+        const float* m = w.obj_pose.data() + f * 16;
+        float off[3];
+        for (int k = 0; k < 3; ++k)
+          off[k] = m[k * 4 + 3] - (xp[kTransBegin + k] * std_[kTransBegin + k] + mean[kTransBegin + k]);
+        // Rᵀ·off with R's rows b1, b2, b3: component k = Σ_r R[r][k]·off[r].
+        for (int k = 0; k < 3; ++k) row[F + k] = b1[k] * off[0] + b2[k] * off[1] + b3[k] * off[2];
+      }
+  if (trace) {
+    trace->rel = Tensor({S, T, kPersons, 3});
+    for (int64_t s = 0; s < S; ++s)
+      for (int64_t pp = 0; pp < kPersons; ++pp)
+        for (int64_t f = 0; f < T; ++f)
+          for (int k = 0; k < 3; ++k)
+            trace->rel.at(s, f, pp, k) = motion_in[((s * kPersons + pp) * T + f) * (F + 3) + F + k];
+  }
+  // h: (R, d) tokens, person-major.
+  float* h = arena.alloc({R, d}).data();
+  linear_forward_f32(motion_in, p("motion_embed.weight").data(), p("motion_embed.bias").data(), R, F + 3, d, h);
+  const float* pe = p("sequence_pos_encoder.pe").data();
+  for (int64_t r = 0; r < R; ++r)
+    for (int64_t e = 0; e < d; ++e) h[r * d + e] += pe[(r % T) * d + e];
+
+  auto to_release_layout = [&](const float* src, Tensor& dst) {  // (S, P, T, d) → (S, T, P, d)
+    dst = Tensor({S, T, kPersons, d});
+    for (int64_t s = 0; s < S; ++s)
+      for (int64_t pp = 0; pp < kPersons; ++pp)
+        for (int64_t f = 0; f < T; ++f)
+          std::memcpy(&dst.at(s, f, pp, 0), src + ((s * kPersons + pp) * T + f) * d, sizeof(float) * d);
+  };
+  if (trace) to_release_layout(h, trace->tokens);
+
+  float* a = arena.alloc({R, d}).data();          // a: (R, d) AdaLN output (queries)
+  float* kv_in = arena.alloc({R, d}).data();      // kv_in: (R, d) CA key/value input, person-swapped
+  float* qkv = arena.alloc({R, 3 * d}).data();    // qkv: (R, 3d) projections
+  float* ctx = arena.alloc({R, d}).data();        // ctx: (R, d) attention context
+  float* h1 = arena.alloc({R, d}).data();         // h1: (R, d)
+  float* ffh = arena.alloc({R, cfg_.ff_size}).data();  // ffh: (R, ff)
+  float* obj_a = arena.alloc({T, d}).data();      // obj_a: (T, d) OCA xf_norm(obj_tokens)
+  float* obj_kv = arena.alloc({T, 2 * d}).data();  // obj_kv: (T, 2d) object K | V
+
+  MhaShape shape;
+  shape.batch = SP;
+  shape.q_len = T;
+  shape.kv_len = T;
+  shape.embed_dim = d;
+  shape.num_heads = H;
+  shape.add_zero_attn = true;
+  const float eps = cfg_.adaln_eps;
+  auto same_row = [](int64_t r) { return r; };
+  auto swapped_row = [T](int64_t r) {  // (s, p, t) → (s, 1 − p, t)
+    const int64_t sp = r / T, f = r % T;
+    return ((sp ^ 1) * T) + f;
+  };
+  // out (R, d) += out_proj(ctx)
+  auto out_proj_add = [&](const std::string& prefix, float* residual) {
+    gemm_f32(Trans::No, Trans::Yes, R, d, d, 1.f, ctx, d, p(prefix + ".out_proj.weight").data(), d, 1.f, residual, d);
+    const float* b = p(prefix + ".out_proj.bias").data();
+#pragma omp parallel for schedule(static)
+    for (int64_t r = 0; r < R; ++r)
+      for (int64_t e = 0; e < d; ++e) residual[r * d + e] += b[e];
+  };
+
+  for (int64_t i = 0; i < L; ++i) {
+    const std::string bk = "blocks." + std::to_string(i) + ".";
+    // --- SA: h1 = h + SA(AdaLN(h)).
+    adaln_rows(h, R, T, d, eps, mod_of(i, 0), mod_width, a, same_row);
+    {
+      const std::string pre = bk + "sa_block.attention";
+      linear_forward_f32(a, p(pre + ".in_proj_weight").data(), p(pre + ".in_proj_bias").data(), R, d, 3 * d, qkv);
+      SeqView q{qkv, T * 3 * d, 3 * d}, k{qkv + d, T * 3 * d, 3 * d}, v{qkv + 2 * d, T * 3 * d, 3 * d};
+      attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
+      std::memcpy(h1, h, sizeof(float) * R * d);
+      out_proj_add(pre, h1);
+    }
+    // --- CA: h2 = h1 + CA(AdaLN(h1), AdaLN_xf(other person's block input h)). Keys written swapped.
+    adaln_rows(h1, R, T, d, eps, mod_of(i, 1), mod_width, a, same_row);
+    adaln_rows(h, R, T, d, eps, mod_of(i, 2), mod_width, kv_in, swapped_row);
+    {
+      const std::string pre = bk + "ca_block.attention";
+      const float* wt = p(pre + ".in_proj_weight").data();
+      const float* bs = p(pre + ".in_proj_bias").data();
+      // q: qkv[:, 0:d], k|v: qkv[:, d:3d]
+      gemm_f32(Trans::No, Trans::Yes, R, d, d, 1.f, a, d, wt, d, 0.f, qkv, 3 * d);
+      gemm_f32(Trans::No, Trans::Yes, R, 2 * d, d, 1.f, kv_in, d, wt + d * d, d, 0.f, qkv + d, 3 * d);
+#pragma omp parallel for schedule(static)
+      for (int64_t r = 0; r < R; ++r)
+        for (int64_t e = 0; e < 3 * d; ++e) qkv[r * 3 * d + e] += bs[e];
+      SeqView q{qkv, T * 3 * d, 3 * d}, k{qkv + d, T * 3 * d, 3 * d}, v{qkv + 2 * d, T * 3 * d, 3 * d};
+      attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
+      out_proj_add(pre, h1);  // h1 now holds h2
+    }
+    // --- OCA: h3 = h2 + OCA(AdaLN(h2), AdaLN_xf(obj_tokens)); the object K/V once for all rows.
+    adaln_rows(h1, R, T, d, eps, mod_of(i, 3), mod_width, a, same_row);
+    adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_of(i, 4), mod_width, obj_a, same_row);
+    {
+      const std::string pre = bk + "object_ca_block.attention";
+      const float* wt = p(pre + ".in_proj_weight").data();
+      const float* bs = p(pre + ".in_proj_bias").data();
+      linear_forward_f32(a, wt, bs, R, d, d, qkv);  // q only: (R, d) with row stride d here
+      linear_forward_f32(obj_a, wt + d * d, bs + d, T, d, 2 * d, obj_kv);
+      SeqView q{qkv, T * d, d}, k{obj_kv, 0, 2 * d}, v{obj_kv + d, 0, 2 * d};
+      attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
+      out_proj_add(pre, h1);  // h1 now holds h3
+    }
+    // --- FFN: h = h3 + linear2(GELU(linear1(AdaLN(h3)))).
+    adaln_rows(h1, R, T, d, eps, mod_of(i, 5), mod_width, a, same_row);
+    linear_forward_f32(a, p(bk + "ffn.linear1.weight").data(), p(bk + "ffn.linear1.bias").data(), R, d, cfg_.ff_size,
+                       ffh);
+    activation_forward_f32(Activation::GeluErf, ffh, R * cfg_.ff_size, ffh);
+    linear_forward_f32(ffh, p(bk + "ffn.linear2.weight").data(), p(bk + "ffn.linear2.bias").data(), R, cfg_.ff_size,
+                       d, h);
+#pragma omp parallel for schedule(static)
+    for (int64_t r = 0; r < R * d; ++r) h[r] += h1[r];
+    if (trace) {
+      trace->blocks.emplace_back();
+      to_release_layout(h, trace->blocks.back());
+    }
+  }
+
+  // Heads: [head (144), shape_head (10), cam_head (3), joints_head (78)], each LN(affine) + Linear.
+  float* head_out = arena.alloc({R, kHalpeDim > kPoseDim ? kHalpeDim : kPoseDim}).data();  // (R, ≤144)
+  const struct {
+    const char* name;
+    int64_t width, begin;
+  } heads[4] = {{"head", kPoseDim, 0}, {"shape_head", kShapeDim, kPoseDim}, {"cam_head", kTransDim, kTransBegin},
+                {"joints_head", kHalpeDim, kTransBegin + kTransDim}};
+  for (const auto& hd : heads) {
+    const std::string n = hd.name;
+    ln_linear(h, R, d, hd.width, p(n + ".0.weight"), p(n + ".0.bias"), cfg_.layer_norm_eps, p(n + ".1.weight"),
+              p(n + ".1.bias"), a, head_out);
+    for (int64_t s = 0; s < S; ++s)
+      for (int64_t pp = 0; pp < kPersons; ++pp)
+        for (int64_t f = 0; f < T; ++f)
+          std::memcpy(&out.at(s, f, pp, hd.begin), head_out + ((s * kPersons + pp) * T + f) * hd.width,
+                      sizeof(float) * hd.width);
+  }
+}
+
+}  // namespace stacom::models
