@@ -31,4 +31,9 @@ VelocityTransformer make_test_velocity(const VelocityConfig& cfg, uint64_t seed,
   });
 }
 
+ContactRegressor make_test_contact(const ContactConfig& cfg, uint64_t seed) {
+  return ContactRegressor(
+      cfg, [&](const std::string& name, const Shape& shape) { return wf::test_weight_tensor(seed, name, shape); });
+}
+
 }  // namespace stacom::models

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 
+#include "engine/models/contact_regressor.h"
 #include "engine/models/velocity_transformer.h"
 #include "kernels/tensor.h"
 
@@ -15,5 +16,7 @@ namespace stacom::models {
 // mean, std: (235,) normalisation statistics, or empty for mean 0 / std 1.
 VelocityTransformer make_test_velocity(const VelocityConfig& cfg, uint64_t seed, const Tensor& mean = Tensor(),
                                        const Tensor& std = Tensor());
+// The contact regressor has no buffers: every tensor comes from the generator.
+ContactRegressor make_test_contact(const ContactConfig& cfg, uint64_t seed);
 
 }  // namespace stacom::models
