@@ -1,0 +1,62 @@
+// benchmarks/cases/bench_models.cpp — `velocity_forward`: one full-size velocity-network evaluation
+// (release sizes 512 / 8 heads / 8 blocks / 1024, T = 128, 2 persons, 1 sample) through the fused
+// inference path, random test weights from the model zoo (seed 1), the window conditioned once in setup.
+#include <memory>
+
+#include "benchmarks/harness.h"
+#include "engine/models/model_zoo.h"
+#include "engine/models/velocity_transformer.h"
+#include "kernels/arena.h"
+#include "kernels/tensor.h"
+
+namespace {
+
+using namespace stacom;
+using namespace stacom::bench;
+
+constexpr int64_t kFrames = 128;
+
+// Deterministic synthetic inputs (values in a plausible range; the timing does not depend on them).
+Tensor filled(const Shape& s, float scale, uint32_t salt) {
+  Tensor t(s);
+  uint32_t state = 0x9E3779B9u ^ salt;
+  for (int64_t i = 0; i < t.numel(); ++i) {
+    state = state * 1664525u + 1013904223u;
+    t.data()[i] = scale * (float(state >> 8) * (1.f / 16777216.f) * 2.f - 1.f);
+  }
+  return t;
+}
+
+struct VelocityBench {
+  models::VelocityTransformer net = models::make_test_velocity(models::VelocityConfig::full(), 1);
+  models::VelocityTransformer::Window window;
+  Tensor x = filled({1, kFrames, 2, models::kFeatureDim}, 1.f, 3);  // x: (1, T, 2, 235)
+  Tensor out;
+  Arena arena;
+  VelocityBench() {
+    Tensor pose({kFrames, 4, 4});  // pose: (T, 4, 4) identity rotation, moving translation
+    pose.fill(0.f);
+    for (int64_t t = 0; t < kFrames; ++t) {
+      for (int k = 0; k < 4; ++k) pose.at(t, k, k) = 1.f;
+      pose.at(t, 0, 3) = 0.01f * float(t);
+    }
+    window = net.condition(pose, filled({1024}, 0.5f, 5), filled({kFrames, 2, 2, 3}, 1.f, 7),
+                           filled({kFrames, 2, 2}, 0.5f, 9));
+  }
+};
+
+}  // namespace
+
+STACOM_BENCH_CASE(velocity_forward) {
+  Case c;
+  c.name = "velocity_forward";
+  c.description = "velocity network forward, full size (512/8/8/1024), T = 128, 2 persons, 1 sample";
+  c.setup = [](const Context&) {
+    auto b = std::make_shared<VelocityBench>();
+    return Work([b] {
+      b->net.velocity(b->window, b->x, 0.4f, b->out, b->arena);
+      do_not_optimise(b->out.data());
+    });
+  };
+  return c;
+}
