@@ -349,8 +349,9 @@ class HeaderParser {
       if (peek() < '0' || peek() > '9') fail("header.shape", "expected a non-negative integer");
       int64_t v = 0;
       while (peek() >= '0' && peek() <= '9') {
-        v = v * 10 + (peek() - '0');
-        if (v > kMaxExtent) fail("header.shape", "extent larger than 2^62");
+        const int digit = peek() - '0';
+        if (v > (kMaxExtent - digit) / 10) fail("header.shape", "extent larger than 2^62");  // checked before it can overflow
+        v = v * 10 + digit;
         ++pos_;
       }
       if (peek() == 'L') ++pos_;  // Python 2 long literal, written by very old NumPy

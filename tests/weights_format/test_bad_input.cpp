@@ -174,7 +174,7 @@ TEST_CASE("npy: files on disk name their path; missing files too") {
   const std::string dir = test::temp_dir("bad_npy");
   const std::string path = dir + "/broken.npy";
   std::vector<uint8_t> b = good_npy();
-  b.resize(b.size() - 3);
+  b.erase(b.end() - 3, b.end());  // cut the last 3 data bytes
   write_file_atomic(path, b);
   require_format_error([&] { read_npy(path); }, path, "data");
   require_format_error([&] { read_npy(dir + "/absent.npy"); }, "absent.npy", "file");

@@ -57,6 +57,14 @@ TEST_CASE("npz written by NumPy: np.savez (stored) and np.savez_compressed (defl
   testutil::require_format_error([&] { deflated.read("nope"); }, "deflate.npz", "nope");
 }
 
+TEST_CASE("npz with a pickled object array (like SMPL-X's): numeric keys read, the object key refused clearly") {
+  const std::string path = test::fixture_path("weights_format/pickled.npz");
+  const NpzReader r(path);
+  CHECK(r.has("joint2num"));
+  check_formula(r.read("numbers"), DType::f32, {6});
+  testutil::require_format_error([&] { r.read("joint2num"); }, "pickled.npz:joint2num.npy", "header.descr");
+}
+
 TEST_CASE("npz round trips: stored, deflate, forced ZIP64, file and memory") {
   const std::map<std::string, NpyArray> arrays = sample_arrays();
   const std::string dir = test::temp_dir("npz_roundtrip");

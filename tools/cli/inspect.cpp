@@ -209,6 +209,9 @@ void add_inspect_commands(CLI::App& app) {
     wf::Manifest m;
     const wf::NamedArrays tensors = test_mlp_tensors(*seed, m);
     const bool as_npz = has_extension(*out, ".npz");
+    const fs::path parent = fs::path(*out).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) fs::create_directories(parent, ec);  // a failure shows up as the write's error
     wf::write_weights(*out, m, tensors, as_npz, *compress);
     std::printf("wrote %s (%s, %zu tensors, seed %llu): seeded test weights, not a trained model\n", out->c_str(),
                 as_npz ? ".npz" : "folder", tensors.size(), static_cast<unsigned long long>(*seed));

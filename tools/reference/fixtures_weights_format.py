@@ -62,6 +62,9 @@ def generate(out_dir):
     # Archives: stored (np.savez) and deflate (np.savez_compressed) members.
     np.savez(p("stored.npz"), alpha=values("<f4", (4, 4)), beta=values("<i8", (5,)), gamma=values("|u1", (10,)))
     np.savez_compressed(p("deflate.npz"), alpha=values("<f4", (64, 33)), beta=values("<f2", (9,)))
+    # Like the official SMPL-X .npz: a pickled object array beside numeric ones (never unpickled by us).
+    np.savez(p("pickled.npz"), numbers=values("<f4", (6,)),
+             joint2num=np.array([{"pelvis": 0, "left_hip": 1}], dtype=object))
     # The test-weight generator's NumPy twin (tools/reference/test_weights.py) for the bit-identity test.
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import test_weights
