@@ -1,0 +1,99 @@
+// engine/sampling/sampler.cpp — the guided Euler sampler (see sampler.h).
+#include "engine/sampling/sampler.h"
+
+#include <stdexcept>
+
+namespace stacom::sampling {
+
+float flow_time(int k, int steps) {
+  // torch: ones(B)·k (float32) times dt = 1/K rounded to float32 by the tensor multiply.
+  return static_cast<float>(k) * static_cast<float>(1.0 / steps);
+}
+
+double smooth_weight_at(int k, const SamplerOptions& options) {
+  return k < options.steps - 2 ? static_cast<double>(options.smooth_weight) * (static_cast<double>(k) / options.steps)
+                               : 0.0;
+}
+
+Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const GuidanceContext& context,
+                       const SamplerOptions& options, Tensor* v_network, Tensor* contact_grad, Tensor* smooth_grad) {
+  const int64_t S = x.dim(0), T = x.dim(1);
+  Tensor v;  // v: (S, T, 2, F)
+  velocity(x, flow_time(k, options.steps), v);
+  if (v.shape() != x.shape())
+    throw std::runtime_error("sampler: the velocity function returned " + v.shape().str() + " for x " +
+                             x.shape().str());
+  v = v.contiguous();
+  if (v_network) *v_network = v.clone();
+  float* pv = v.data();
+  ContactTarget target{context.contact_points, context.contact_valid, options.hand_order};
+  if (options.contact_weight != 0.f && context.body && context.halpe && any_contact(target)) {
+    Tensor g;  // g: (S, T, 2, F)
+    contact_loss_grad(*context.body, *context.halpe, x, *context.mean, *context.std, target, g);
+    apply_contact_mask(g);
+    // v − 200·g_c: torch multiplies in float32 (the Python scalar becomes float32), then subtracts.
+    for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - options.contact_weight * g.data()[i];
+    if (contact_grad) *contact_grad = std::move(g);
+  }
+  const double w_s = smooth_weight_at(k, options);
+  if (w_s > 0) {
+    const Tensor xc = x.contiguous();
+    Tensor g(x.shape());  // g: (S, T, 2, F)
+    smooth_loss_grad<float>(xc.data(), S, T, context.frame_valid, g.data());
+    const float w = static_cast<float>(w_s);
+    for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - w * g.data()[i];
+    if (smooth_grad) *smooth_grad = std::move(g);
+  }
+  return v;
+}
+
+StageHook identity_stage_hook() {
+  return [](int k, Tensor&) {
+    return "stage hook at k = " + std::to_string(k) + ": identity (the physics stage is not implemented yet)";
+  };
+}
+
+SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
+                           const SamplerOptions& options, const StageHook& hook) {
+  if (x0.ndim() != 4 || x0.dim(2) != 2 || x0.dim(3) != features::kFeatureDim)
+    throw std::invalid_argument("sampler: x0 must be (S, T, 2, 235), got " + x0.shape().str());
+  if (options.steps < 1) throw std::invalid_argument("sampler: steps must be >= 1");
+  if (!context.mean || !context.std) throw std::invalid_argument("sampler: global_mean/global_std are required");
+  const StageHook stage = hook ? hook : identity_stage_hook();
+  const float dt = static_cast<float>(1.0 / options.steps);
+  SampleResult result;
+  Tensor x = x0.clone();  // x: (S, T, 2, F) normalised
+  if (options.record_steps) result.x_steps.push_back(x.clone());
+  for (int k = 0; k < options.steps; ++k) {
+    Tensor v_net, g_c, g_s;
+    Tensor v = guided_velocity(velocity, x, k, context, options, options.record_steps ? &v_net : nullptr,
+                               options.record_steps ? &g_c : nullptr, options.record_steps ? &g_s : nullptr);
+    float* px = x.data();
+    const float* pv = v.data();
+    // x_{k+1} = x_k + (s·v)·dt, in the release's order of float32 operations.
+    for (int64_t i = 0; i < x.numel(); ++i) px[i] = px[i] + (pv[i] * options.integration_strength) * dt;
+    if (k == options.steps - 2) result.log.push_back(stage(k, x));
+    if (options.record_steps) {
+      result.x_steps.push_back(x.clone());
+      result.v_steps.push_back(std::move(v_net));
+      result.contact_grads.push_back(std::move(g_c));
+      result.smooth_grads.push_back(std::move(g_s));
+    }
+  }
+  result.final_normalised = x.clone();
+  features::denormalise(x, *context.mean, *context.std);
+  result.out = std::move(x);
+  return result;
+}
+
+Tensor make_noise(uint64_t seed, int64_t samples, int64_t frames) {
+  Tensor x({samples, frames, 2, features::kFeatureDim});  // x: (S, T, 2, F)
+  const int64_t per_sample = frames * 2 * features::kFeatureDim;
+  for (int64_t s = 0; s < samples; ++s) {
+    Rng rng(seed, static_cast<uint64_t>(s));
+    for (int64_t i = 0; i < per_sample; ++i) x.data()[s * per_sample + i] = static_cast<float>(rng.normal());
+  }
+  return x;
+}
+
+}  // namespace stacom::sampling

@@ -1,0 +1,79 @@
+// engine/sampling/sampler.h — the release's guided flow sampler (`sample_with_condition`,
+// RELEASE_ARCHITECTURE.md §1.5; PyTorch reference tools/reference/release_models.py guided_sample):
+// K Euler steps x_{k+1} = x_k + s·v·dt with t_k = float32(k)·float32(1/K), where v is the network velocity minus
+// 200·mask⊙∂L_c/∂x_k (contact) minus 400·k/K·∂L_s/∂x_k for 0 < k < K−2 (smoothness), both gradients w.r.t. the
+// current state. A stage hook runs after the update at k = K−2 (the release's physics slot).
+//
+// The network is passed as a function so that the sampler does not depend on one model class: the velocity
+// transformer's velocity(window, x, t, out, arena) fits it directly.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/body/body_model.h"
+#include "engine/features/features.h"
+#include "engine/random.h"
+#include "engine/sampling/guidance.h"
+#include "kernels/tensor.h"
+
+namespace stacom::sampling {
+
+// v = f(x, t): x (S, T, 2, 235) normalised → v (S, T, 2, 235) (v is resized by the callee if needed).
+using VelocityFn = std::function<void(const Tensor& x, float t, Tensor& v)>;
+// Runs after the update at step k = K−2 on the normalised state (S, T, 2, 235), in place; returns a log line.
+using StageHook = std::function<std::string(int k, Tensor& x)>;
+
+struct SamplerOptions {
+  int steps = 30;                    // K (the manifest's sampling_num_steps; release 30)
+  float contact_weight = 200.0f;     // release: v −= 200 · mask ⊙ ∂L_c/∂x_k
+  float smooth_weight = 400.0f;      // release: v −= 400·k/K · ∂L_s/∂x_k for k < K−2
+  float integration_strength = 1.0f;
+  features::HandOrder hand_order = features::HandOrder::Storage;
+  bool record_steps = false;         // keep x_steps / v_steps / guidance gradients (dumps, tests)
+};
+
+// What guidance needs besides the state. body/halpe may be null: then contact guidance is off.
+struct GuidanceContext {
+  const body::BodyModel* body = nullptr;
+  const body::KeypointPlan* halpe = nullptr;
+  const Tensor* mean = nullptr;            // (235,) global_mean
+  const Tensor* std = nullptr;             // (235,) global_std
+  const Tensor* contact_points = nullptr;  // (T, 2, 2, 3)
+  const Tensor* contact_valid = nullptr;   // (T, 2, 2)
+  std::vector<uint8_t> frame_valid;        // (T,) or empty: the smoothness mask
+};
+
+struct SampleResult {
+  Tensor out;                          // (S, T, 2, 235) DE-normalised final state
+  Tensor final_normalised;             // (S, T, 2, 235)
+  std::vector<Tensor> x_steps;         // K+1 normalised states (record_steps)
+  std::vector<Tensor> v_steps;         // K raw network velocities (record_steps)
+  std::vector<Tensor> contact_grads;   // K masked contact gradients, empty Tensor when off (record_steps)
+  std::vector<Tensor> smooth_grads;    // K smoothness gradients, empty Tensor when its weight is 0 (record_steps)
+  std::vector<std::string> log;        // one line per notable event (the stage hook's line)
+};
+
+// t_k = float32(k)·float32(1/K), as torch computes ones(B)·k·dt in float32.
+float flow_time(int k, int steps);
+// 400·k/K for k < K−2, else 0; computed in double as the release's Python does.
+double smooth_weight_at(int k, const SamplerOptions& options);
+
+// One step's guided velocity at x: returns v_network − contact − smooth; the parts go to the optional outputs.
+Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const GuidanceContext& context,
+                       const SamplerOptions& options, Tensor* v_network = nullptr, Tensor* contact_grad = nullptr,
+                       Tensor* smooth_grad = nullptr);
+
+// The identity stage hook (until the physics stage exists); its log line says so.
+StageHook identity_stage_hook();
+
+// The full run from x0 (S, T, 2, 235) normalised. hook empty = identity_stage_hook().
+SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
+                           const SamplerOptions& options, const StageHook& hook = {});
+
+// Seeded standard-normal noise (S, T, 2, 235) from engine/random.h; sample s uses stream s, so sample i of a
+// batch equals the same seed run alone.
+Tensor make_noise(uint64_t seed, int64_t samples, int64_t frames);
+
+}  // namespace stacom::sampling
