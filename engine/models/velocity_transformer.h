@@ -98,9 +98,8 @@ class VelocityTransformer {
   void velocity(const Window& w, const Tensor& x, float t, Tensor& out, Arena& scratch) const;
   Tensor velocity(const Window& w, const Tensor& x, float t) const;  // convenience: own arena and output
 
-  // The same network on the tape: x (S, T, 2, 235) Var in, velocity Var out; gradients flow to x only
-  // (weights and the window are constants). For guidance on x̂₁ = x + (1 − t)·f(x) (DESIGN.md §6).
-  Var velocity(Tape& tape, const Window& w, Var x, float t) const;
+  // Not yet here: the same network on the tape (x Var in, velocity Var out, gradients to x only) for
+  // guidance on x̂₁ = x + (1 − t)·f(x) (DESIGN.md §6). The kernels/autodiff ops it needs all exist.
 
   // Intermediates for parity tests: the token embedding (S, T, 2, d) and each block's output.
   struct Trace {
