@@ -131,6 +131,7 @@ double element_as_double(const NpyArray& a, int64_t i) {
     case DType::u8: return *p;
     case DType::u16: return load<uint16_t>(p);
     case DType::b1: return *p ? 1.0 : 0.0;
+    case DType::u32: return load<uint32_t>(p);
   }
   return 0.0;
 }
@@ -189,6 +190,7 @@ std::vector<int64_t> NpyArray::to_int64(const std::string& file, const std::stri
       case DType::u8: out[size_t(i)] = *p; break;
       case DType::u16: out[size_t(i)] = load<uint16_t>(p); break;
       case DType::b1: out[size_t(i)] = *p ? 1 : 0; break;
+      case DType::u32: out[size_t(i)] = load<uint32_t>(p); break;
       default:
         throw FormatError(file, field, std::string("expected an integer or bool array, got ") + dtype_name(dtype));
     }
@@ -376,7 +378,7 @@ void parse_descr(const std::string& descr, const std::string& name, DType& dtype
     if (descr.size() >= 2 && (descr[1] == 'O' || descr[0] == 'O'))
       throw FormatError(name, "header.descr", "object arrays (pickled Python objects) are not supported");
     throw FormatError(name, "header.descr", "unsupported dtype '" + descr +
-                                                "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2)");
+                                                "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2 <u4)");
   }
   const char order = descr[0];
   const std::string code = descr.substr(1);
@@ -385,7 +387,8 @@ void parse_descr(const std::string& descr, const std::string& name, DType& dtype
     DType type;
   };
   static constexpr Code kCodes[] = {{"f4", DType::f32}, {"f8", DType::f64}, {"f2", DType::f16}, {"i4", DType::i32},
-                                    {"i8", DType::i64}, {"u1", DType::u8},  {"b1", DType::b1},  {"u2", DType::u16}};
+                                    {"i8", DType::i64}, {"u1", DType::u8},  {"b1", DType::b1},  {"u2", DType::u16},
+                                    {"u4", DType::u32}};
   const Code* found = nullptr;
   for (const Code& c : kCodes)
     if (code == c.code) found = &c;
@@ -393,7 +396,7 @@ void parse_descr(const std::string& descr, const std::string& name, DType& dtype
     if (code[0] == 'O')
       throw FormatError(name, "header.descr", "object arrays (pickled Python objects) are not supported");
     throw FormatError(name, "header.descr", "unsupported dtype '" + descr +
-                                                "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2)");
+                                                "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2 <u4)");
   }
   const size_t size = dtype_size(found->type);
   // '|' means "byte order not applicable": only meaningful for 1-byte types. '=' is native (this

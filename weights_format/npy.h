@@ -32,7 +32,7 @@ class FormatError : public std::runtime_error {
   std::string file_, field_, problem_;
 };
 
-enum class DType { f32, f64, f16, bf16, i32, i64, u8, u16, b1 };
+enum class DType { f32, f64, f16, bf16, i32, i64, u8, u16, b1, u32 };
 const char* dtype_name(DType t);    // "float32", "float64", "float16", "bfloat16", "int32", ...
 const char* dtype_descr(DType t);   // the .npy descr: "<f4", "<f8", "<f2", "<u2" (bf16), "<i4", "<i8", "|u1", "<u2", "|b1"
 size_t dtype_size(DType t);

@@ -141,7 +141,7 @@ TEST_CASE("npy: malformed header dicts") {
 }
 
 TEST_CASE("npy: unknown and unsupported dtypes") {
-  for (const char* d : {"<c8", "<f16", "<U5", "|O", "|S3", "<i2", "<u4", "<f3", "|f4", "*f4", "f4", ""}) {
+  for (const char* d : {"<c8", "<f16", "<U5", "|O", "|S3", "<i2", "<u8", "<f3", "|f4", "*f4", "f4", ""}) {
     CAPTURE(d);
     npy_error(npy_with_header(std::string("{'descr': '") + d + "', 'fortran_order': False, 'shape': (2,), }", 64),
               "header.descr");

@@ -37,6 +37,7 @@ NpyArray make_formula_array(DType dtype, std::vector<int64_t> shape) {
       case DType::u8: *p = uint8_t(v); break;
       case DType::u16: { uint16_t x = uint16_t(v); std::memcpy(p, &x, 2); break; }
       case DType::b1: *p = uint8_t(v); break;
+      case DType::u32: { uint32_t x = uint32_t(v); std::memcpy(p, &x, 4); break; }
     }
   }
   return a;
@@ -227,4 +228,25 @@ TEST_CASE("real data: trajectory.npy and the normalisation statistics") {
     const NpyArray a = read_npy(*p);
     CHECK(a.shape == std::vector<int64_t>{26, 10475});
   }
+}
+
+TEST_CASE("uint32 arrays (SMPL-X faces/kintree converted from pickles) round-trip and widen exactly") {
+  // kintree_table's root parent is stored as 2^32 - 1 in such files.
+  const uint32_t values[4] = {0u, 7u, 10474u, 4294967295u};
+  NpyArray a;
+  a.dtype = DType::u32;
+  a.shape = {2, 2};
+  a.bytes.resize(sizeof(values));
+  std::memcpy(a.bytes.data(), values, sizeof(values));
+  const std::vector<uint8_t> file = serialize_npy(a);
+  const std::string text(file.begin(), file.end());
+  CHECK(text.find("'<u4'") != std::string::npos);
+  const NpyArray b = parse_npy(file.data(), file.size(), "u32.npy");
+  CHECK(b.dtype == DType::u32);
+  CHECK(b.shape == std::vector<int64_t>{2, 2});
+  const std::vector<int64_t> ints = b.to_int64();
+  CHECK(ints[3] == 4294967295LL);
+  CHECK(ints[2] == 10474);
+  CHECK(b.to_float64()[3] == 4294967295.0);
+  CHECK(std::string(dtype_name(DType::u32)) == "uint32");
 }
