@@ -49,7 +49,7 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
 
 StageHook identity_stage_hook() {
   return [](int k, Tensor&) {
-    return "stage hook at k = " + std::to_string(k) + ": identity (the physics stage is not implemented yet)";
+    return "stage hook at k = " + std::to_string(k) + ": identity (no physics stage yet: it comes with the stability issue)";
   };
 }
 
