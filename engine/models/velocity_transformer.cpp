@@ -132,6 +132,36 @@ VelocityConfig VelocityConfig::from_json(const nlohmann::json& config, const std
     throw wf::FormatError(file, "config.time_fourier_dim", "must be even and >= 4");
   if (config.contains("feature_dim") && config.at("feature_dim") != kFeatureDim)
     throw wf::FormatError(file, "config.feature_dim", "expected 235, got " + config.at("feature_dim").dump());
+  // config.sampler (convert_checkpoint.py SAMPLER_CONFIG): the sampling defaults that come with the weights.
+  if (config.contains("sampler")) {
+    const nlohmann::json& s = config.at("sampler");
+    if (!s.is_object()) throw wf::FormatError(file, "config.sampler", "expected an object");
+    if (s.contains("steps")) {
+      const auto& v = s.at("steps");
+      if (!v.is_number_integer() || v.get<int64_t>() < 1 || v.get<int64_t>() > 100000)
+        throw wf::FormatError(file, "config.sampler.steps", "expected a positive integer, got " + v.dump());
+      c.sampler.steps = v.get<int>();
+    }
+    auto weight = [&](const char* key, float& value, bool zero_allowed) {
+      if (!s.contains(key)) return;
+      const auto& v = s.at(key);
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 ||
+          (!zero_allowed && v.get<double>() == 0))
+        throw wf::FormatError(file, std::string("config.sampler.") + key,
+                              std::string(zero_allowed ? "expected a number >= 0" : "expected a positive number") +
+                                  ", got " + v.dump());
+      value = v.get<float>();
+    };
+    weight("integration_strength", c.sampler.integration_strength, false);
+    weight("contact_guidance", c.sampler.contact_guidance, true);
+    weight("smooth_guidance", c.sampler.smooth_guidance, true);
+    if (s.contains("guidance_wrt")) {
+      const auto& v = s.at("guidance_wrt");
+      if (v != "x_k" && v != "x1_hat")
+        throw wf::FormatError(file, "config.sampler.guidance_wrt", "expected \"x_k\" or \"x1_hat\", got " + v.dump());
+      c.sampler.guidance_on_predicted_clean = v == "x1_hat";
+    }
+  }
   return c;
 }
 

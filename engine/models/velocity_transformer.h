@@ -48,6 +48,18 @@ struct VelocityConfig {
   float layer_norm_eps = 1e-5f;  // affine LayerNorms (project, heads, object_feature_proj)
   float adaln_eps = 1e-6f;       // AdaLN's non-affine LayerNorm
 
+  // The sampling defaults that come with the weights: the manifest's config.sampler object as
+  // tools/reference/convert_checkpoint.py writes it (SAMPLER_CONFIG). Missing keys keep the release's values;
+  // sampling::defaults_for(config) turns them into SamplerOptions.
+  struct SamplerDefaults {
+    int steps = 30;                     // "steps": K Euler steps (release 30, the paper 10)
+    float integration_strength = 1.0f;  // "integration_strength"
+    float contact_guidance = 200.0f;    // "contact_guidance"
+    float smooth_guidance = 400.0f;     // "smooth_guidance"
+    bool guidance_on_predicted_clean = false;  // "guidance_wrt": "x_k" (release) or "x1_hat"
+  };
+  SamplerDefaults sampler;
+
   static VelocityConfig full();     // the release: 512 / 8 heads / 8 blocks / 1024
   static VelocityConfig reduced();  // release_models.REDUCED_VELOCITY: 64 / 4 / 2 / 128, cond 32, fourier 32
   // From a manifest's "config" object; missing keys keep the release defaults, bad values throw
@@ -98,8 +110,12 @@ class VelocityTransformer {
   void velocity(const Window& w, const Tensor& x, float t, Tensor& out, Arena& scratch) const;
   Tensor velocity(const Window& w, const Tensor& x, float t) const;  // convenience: own arena and output
 
-  // Not yet here: the same network on the tape (x Var in, velocity Var out, gradients to x only) for
-  // guidance on x̂₁ = x + (1 − t)·f(x) (DESIGN.md §6). The kernels/autodiff ops it needs all exist.
+  // §1.4 on the tape (defined in velocity_tape.cpp): x a Var (S, T, 2, 235) normalised → the velocity Var
+  // (S, T, 2, 235), so that the gradient of any function of f(x) reaches x (guidance on the predicted clean
+  // sample x̂₁ = x + (1 − t)·f(x), DESIGN.md §6). The window's conditioning, the time embedding and the AdaLN
+  // modulations are constants (no gradient flows into them). Every buffer comes from tape.arena(): the
+  // returned Var and its gradients are valid until that arena is reset.
+  Var velocity_tape(Tape& tape, const Window& w, Var x, float t) const;
 
   // Intermediates for parity tests: the token embedding (S, T, 2, d) and each block's output.
   struct Trace {
