@@ -1,38 +1,19 @@
 // kernels/ops/activation_avx2.cpp — GELU (erf form), SiLU and sigmoid, forward and backward, 8 floats per step
 // (compiled with -mavx2 -mfma; called only when active_isa() allows AVX2). Same math as
-// activation_avx512.cpp (A&S 7.1.26 for erfc, Cephes-style exp); see the comment there.
-#include <immintrin.h>
-
+// activation_avx512.cpp (A&S 7.1.26 for erfc, the exp of kernels/ops/simd_avx2.h); see the comment there.
 #include "kernels/ops/activation.h"
+#include "kernels/ops/simd_avx2.h"
 
 namespace stacom {
 
 namespace {
 
+using namespace simd_avx2;
+
 constexpr float kSqrt1_2 = 0.70710678118654752440f;
 constexpr float kInvSqrt2Pi = 0.39894228040143267794f;
 constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f,
                 kA4 = -1.453152027f, kA5 = 1.061405429f;
-
-// e^x for x ≤ 0, clamped at −87 so 2^n stays a normal number (n ≥ −126).
-inline __m256 exp_nonpositive(__m256 x) {
-  x = _mm256_max_ps(x, _mm256_set1_ps(-87.0f));
-  const __m256 n = _mm256_round_ps(_mm256_mul_ps(x, _mm256_set1_ps(1.44269504088896341f)),
-                                   _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  __m256 r = _mm256_fnmadd_ps(n, _mm256_set1_ps(0.693359375f), x);
-  r = _mm256_fnmadd_ps(n, _mm256_set1_ps(-2.12194440e-4f), r);
-  __m256 p = _mm256_set1_ps(1.9875691500e-4f);
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(1.3981999507e-3f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(8.3334519073e-3f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(4.1665795894e-2f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(1.6666665459e-1f));
-  p = _mm256_fmadd_ps(p, r, _mm256_set1_ps(5.0000001201e-1f));
-  const __m256 r2 = _mm256_mul_ps(r, r);
-  p = _mm256_fmadd_ps(p, r2, _mm256_add_ps(r, _mm256_set1_ps(1.0f)));
-  // 2^n as a float: the biased exponent n + 127 shifted into place.
-  const __m256i e = _mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n), _mm256_set1_epi32(127)), 23);
-  return _mm256_mul_ps(p, _mm256_castsi256_ps(e));
-}
 
 inline void normal_cdf(__m256 x, __m256& cdf, __m256& gauss) {
   const __m256 sign_mask = _mm256_set1_ps(-0.0f);

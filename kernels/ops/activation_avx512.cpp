@@ -7,45 +7,21 @@
 // the same family of approximation PyTorch's vectorised CPU erf uses. Φ(x) = 1 − ½erfc(a) for
 // x ≥ 0 and ½erfc(a) for x < 0, so the negative side has no cancellation. e^(−a²) = e^(−x²/2) is
 // also the Gaussian density's exponential, shared by the backward.
-// exp: Cody–Waite range reduction e^r·2^n with the Cephes expf polynomial (≈1 ulp on the
-// reduced range), 2^n applied with vscalefps. σ(x) uses the same exp on −|x|.
-// GCC 12 reports a false "may be used uninitialized" inside avx512fintrin.h (its
-// _mm512_undefined_ps() idiom) when intrinsics are inlined; silence it for that header only.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#include <immintrin.h>
-#pragma GCC diagnostic pop
-
+// exp: the Cody–Waite / Cephes expf vector exp of kernels/ops/simd_avx512.h; σ(x) uses it on −|x|.
 #include "kernels/ops/activation.h"
+#include "kernels/ops/simd_avx512.h"
 
 namespace stacom {
 
 namespace {
+
+using namespace simd_avx512;
 
 constexpr float kSqrt1_2 = 0.70710678118654752440f;
 constexpr float kInvSqrt2Pi = 0.39894228040143267794f;
 // A&S 7.1.26
 constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f,
                 kA4 = -1.453152027f, kA5 = 1.061405429f;
-
-// e^x for x ≤ 0 (arguments below −87 give e^−87, harmless here: the result multiplies terms ≤ 1).
-inline __m512 exp_nonpositive(__m512 x) {
-  x = _mm512_max_ps(x, _mm512_set1_ps(-87.0f));
-  const __m512 n = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
-                                        _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-  __m512 r = _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693359375f), x);  // ln 2 split in two (Cephes C1, C2)
-  r = _mm512_fnmadd_ps(n, _mm512_set1_ps(-2.12194440e-4f), r);
-  __m512 p = _mm512_set1_ps(1.9875691500e-4f);
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.3981999507e-3f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(8.3334519073e-3f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(4.1665795894e-2f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.6666665459e-1f));
-  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(5.0000001201e-1f));
-  const __m512 r2 = _mm512_mul_ps(r, r);
-  p = _mm512_fmadd_ps(p, r2, _mm512_add_ps(r, _mm512_set1_ps(1.0f)));
-  return _mm512_scalef_ps(p, n);
-}
 
 // Φ(x) and e^(−x²/2) for 16 lanes.
 inline void normal_cdf(__m512 x, __m512& cdf, __m512& gauss) {
@@ -107,10 +83,6 @@ inline __m512 derivative_lanes(Activation act, __m512 v) {
     default: break;
   }
   return _mm512_setzero_ps();
-}
-
-inline __mmask16 tail_mask(int64_t remaining) {
-  return remaining >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << remaining) - 1u);
 }
 
 // The loops are instantiated per activation so the switch in *_lanes folds away.

@@ -1,34 +1,14 @@
 // kernels/ops/layer_norm_avx2.cpp — AVX2+FMA row kernels of layer norm (compiled with -mavx2 -mfma
 // only; reached through the dispatch in layer_norm.cpp on CPUs without AVX-512). The three sweeps of
-// layer_norm_avx512.cpp with 8 lanes, two accumulators per quantity, masked tails.
-// GCC 12 reports a false "(may be) used uninitialized" inside its intrinsics headers (the
-// _mm256_undefined_ps() idiom) where intrinsics are inlined; silenced for those headers only.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#include <immintrin.h>
-#pragma GCC diagnostic pop
-
+// layer_norm_avx512.cpp with 8 lanes, two accumulators per quantity, masked tails (kernels/ops/simd_avx2.h).
 #include <cmath>
 
 #include "kernels/ops/layer_norm.h"
+#include "kernels/ops/simd_avx2.h"
 
 namespace stacom {
 
-namespace {
-
-__m256i tail_mask(int64_t remaining) {
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  return _mm256_cmpgt_epi32(_mm256_set1_epi32(int(remaining < 8 ? remaining : 8)), lane);
-}
-
-float hsum(__m256 v) {
-  const __m128 s4 = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-  const __m128 s2 = _mm_add_ps(s4, _mm_movehl_ps(s4, s4));
-  return _mm_cvtss_f32(_mm_add_ss(s2, _mm_shuffle_ps(s2, s2, 1)));
-}
-
-}  // namespace
+using namespace simd_avx2;
 
 LayerNormRowStats layer_norm_forward_row_avx2(const float* x, int64_t d, const float* gamma, const float* beta,
                                               float eps, float* y) {

@@ -1,38 +1,15 @@
 // kernels/ops/layer_norm_avx512.cpp — AVX-512 row kernels of layer norm (compiled with -mavx512f
 // only; reached through the dispatch in layer_norm.cpp). Same three sweeps as the generic kernel:
 // 16-lane partial sums (two accumulators per quantity to hide the add latency), folded in a fixed
-// order, the row tail through masked loads and stores.
-// GCC 12 reports a false "(may be) used uninitialized" inside avx512fintrin.h (its
-// _mm512_undefined_ps() idiom) where intrinsics are inlined; silenced for that header only.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#include <immintrin.h>
-#pragma GCC diagnostic pop
-
+// order, the row tail through masked loads and stores (kernels/ops/simd_avx512.h).
 #include <cmath>
 
 #include "kernels/ops/layer_norm.h"
+#include "kernels/ops/simd_avx512.h"
 
 namespace stacom {
 
-namespace {
-
-__mmask16 tail_mask(int64_t remaining) {
-  return remaining >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << remaining) - 1u);
-}
-
-// Horizontal folds in a fixed tree order.
-float hsum(__m512 v) {
-  const __m256 lo = _mm512_castps512_ps256(v);
-  const __m256 hi = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1));
-  const __m256 s8 = _mm256_add_ps(lo, hi);
-  const __m128 s4 = _mm_add_ps(_mm256_castps256_ps128(s8), _mm256_extractf128_ps(s8, 1));
-  const __m128 s2 = _mm_add_ps(s4, _mm_movehl_ps(s4, s4));
-  return _mm_cvtss_f32(_mm_add_ss(s2, _mm_shuffle_ps(s2, s2, 1)));
-}
-
-}  // namespace
+using namespace simd_avx512;
 
 LayerNormRowStats layer_norm_forward_row_avx512(const float* x, int64_t d, const float* gamma, const float* beta,
                                                 float eps, float* y) {
