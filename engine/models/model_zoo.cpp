@@ -36,4 +36,19 @@ ContactRegressor make_test_contact(const ContactConfig& cfg, uint64_t seed) {
       cfg, [&](const std::string& name, const Shape& shape) { return wf::test_weight_tensor(seed, name, shape); });
 }
 
+namespace {
+// Every tensor from the test-weight generator (models without buffers).
+TensorSource generated_weights(uint64_t seed) {
+  return [seed](const std::string& name, const Shape& shape) { return wf::test_weight_tensor(seed, name, shape); };
+}
+}  // namespace
+
+AMPDiscriminator make_test_body_disc(const BodyDiscConfig& cfg, uint64_t seed) {
+  return AMPDiscriminator(cfg, generated_weights(seed));
+}
+
+InteractionAMPDiscriminator make_test_interaction_disc(const InteractionDiscConfig& cfg, uint64_t seed) {
+  return InteractionAMPDiscriminator(cfg, generated_weights(seed));
+}
+
 }  // namespace stacom::models

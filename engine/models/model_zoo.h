@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "engine/models/contact_regressor.h"
+#include "engine/models/discriminators.h"
 #include "engine/models/velocity_transformer.h"
 #include "kernels/tensor.h"
 
@@ -18,5 +19,8 @@ VelocityTransformer make_test_velocity(const VelocityConfig& cfg, uint64_t seed,
                                        const Tensor& std = Tensor());
 // The contact regressor has no buffers: every tensor comes from the generator.
 ContactRegressor make_test_contact(const ContactConfig& cfg, uint64_t seed);
+// The discriminators have no buffers either (make_random_weights.py kinds "body-disc", "interaction-disc").
+AMPDiscriminator make_test_body_disc(const BodyDiscConfig& cfg, uint64_t seed);
+InteractionAMPDiscriminator make_test_interaction_disc(const InteractionDiscConfig& cfg, uint64_t seed);
 
 }  // namespace stacom::models

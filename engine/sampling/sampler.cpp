@@ -16,7 +16,8 @@ double smooth_weight_at(int k, const SamplerOptions& options) {
 }
 
 Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const GuidanceContext& context,
-                       const SamplerOptions& options, Tensor* v_network, Tensor* contact_grad, Tensor* smooth_grad) {
+                       const SamplerOptions& options, Tensor* v_network, Tensor* contact_grad, Tensor* smooth_grad,
+                       Tensor* prior_grad) {
   const int64_t S = x.dim(0), T = x.dim(1);
   Tensor v;  // v: (S, T, 2, F)
   velocity(x, flow_time(k, options.steps), v);
@@ -44,6 +45,15 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
     for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - w * g.data()[i];
     if (smooth_grad) *smooth_grad = std::move(g);
   }
+  const PriorDiscriminators discs{context.body_disc, context.interaction_disc};
+  if (options.prior_weight != 0.f && discs.any()) {
+    if (!context.mean || !context.std) throw std::invalid_argument("sampler: the prior needs global_mean/global_std");
+    Tensor g;  // g: (S, T, 2, F) ∂L_p/∂x_k
+    prior_log_d_grad(discs, x, *context.mean, *context.std, context.frame_valid, &g);
+    // v + η·g_p: guidance raises log D (release_models.guidance_step: v = v + prior_weight * grad_p, float32).
+    for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] + options.prior_weight * g.data()[i];
+    if (prior_grad) *prior_grad = std::move(g);
+  }
   return v;
 }
 
@@ -65,9 +75,10 @@ SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const G
   Tensor x = x0.clone();  // x: (S, T, 2, F) normalised
   if (options.record_steps) result.x_steps.push_back(x.clone());
   for (int k = 0; k < options.steps; ++k) {
-    Tensor v_net, g_c, g_s;
+    Tensor v_net, g_c, g_s, g_p;
     Tensor v = guided_velocity(velocity, x, k, context, options, options.record_steps ? &v_net : nullptr,
-                               options.record_steps ? &g_c : nullptr, options.record_steps ? &g_s : nullptr);
+                               options.record_steps ? &g_c : nullptr, options.record_steps ? &g_s : nullptr,
+                               options.record_steps ? &g_p : nullptr);
     float* px = x.data();
     const float* pv = v.data();
     // x_{k+1} = x_k + (s·v)·dt, in the release's order of float32 operations.
@@ -78,6 +89,7 @@ SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const G
       result.v_steps.push_back(std::move(v_net));
       result.contact_grads.push_back(std::move(g_c));
       result.smooth_grads.push_back(std::move(g_s));
+      result.prior_grads.push_back(std::move(g_p));
     }
   }
   result.final_normalised = x.clone();

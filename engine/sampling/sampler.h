@@ -3,6 +3,8 @@
 // K Euler steps x_{k+1} = x_k + s·v·dt with t_k = float32(k)·float32(1/K), where v is the network velocity minus
 // 200·mask⊙∂L_c/∂x_k (contact) minus 400·k/K·∂L_s/∂x_k for 0 < k < K−2 (smoothness), both gradients w.r.t. the
 // current state. A stage hook runs after the update at k = K−2 (the release's physics slot).
+// Optionally (paper mode, off for release weights) the discriminator prior: v += η·∂L_p/∂x_k at every step
+// (engine/sampling/prior_guidance.h; the sign and the combination as release_models.guidance_step).
 //
 // The network is passed as a function so that the sampler does not depend on one model class: the velocity
 // transformer's velocity(window, x, t, out, arena) fits it directly.
@@ -16,6 +18,7 @@
 #include "engine/features/features.h"
 #include "engine/random.h"
 #include "engine/sampling/guidance.h"
+#include "engine/sampling/prior_guidance.h"
 #include "kernels/tensor.h"
 
 namespace stacom::sampling {
@@ -30,6 +33,7 @@ struct SamplerOptions {
   float contact_weight = 200.0f;     // release: v −= 200 · mask ⊙ ∂L_c/∂x_k
   float smooth_weight = 400.0f;      // release: v −= 400·k/K · ∂L_s/∂x_k for k < K−2
   float integration_strength = 1.0f;
+  float prior_weight = 0.0f;         // paper η: v += η·∂L_p/∂x_k at every step (0 = off, as for release weights)
   features::HandOrder hand_order = features::HandOrder::Storage;
   bool record_steps = false;         // keep x_steps / v_steps / guidance gradients (dumps, tests)
 };
@@ -42,7 +46,10 @@ struct GuidanceContext {
   const Tensor* std = nullptr;             // (235,) global_std
   const Tensor* contact_points = nullptr;  // (T, 2, 2, 3)
   const Tensor* contact_valid = nullptr;   // (T, 2, 2)
-  std::vector<uint8_t> frame_valid;        // (T,) or empty: the smoothness mask
+  std::vector<uint8_t> frame_valid;        // (T,) or empty: the smoothness mask (and the prior's frame weights)
+  // The discriminator prior's models; both null = prior guidance off whatever prior_weight says.
+  const models::AMPDiscriminator* body_disc = nullptr;
+  const models::InteractionAMPDiscriminator* interaction_disc = nullptr;
 };
 
 struct SampleResult {
@@ -52,6 +59,7 @@ struct SampleResult {
   std::vector<Tensor> v_steps;         // K raw network velocities (record_steps)
   std::vector<Tensor> contact_grads;   // K masked contact gradients, empty Tensor when off (record_steps)
   std::vector<Tensor> smooth_grads;    // K smoothness gradients, empty Tensor when its weight is 0 (record_steps)
+  std::vector<Tensor> prior_grads;     // K ∂L_p/∂x_k (unweighted), empty Tensor when the prior is off (record_steps)
   std::vector<std::string> log;        // one line per notable event (the stage hook's line)
 };
 
@@ -60,10 +68,11 @@ float flow_time(int k, int steps);
 // 400·k/K for k < K−2, else 0; computed in double as the release's Python does.
 double smooth_weight_at(int k, const SamplerOptions& options);
 
-// One step's guided velocity at x: returns v_network − contact − smooth; the parts go to the optional outputs.
+// One step's guided velocity at x: returns v_network − contact − smooth + η·prior; the parts go to the optional
+// outputs.
 Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const GuidanceContext& context,
                        const SamplerOptions& options, Tensor* v_network = nullptr, Tensor* contact_grad = nullptr,
-                       Tensor* smooth_grad = nullptr);
+                       Tensor* smooth_grad = nullptr, Tensor* prior_grad = nullptr);
 
 // The identity stage hook (until the physics stage exists); its log line says so.
 StageHook identity_stage_hook();
