@@ -168,6 +168,20 @@ void pose_backward(const BodyModel& m, const PoseBuffers<T>& s, const T* dtg_pos
 }
 
 // ---------------------------------------------------------------------------------------------
+// Σ_p pd[p]·pf[p] over the P = 9·(J − 1) pose features of one vertex coordinate. A single running sum is a
+// serial chain of P dependent adds (latency-bound, and not vectorised without -ffast-math); eight partial sums
+// folded in a fixed order are independent lanes the compiler vectorises, with the same result on any thread
+// count.
+template <class T>
+T pose_corrective_dot(const float* pd, const T* pf, int P) {
+  T part[8] = {T(0), T(0), T(0), T(0), T(0), T(0), T(0), T(0)};
+  int p = 0;
+  for (; p + 8 <= P; p += 8)
+    for (int l = 0; l < 8; ++l) part[l] += T(pd[p + l]) * pf[p + l];
+  for (int l = 0; p < P; ++p, ++l) part[l] += T(pd[p]) * pf[p];
+  return ((part[0] + part[4]) + (part[1] + part[5])) + ((part[2] + part[6]) + (part[3] + part[7]));
+}
+
 // Skins one vertex: vposed (3) is saved for the backward; out (3) is M_v·[vp; 1] (translation not added).
 template <class T>
 void skin_vertex(const BodyModel& m, int v, const PoseBuffers<T>& s, const T* betas, int nb, T* vposed, T* out) {
@@ -177,8 +191,7 @@ void skin_vertex(const BodyModel& m, int v, const PoseBuffers<T>& s, const T* be
     const float* sd = &m.shapedirs[(static_cast<size_t>(v) * 3 + k) * B];
     for (int b = 0; b < nb; ++b) acc += T(sd[b]) * betas[b];
     if (!m.posedirs_all_zero) {
-      const float* pd = &m.posedirs_vmajor[(static_cast<size_t>(v) * 3 + k) * P];
-      for (int p = 0; p < P; ++p) acc += T(pd[p]) * s.pose_feature[p];
+      acc += pose_corrective_dot(&m.posedirs_vmajor[(static_cast<size_t>(v) * 3 + k) * P], s.pose_feature, P);
     }
     vposed[k] = acc;
   }
