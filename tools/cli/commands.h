@@ -8,5 +8,6 @@ namespace stacom::cli {
 
 void add_info_command(CLI::App& app);
 void add_inspect_commands(CLI::App& app);  // inspect, make-test-weights (inspect.cpp)
+void add_generate_command(CLI::App& app);  // generate (generate.cpp)
 
 }  // namespace stacom::cli

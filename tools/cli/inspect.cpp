@@ -1,7 +1,8 @@
 // tools/cli/inspect.cpp — `stacom inspect FILE`: what a weights folder / .npz / .npy holds (manifest
 // summary; each tensor's name, dtype, shape and min/max/mean), validated on the way; and
 // `stacom make-test-weights --out PATH [--seed N]`: a small seeded "test-mlp" model from the
-// deterministic generator of weights_format/SPEC.md §8, so that a fresh build has a file to inspect.
+// deterministic generator of weights_format/SPEC.md §8, so that a fresh build has a file to inspect;
+// with `--arch velocity|contact --size full|reduced` a release-architecture model (release_test_weights.h).
 //
 // Bad input throws (FormatError or std::runtime_error); main.cpp prints the one-line message and
 // exits with kExitBadInput (3). Each file kind has its own inspect function, chosen by
@@ -17,6 +18,7 @@
 
 #include "tools/cli/commands.h"
 #include "tools/cli/exit_codes.h"
+#include "tools/cli/release_test_weights.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"
 #include "weights_format/test_weights.h"
@@ -198,16 +200,25 @@ void add_inspect_commands(CLI::App& app) {
   inspect->callback([path] { inspect_path(*path); });
 
   CLI::App* make = app.add_subcommand("make-test-weights",
-                                      "Write a small seeded test model (architecture test-mlp; not a trained model)");
+                                      "Write a seeded test model (random weights from the deterministic generator; "
+                                      "not a trained model)");
   auto out = std::make_shared<std::string>();
   auto seed = std::make_shared<uint64_t>(1);
   auto compress = std::make_shared<bool>(false);
+  auto arch = std::make_shared<std::string>("test-mlp");
+  auto size = std::make_shared<std::string>("reduced");
   make->add_option("--out", *out, "output: a folder, or a file ending in .npz")->required();
   make->add_option("--seed", *seed, "generator seed (default 1)");
   make->add_flag("--compress", *compress, "deflate the .npz members");
-  make->callback([out, seed, compress] {
+  make->add_option("--arch", *arch, "test-mlp (default), or a release architecture: velocity, contact "
+                                    "(release_test_weights.h)")
+      ->check(CLI::IsMember({"test-mlp", "velocity", "contact"}));
+  make->add_option("--size", *size, "release architectures: full (the release's sizes) or reduced (default)")
+      ->check(CLI::IsMember({"full", "reduced"}));
+  make->callback([out, seed, compress, arch, size] {
     wf::Manifest m;
-    const wf::NamedArrays tensors = test_mlp_tensors(*seed, m);
+    const wf::NamedArrays tensors =
+        *arch == "test-mlp" ? test_mlp_tensors(*seed, m) : release_test_tensors(*arch, *size, *seed, m);
     const bool as_npz = has_extension(*out, ".npz");
     const fs::path parent = fs::path(*out).parent_path();
     std::error_code ec;

@@ -1,0 +1,117 @@
+// engine/pipeline/default_scene.cpp — the procedural box, the lift-and-carry trajectory and the affordance
+// heuristic (see default_scene.h for the definitions).
+#include "engine/pipeline/default_scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace stacom::pipeline {
+
+namespace {
+
+double smoothstep(double edge0, double edge1, double x) {
+  const double u = std::clamp((x - edge0) / (edge1 - edge0), 0.0, 1.0);
+  return u * u * (3.0 - 2.0 * u);
+}
+
+}  // namespace
+
+geometry::TriMesh make_box_mesh(const BoxSize& size, int divisions) {
+  if (divisions < 1) throw std::invalid_argument("make_box_mesh: divisions must be >= 1");
+  geometry::TriMesh mesh;
+  const double half[3] = {size.x / 2, size.y / 2, size.z / 2};
+  // One face per (axis, sign): the face lies at coordinate `axis` = sign·half; (u, v) span the other two axes,
+  // ordered so that u × v points outwards (then the quads' corners run counter-clockwise seen from outside).
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign = -1; sign <= 1; sign += 2) {
+      int u = (axis + 1) % 3, v = (axis + 2) % 3;  // u × v = +axis for this cyclic order
+      if (sign < 0) std::swap(u, v);
+      const int32_t base = int32_t(mesh.vertices.size());
+      for (int j = 0; j <= divisions; ++j)
+        for (int i = 0; i <= divisions; ++i) {
+          geometry::Vec3 p;
+          p[axis] = sign * half[axis];
+          p[u] = -half[u] + 2 * half[u] * i / divisions;
+          p[v] = -half[v] + 2 * half[v] * j / divisions;
+          mesh.vertices.push_back(p);
+        }
+      const int32_t row = divisions + 1;
+      for (int j = 0; j < divisions; ++j)
+        for (int i = 0; i < divisions; ++i) {
+          const int32_t a = base + j * row + i, b = a + 1, c = a + row + 1, d = a + row;
+          mesh.faces.push_back({a, b, c});
+          mesh.faces.push_back({a, c, d});
+        }
+    }
+  // The 6 faces share their border vertices' positions but not indices; merge equal positions so that the box
+  // is watertight (one vertex per position), which the winding-number and edge checks expect.
+  std::vector<int32_t> remap(mesh.vertices.size());
+  std::vector<geometry::Vec3> unique;
+  for (size_t k = 0; k < mesh.vertices.size(); ++k) {
+    int32_t found = -1;
+    for (size_t m = 0; m < unique.size() && found < 0; ++m)
+      if (geometry::norm(unique[m] - mesh.vertices[k]) < 1e-12) found = int32_t(m);
+    if (found < 0) {
+      found = int32_t(unique.size());
+      unique.push_back(mesh.vertices[k]);
+    }
+    remap[k] = found;
+  }
+  for (auto& f : mesh.faces)
+    for (auto& index : f) index = remap[size_t(index)];
+  mesh.vertices = std::move(unique);
+  return mesh;
+}
+
+Tensor lift_and_carry_trajectory(const BoxSize& size, int64_t frames) {
+  if (frames < 49) throw std::invalid_argument("lift_and_carry_trajectory: needs at least 49 frames");
+  constexpr double kLiftedHeight = 0.90, kCarryDistance = 1.6, kTurnDegrees = 15.0;
+  constexpr double kPi = 3.14159265358979323846;
+  Tensor poses({frames, 4, 4});  // poses: (T, 4, 4) world-from-object
+  for (int64_t t = 0; t < frames; ++t) {
+    const double lift = smoothstep(24, 47, double(t));
+    const double carry = smoothstep(48, double(frames - 1), double(t));
+    const double height = size.y / 2 + lift * (kLiftedHeight - size.y / 2);
+    const double yaw = carry * kTurnDegrees * kPi / 180.0;
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    const float m[16] = {float(c), 0, float(s), float(carry * kCarryDistance),
+                         0,        1, 0,        float(height),
+                         float(-s), 0, float(c), 0,
+                         0,        0, 0,        1};
+    std::copy(m, m + 16, poses.data() + t * 16);
+  }
+  return poses;
+}
+
+Tensor heuristic_affordance(const Tensor& points, const Tensor& normals, const Tensor& obj_pose) {
+  const int64_t n = points.dim(0);
+  // up: world +Y in the object frame at the first valid (non-zero) pose: the second row of R is R^T·ŷ.
+  double up[3] = {0, 1, 0};
+  for (int64_t t = 0; t < obj_pose.dim(0); ++t) {
+    const float* m = obj_pose.data() + t * 16;
+    if (m[15] == 0.f) continue;  // a padding frame (all zeros)
+    up[0] = m[4];
+    up[1] = m[5];
+    up[2] = m[6];
+    break;
+  }
+  std::vector<double> height(static_cast<size_t>(n));
+  double lo = 1e300, hi = -1e300;
+  for (int64_t i = 0; i < n; ++i) {
+    const float* p = points.data() + i * 3;
+    height[size_t(i)] = p[0] * up[0] + p[1] * up[1] + p[2] * up[2];
+    lo = std::min(lo, height[size_t(i)]);
+    hi = std::max(hi, height[size_t(i)]);
+  }
+  Tensor score({n});  // score: (N,)
+  for (int64_t i = 0; i < n; ++i) {
+    const float* q = normals.data() + i * 3;
+    const double h = hi - lo > 1e-9 ? (height[size_t(i)] - lo) / (hi - lo) : 0.0;
+    const double side = 1.0 - std::min(1.0, std::fabs(q[0] * up[0] + q[1] * up[1] + q[2] * up[2]));
+    score.data()[i] = float(0.05 + 0.95 * side * smoothstep(0.4, 1.0, h));
+  }
+  return score;
+}
+
+}  // namespace stacom::pipeline

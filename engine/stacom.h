@@ -1,0 +1,125 @@
+// engine/stacom.h — the public C++ API of stacom.cpp: load the models once, generate many sequences, get arrays
+// back (and, if wanted, the three output files). The `stacom generate` command is a thin user of this header.
+//
+//   stacom::Engine engine = stacom::Engine::load({});                 // embedded defaults (see EngineOptions)
+//   stacom::ObjectInput object = stacom::load_object({"box.obj", 1.0, "traj.npy"});
+//   for (uint64_t seed = 1; seed <= 10; ++seed) {
+//     stacom::GenerateOptions options;
+//     options.seed = seed;
+//     stacom::Generation g = engine.generate(object, options);       // g.motion: the arrays of motion.npz
+//     engine.write_outputs(g, object, "out/" + std::to_string(seed)); // motion.npz, scene.glb, preview.png
+//   }
+//
+// Errors are exceptions of the kinds in engine/errors.h (bad input: wf::FormatError or InputError; an output
+// that could not be written: OutputError); an Engine is immutable after load() and generate() may run from
+// several threads at once. Results depend only on the inputs and the seed, never on the thread count.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/errors.h"
+#include "engine/geometry/mesh.h"
+#include "engine/output/motion_npz.h"
+#include "kernels/tensor.h"
+
+namespace stacom {
+
+// Where the models come from; an empty path takes the embedded default.
+struct EngineOptions {
+  // Weights folder or .npz of architecture stacom-release-velocity / stacom-release-contact (converted from the
+  // release's checkpoints by tools/reference/convert_checkpoint.py, or `stacom make-test-weights`).
+  // Empty: seeded random weights of the release's full size from the deterministic test-weight generator
+  // (seed 1) — NOT a trained model, and every generation's log says so.
+  std::string motion_weights;
+  std::string contact_weights;
+  // SMPL-X .npz (the licensed SMPLX_NEUTRAL.npz). Empty: the synthetic stand-in body (engine/body/synthetic_body.h).
+  std::string body_model;
+  // (26, V) Halpe keypoint regressor .npy for body_model; empty: J_regressor_halpe_smplx.npy beside body_model.
+  std::string halpe_regressor;
+};
+
+// One object and its motion, validated. Build it with load_object() or default_object(), or fill it in code.
+struct ObjectInput {
+  std::string name = "object";
+  geometry::TriMesh mesh;              // object frame, metres
+  Tensor poses;                        // poses: (T, 4, 4) world-from-object, validated (geometry/trajectory.h)
+  std::vector<uint8_t> frame_valid;    // frame_valid: (T,) 0 on the release's all-zero padding frames
+  Tensor affordance;                   // affordance: (N,) scores per surface sample, or empty: the heuristic
+  Tensor contact_points;               // contact_points: (T, 2, 2, 3) world [person][left, right], or empty
+  Tensor contact_valid;                // contact_valid: (T, 2, 2) in [0, 1], or empty: the contact model
+  std::vector<std::string> notes;      // what was loaded or repaired, one line each (for the log)
+};
+
+struct ObjectFiles {
+  std::string mesh;        // .obj / .gltf / .glb
+  double mesh_scale = 1.0;
+  std::string trajectory;  // (T, 4, 4) or (T, 16) .npy / .npz
+  std::string affordance;  // .npz with `sampled_scores` (N,), optional
+  std::string contacts;    // gt_contact.npz layout (`points` (T,2,2,3), `valid` (T,2,2)), optional
+};
+// Loads and validates every file (throws wf::FormatError / InputError naming the file and the field).
+ObjectInput load_object(const ObjectFiles& files);
+// The embedded default: a procedural 0.60 × 0.35 × 0.45 m box lifted and carried 1.6 m (128 frames),
+// engine/pipeline/default_scene.h.
+ObjectInput default_object();
+
+// Progress of one generation, for a progress bar: stage names in order "geometry", "contacts", "sampling",
+// "decoding"; step/steps count the Euler steps of "sampling" (0/0 for the other stages).
+struct Progress {
+  std::string stage;
+  int step = 0, steps = 0;
+};
+
+struct GenerateOptions {
+  uint64_t seed = 1;      // the noise x0 (sample i uses stream i: sample i of a batch = the same seed alone)
+  int samples = 1;        // S samples of the same input
+  int steps = 0;          // Euler steps K; 0 = the motion weights' manifest (the release: 30)
+  // Guidance weights (DESIGN.md §3); negative = the manifest's value (release 200 / 400; prior 0); 0 = off.
+  float contact_guidance = -1.f;
+  float smooth_guidance = -1.f;
+  float prior_guidance = -1.f;
+  bool release_hand_order = false;  // guidance pulls Halpe 10 (right wrist) to slot 0, as the release does
+  bool physics = false;             // the stability stage: not built yet; the identity hook runs and says so
+  std::string inject;               // .npz of inputs to use instead of sampling them (sampling/inject_dump.h)
+  std::string dump;                 // .npz to write intermediates to
+  std::function<void(const Progress&)> progress;  // called from the generating thread; may be empty
+};
+
+struct Generation {
+  output::MotionFile motion;           // every array of motion.npz (DESIGN.md §5b)
+  std::vector<float> rotations;        // rotations: (S, P, T, 22, 9) local joint rotation matrices (row-major)
+  int64_t real_frames = 0;             // frames of the input inside the window (the rest is padding)
+  std::vector<std::string> log;        // what was used and what happened, one line each
+};
+
+class Engine {
+ public:
+  // Loads and validates the models once (throws on bad weights / body files).
+  static Engine load(const EngineOptions& options);
+  Engine(Engine&&) noexcept;
+  Engine& operator=(Engine&&) noexcept;
+  ~Engine();
+
+  // One 128-frame window of the object's motion (longer trajectories are trimmed to their first 128 frames, as
+  // the release does, and the log says so; shorter ones are padded and their padding marked invalid).
+  Generation generate(const ObjectInput& object, const GenerateOptions& options) const;
+
+  // Writes motion.npz, scene.glb and preview.png into `folder` (created if needed): every file is completed
+  // under a temporary name first and all are renamed into place only when all three are written, so a failure
+  // leaves none of them behind. Throws OutputError.
+  void write_outputs(const Generation& generation, const ObjectInput& object, const std::string& folder) const;
+
+  // What load() used (weights files or the defaults, body model), one line each.
+  const std::vector<std::string>& description() const;
+
+ private:
+  struct Impl;
+  explicit Engine(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace stacom
