@@ -3,6 +3,8 @@
 
 #include <stdexcept>
 
+#include "engine/models/velocity_transformer.h"
+
 namespace stacom::sampling {
 
 float flow_time(int k, int steps) {
@@ -19,18 +21,47 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
                        const SamplerOptions& options, Tensor* v_network, Tensor* contact_grad, Tensor* smooth_grad,
                        Tensor* prior_grad) {
   const int64_t S = x.dim(0), T = x.dim(1);
+  const float t = flow_time(k, options.steps);
+  const bool predicted_clean = options.guidance_target == GuidanceTarget::PredictedClean;
   Tensor v;  // v: (S, T, 2, F)
-  velocity(x, flow_time(k, options.steps), v);
+  VelocityLinearisation linearised;
+  if (predicted_clean) {
+    if (!context.velocity_vjp)
+      throw std::invalid_argument("sampler: guidance on the predicted clean sample needs GuidanceContext::velocity_vjp");
+    linearised = context.velocity_vjp(x, t);
+    v = linearised.v;
+  } else {
+    velocity(x, t, v);
+  }
   if (v.shape() != x.shape())
     throw std::runtime_error("sampler: the velocity function returned " + v.shape().str() + " for x " +
                              x.shape().str());
   v = v.contiguous();
   if (v_network) *v_network = v.clone();
   float* pv = v.data();
+  // The losses' argument: x itself, or x̂₁ = x + (1 − t)·f(x) (torch: xg + (1 − t)·v_graph, float32).
+  const float one_minus_t = 1.f - t;
+  Tensor x_hat;  // x_hat: (S, T, 2, F), only for PredictedClean
+  if (predicted_clean) {
+    const Tensor xc = x.contiguous();
+    x_hat = Tensor(x.shape());
+    for (int64_t i = 0; i < x_hat.numel(); ++i) x_hat.data()[i] = xc.data()[i] + one_minus_t * pv[i];
+  }
+  const Tensor& at = predicted_clean ? x_hat : x;
+  // g = ∂L/∂(at) → ∂L/∂x in place: the identity for State; for x̂₁ also the path through the network,
+  // g + (∂f/∂x)ᵀ·((1 − t)·g) (one pullback per loss, as torch's one autograd.grad per loss).
+  auto to_state_gradient = [&](Tensor& g) {
+    if (!predicted_clean) return;
+    Tensor u(g.shape());  // u: (S, T, 2, F) the cotangent of f
+    for (int64_t i = 0; i < u.numel(); ++i) u.data()[i] = one_minus_t * g.data()[i];
+    const Tensor through = linearised.pullback(u);
+    for (int64_t i = 0; i < g.numel(); ++i) g.data()[i] += through.data()[i];
+  };
   ContactTarget target{context.contact_points, context.contact_valid, options.hand_order};
   if (options.contact_weight != 0.f && context.body && context.halpe && any_contact(target)) {
     Tensor g;  // g: (S, T, 2, F)
-    contact_loss_grad(*context.body, *context.halpe, x, *context.mean, *context.std, target, g);
+    contact_loss_grad(*context.body, *context.halpe, at, *context.mean, *context.std, target, g);
+    to_state_gradient(g);
     apply_contact_mask(g);
     // v − 200·g_c: torch multiplies in float32 (the Python scalar becomes float32), then subtracts.
     for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - options.contact_weight * g.data()[i];
@@ -38,9 +69,10 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
   }
   const double w_s = smooth_weight_at(k, options);
   if (w_s > 0) {
-    const Tensor xc = x.contiguous();
+    const Tensor xc = at.contiguous();
     Tensor g(x.shape());  // g: (S, T, 2, F)
     smooth_loss_grad<float>(xc.data(), S, T, context.frame_valid, g.data());
+    to_state_gradient(g);
     const float w = static_cast<float>(w_s);
     for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - w * g.data()[i];
     if (smooth_grad) *smooth_grad = std::move(g);
@@ -49,12 +81,24 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
   if (options.prior_weight != 0.f && discs.any()) {
     if (!context.mean || !context.std) throw std::invalid_argument("sampler: the prior needs global_mean/global_std");
     Tensor g;  // g: (S, T, 2, F) ∂L_p/∂x_k
-    prior_log_d_grad(discs, x, *context.mean, *context.std, context.frame_valid, &g);
+    prior_log_d_grad(discs, at, *context.mean, *context.std, context.frame_valid, &g);
+    to_state_gradient(g);
     // v + η·g_p: guidance raises log D (release_models.guidance_step: v = v + prior_weight * grad_p, float32).
     for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] + options.prior_weight * g.data()[i];
     if (prior_grad) *prior_grad = std::move(g);
   }
   return v;
+}
+
+SamplerOptions defaults_for(const models::VelocityConfig& config) {
+  SamplerOptions o;
+  o.steps = config.sampler.steps;
+  o.integration_strength = config.sampler.integration_strength;
+  o.contact_weight = config.sampler.contact_guidance;
+  o.smooth_weight = config.sampler.smooth_guidance;
+  o.guidance_target =
+      config.sampler.guidance_on_predicted_clean ? GuidanceTarget::PredictedClean : GuidanceTarget::State;
+  return o;
 }
 
 StageHook identity_stage_hook() {

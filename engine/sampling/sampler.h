@@ -5,6 +5,9 @@
 // current state. A stage hook runs after the update at k = K−2 (the release's physics slot).
 // Optionally (paper mode, off for release weights) the discriminator prior: v += η·∂L_p/∂x_k at every step
 // (engine/sampling/prior_guidance.h; the sign and the combination as release_models.guidance_step).
+// Optionally (GuidanceTarget::PredictedClean, the reference's guidance_target="x1_hat") every guidance loss is
+// evaluated on the predicted clean sample x̂₁ = x_k + (1 − t_k)·f(x_k) and differentiated w.r.t. x_k through the
+// network: ∂L(x̂₁)/∂x_k = g + (∂f/∂x)ᵀ·((1 − t_k)·g) with g = ∂L/∂x̂₁ (the contact mask applies to the sum).
 //
 // The network is passed as a function so that the sampler does not depend on one model class: the velocity
 // transformer's velocity(window, x, t, out, arena) fits it directly.
@@ -19,7 +22,12 @@
 #include "engine/random.h"
 #include "engine/sampling/guidance.h"
 #include "engine/sampling/prior_guidance.h"
+#include "engine/sampling/velocity_vjp.h"
 #include "kernels/tensor.h"
+
+namespace stacom::models {
+struct VelocityConfig;
+}
 
 namespace stacom::sampling {
 
@@ -28,12 +36,16 @@ using VelocityFn = std::function<void(const Tensor& x, float t, Tensor& v)>;
 // Runs after the update at step k = K−2 on the normalised state (S, T, 2, 235), in place; returns a log line.
 using StageHook = std::function<std::string(int k, Tensor& x)>;
 
+// Where the guidance losses are evaluated: the current state x_k (the release) or x̂₁ = x_k + (1 − t_k)·f(x_k).
+enum class GuidanceTarget { State, PredictedClean };
+
 struct SamplerOptions {
-  int steps = 30;                    // K (the manifest's sampling_num_steps; release 30)
+  int steps = 30;                    // K (the manifest's config.sampler.steps; release 30, the paper 10)
   float contact_weight = 200.0f;     // release: v −= 200 · mask ⊙ ∂L_c/∂x_k
   float smooth_weight = 400.0f;      // release: v −= 400·k/K · ∂L_s/∂x_k for k < K−2
   float integration_strength = 1.0f;
   float prior_weight = 0.0f;         // paper η: v += η·∂L_p/∂x_k at every step (0 = off, as for release weights)
+  GuidanceTarget guidance_target = GuidanceTarget::State;  // PredictedClean needs GuidanceContext::velocity_vjp
   features::HandOrder hand_order = features::HandOrder::Storage;
   bool record_steps = false;         // keep x_steps / v_steps / guidance gradients (dumps, tests)
 };
@@ -50,7 +62,14 @@ struct GuidanceContext {
   // The discriminator prior's models; both null = prior guidance off whatever prior_weight says.
   const models::AMPDiscriminator* body_disc = nullptr;
   const models::InteractionAMPDiscriminator* interaction_disc = nullptr;
+  // The network linearised at (x, t) (velocity_vjp.h): required by GuidanceTarget::PredictedClean, which then
+  // takes the network velocity from it instead of the VelocityFn.
+  VelocityVjpFn velocity_vjp;
 };
+
+// The sampling defaults that come with the weights (VelocityConfig::sampler, from the manifest's config.sampler):
+// steps K, integration strength, contact and smoothness weights, guidance target; the rest as SamplerOptions{}.
+SamplerOptions defaults_for(const models::VelocityConfig& config);
 
 struct SampleResult {
   Tensor out;                          // (S, T, 2, 235) DE-normalised final state
