@@ -64,7 +64,7 @@ struct GuidanceContext {
   const models::InteractionAMPDiscriminator* interaction_disc = nullptr;
   // The network linearised at (x, t) (velocity_vjp.h): required by GuidanceTarget::PredictedClean, which then
   // takes the network velocity from it instead of the VelocityFn.
-  VelocityVjpFn velocity_vjp;
+  VelocityVjpFn velocity_vjp = {};  // (an initialiser, so that aggregate initialisations may leave it out)
 };
 
 // The sampling defaults that come with the weights (VelocityConfig::sampler, from the manifest's config.sampler):
