@@ -1,6 +1,7 @@
 // tests/models/test_contact_regressor.cpp — the contact-point regressor against the PyTorch
 // reference's own modules (tools/reference/fixtures_release.py contact_case, seed 2, reduced and
-// full size; the issue's ≤ 1e-4·max|ref|), bad input shapes, 1 vs 2 threads bit for bit.
+// full size; the issue's ≤ 1e-4·max|ref|), bad input shapes, 1 vs 2 threads bit for bit, loading errors naming
+// the first mismatching tensor.
 #include <doctest/doctest.h>
 #include <omp.h>
 
@@ -12,6 +13,7 @@
 #include "engine/models/contact_regressor.h"
 #include "engine/models/model_zoo.h"
 #include "tests/test_support.h"
+#include "weights_format/manifest.h"
 #include "weights_format/npy.h"
 
 using namespace stacom;
@@ -99,4 +101,73 @@ TEST_CASE("contact regressor: 1 vs 2 threads bit for bit; bad shapes rejected") 
   CHECK_THROWS_AS((void)net.forward(Tensor({5}), in.obj_pose, in.obj_points), std::invalid_argument);
   CHECK_THROWS_AS((void)net.forward(in.obj_bps, Tensor({3, 4, 4}), in.obj_points), std::invalid_argument);
   CHECK_THROWS_AS((void)net.forward(in.obj_bps, in.obj_pose, Tensor({128, 10, 6})), std::invalid_argument);
+}
+
+TEST_CASE("contact regressor: loading validates architecture, names and shapes, naming the first mismatch") {
+  const ContactConfig cfg = ContactConfig::reduced();
+  const ContactRegressor net = make_test_contact(cfg, kContactSeed);
+  wf::Manifest m;
+  m.architecture = kContactArchitecture;
+  m.config = {{"hidden_dim", cfg.hidden_dim}, {"num_heads", cfg.num_heads},         {"num_layers", cfg.num_layers},
+              {"ff_size", cfg.ff_size},       {"point_feat_dim", cfg.point_feat_dim}, {"bps_dim", cfg.bps_dim}};
+  wf::NamedArrays arrays;
+  for (const auto& s : contact_tensor_specs(cfg))
+    arrays.push_back({s.name, wf::NpyArray::from_tensor(net.param(s.name))});
+  const std::string dir = test::temp_dir("models_contact_load");
+  wf::write_weights(dir + "/good.npz", m, arrays, true);
+  const ContactRegressor loaded = ContactRegressor::load(dir + "/good.npz");
+  CHECK(loaded.config().hidden_dim == cfg.hidden_dim);
+  CHECK(loaded.config().num_layers == cfg.num_layers);
+  for (const auto& s : contact_tensor_specs(cfg)) {
+    REQUIRE(loaded.param(s.name).shape() == net.param(s.name).shape());
+    CHECK(std::memcmp(loaded.param(s.name).data(), net.param(s.name).data(),
+                      sizeof(float) * size_t(net.param(s.name).numel())) == 0);
+  }
+  // The error text of loading `path`, or "" when it loads.
+  auto error_of = [](const std::string& path) -> std::string {
+    try {
+      (void)ContactRegressor::load(path);
+    } catch (const wf::FormatError& e) {
+      return e.what();
+    }
+    return "";
+  };
+
+  SUBCASE("missing tensor") {
+    wf::NamedArrays missing;
+    for (const auto& [name, array] : arrays)
+      if (name != "temporal_encoder.layers.1.norm2.bias") missing.push_back({name, array});
+    wf::write_weights(dir + "/missing.npz", m, missing, true);
+    const std::string what = error_of(dir + "/missing.npz");
+    MESSAGE(what);
+    CHECK(what.find("temporal_encoder.layers.1.norm2.bias") != std::string::npos);
+  }
+  SUBCASE("wrong shape") {
+    wf::NamedArrays wrong = arrays;
+    for (auto& [name, array] : wrong)
+      if (name == "point_mlp.2.weight" || name == "valid_head.weight")
+        array = wf::NpyArray::from_tensor(Tensor({2, 2}));
+    wf::write_weights(dir + "/wrong.npz", m, wrong, true);
+    const std::string what = error_of(dir + "/wrong.npz");
+    MESSAGE(what);
+    CHECK(what.find("point_mlp.2.weight") != std::string::npos);
+    CHECK(what.find("valid_head") == std::string::npos);  // only the first mismatch
+  }
+  SUBCASE("a configuration that does not fit the tensors") {
+    wf::Manifest other = m;
+    other.config["ff_size"] = 2 * cfg.ff_size;
+    wf::write_weights(dir + "/config.npz", other, arrays, true);
+    const std::string what = error_of(dir + "/config.npz");
+    MESSAGE(what);
+    CHECK(what.find("temporal_encoder.layers.0.linear1.weight") != std::string::npos);
+  }
+  SUBCASE("wrong architecture") {
+    wf::Manifest other = m;
+    other.architecture = "stacom-release-velocity";
+    wf::write_weights(dir + "/arch.npz", other, arrays, true);
+    const std::string what = error_of(dir + "/arch.npz");
+    MESSAGE(what);
+    CHECK(what.find("architecture") != std::string::npos);
+    CHECK(what.find(kContactArchitecture) != std::string::npos);
+  }
 }
