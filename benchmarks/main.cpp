@@ -4,8 +4,14 @@
 // JSON fields (other tools read them; keep the names): case, threads, reps, median_s, min_s, max_s,
 // gflops, peak_fraction (of the measured per-core FMA peak × threads), peak_gflops (that product),
 // kernel; and on lines with a peer: peer, peer_median_s, peer_min_s, peer_max_s, peer_reps, peer_gflops, peer_kernel,
-// speedup (peer_median_s / median_s). A case without peers gives one line without peer fields.
+// speedup (peer_median_s / median_s), peer_peak_rss_mb, peer_base_rss_mb. A case without peers gives one line
+// without peer fields. peak_rss_mb is the process's resident-set high-water mark over the case's setup, warm-up
+// and repetitions (reset just before setup); base_rss_mb what the process held at that reset (MiB; the peer_
+// ones the same for the peer's process). A peer that cannot run here (no torch) is left out with one line
+// "peer <name> skipped: <why>" on stderr.
+#include <cstdlib>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -38,10 +44,65 @@ struct PeerResult {
 
 double gflops_of(double flops, double seconds) { return flops > 0 && seconds > 0 ? flops / seconds * 1e-9 : 0; }
 
+// The run's scratch folder (Context::scratch_dir): made at start, removed with everything in it at exit.
+struct ScratchFolder {
+  std::string path;
+  ScratchFolder() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "stacom-bench-XXXXXX").string();
+    if (!mkdtemp(pattern.data())) throw std::runtime_error("cannot create a temporary folder");
+    path = pattern;
+  }
+  ~ScratchFolder() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path, ignored);
+  }
+  ScratchFolder(const ScratchFolder&) = delete;
+  ScratchFolder& operator=(const ScratchFolder&) = delete;
+};
+
+// Our side of a case, its peak memory measured around setup + timing.
+Stats run_ours(const Case& c, const Context& ctx, const Options& options) {
+  const double base_mb = reset_peak_rss();
+  Stats s = time_work(c.setup(ctx), options);
+  s.peak_rss_mb = peak_rss_mb();
+  s.base_rss_mb = base_mb;
+  return s;
+}
+
+// One peer: in-process, in a child process (unset_env) or self-timed (a Python script). Throws PeerSkipped.
+PeerResult run_peer(const Case& c, const Peer& p, const Context& ctx, const Options& options) {
+  PeerResult r;
+  r.name = p.name;
+  try {
+    if (p.self_timed) {
+      r.stats = p.self_timed(ctx, options, &r.kernel);
+    } else if (!p.unset_env.empty()) {
+      r.stats = run_peer_in_child(c.name, p, ctx.threads, options, &r.kernel);
+    } else {
+      omp_set_num_threads(ctx.threads);
+      const double base_mb = reset_peak_rss();
+      r.stats = time_work(p.setup(ctx), options);
+      r.stats.peak_rss_mb = peak_rss_mb();
+      r.stats.base_rss_mb = base_mb;
+      r.kernel = p.kernel ? p.kernel() : std::string();
+    }
+  } catch (const PeerSkipped&) {
+    throw;
+  } catch (const std::exception& e) {
+    r.error = e.what();
+  }
+  omp_set_num_threads(ctx.threads);
+  return r;
+}
+
+// A measured figure or null when unknown (negative).
+nlohmann::json mb_or_null(double mb) { return mb >= 0 ? nlohmann::json(mb) : nlohmann::json(); }
+
 
 void print_table_header() {
-  std::printf("%-24s %3s %-24s %10s %10s %10s %8s %6s | %-9s %10s %8s %7s  %s\n", "case", "thr", "kernel", "median_ms",
-              "min_ms", "max_ms", "GFLOP/s", "%peak", "peer", "peer_ms", "GFLOP/s", "speedup", "peer_kernel");
+  std::printf("%-28s %3s %-24s %10s %10s %10s %8s %6s %7s | %-15s %10s %8s %7s %7s  %s\n", "case", "thr", "kernel",
+              "median_ms", "min_ms", "max_ms", "GFLOP/s", "%peak", "peak_MB", "peer", "peer_ms", "GFLOP/s", "speedup",
+              "peak_MB", "peer_kernel");
 }
 
 }  // namespace
@@ -74,6 +135,7 @@ int main(int argc, char** argv) {
 
   try {
     if (!peer_run_case.empty()) return peer_run_main(peer_run_case, peer_run_name, thread_counts.front(), options);
+    const ScratchFolder scratch;
 
     std::vector<Case> cases;
     for (Case& c : registered_cases())
@@ -113,7 +175,9 @@ int main(int argc, char** argv) {
         omp_set_num_threads(threads);
         Context ctx;
         ctx.threads = threads;
-        const Stats ours = time_work(c.setup(ctx), options);
+        ctx.scratch_dir = scratch.path;
+        const Options case_options = options_for(c, options);
+        const Stats ours = run_ours(c, ctx, case_options);
         const std::string kernel = c.kernel ? c.kernel() : std::string();
         const double flops = c.flops_per_thread ? c.flops * threads : c.flops;
         const double gflops = gflops_of(flops, ours.median_s);
@@ -122,21 +186,12 @@ int main(int argc, char** argv) {
         std::vector<PeerResult> peers;
         if (!no_peers) {
           for (const Peer& p : c.peers) {
-            PeerResult r;
-            r.name = p.name;
             try {
-              if (!p.unset_env.empty()) {
-                r.stats = run_peer_in_child(c.name, p, threads, options, &r.kernel);
-              } else {
-                omp_set_num_threads(threads);
-                r.stats = time_work(p.setup(ctx), options);
-                r.kernel = p.kernel ? p.kernel() : std::string();
-              }
-            } catch (const std::exception& e) {
-              r.error = e.what();
+              peers.push_back(run_peer(c, p, ctx, case_options));
+            } catch (const PeerSkipped& e) {
+              std::fprintf(stderr, "peer %s skipped: %s\n", p.name.c_str(), e.what());
+              omp_set_num_threads(threads);
             }
-            omp_set_num_threads(threads);
-            peers.push_back(r);
           }
         }
 
@@ -152,6 +207,8 @@ int main(int argc, char** argv) {
           j["peak_fraction"] = peak_fraction;
           j["peak_gflops"] = peak.gflops;
           j["kernel"] = kernel;
+          j["peak_rss_mb"] = mb_or_null(ours.peak_rss_mb);
+          j["base_rss_mb"] = mb_or_null(ours.base_rss_mb);
           return j;
         };
         if (json) {
@@ -169,6 +226,8 @@ int main(int argc, char** argv) {
               j["peer_gflops"] = gflops_of(flops, r.stats.median_s);
               j["peer_kernel"] = r.kernel;
               j["speedup"] = ours.median_s > 0 ? r.stats.median_s / ours.median_s : 0;
+              j["peer_peak_rss_mb"] = mb_or_null(r.stats.peak_rss_mb);
+              j["peer_base_rss_mb"] = mb_or_null(r.stats.base_rss_mb);
             }
             std::printf("%s\n", j.dump().c_str());
             any_peer = true;
@@ -178,15 +237,17 @@ int main(int argc, char** argv) {
           if (!header_printed) print_table_header();
           header_printed = true;
           const auto print_row = [&](const PeerResult* r) {
-            std::printf("%-24s %3d %-24s %10.3f %10.3f %10.3f %8.1f %5.1f%%", c.name.c_str(), threads, kernel.c_str(),
-                        ours.median_s * 1e3, ours.min_s * 1e3, ours.max_s * 1e3, gflops, 100 * peak_fraction);
+            std::printf("%-28s %3d %-24s %10.3f %10.3f %10.3f %8.1f %5.1f%% %7.0f", c.name.c_str(), threads,
+                        kernel.c_str(), ours.median_s * 1e3, ours.min_s * 1e3, ours.max_s * 1e3, gflops,
+                        100 * peak_fraction, ours.peak_rss_mb);
             if (r == nullptr) {
               std::printf(" |\n");
             } else if (!r->error.empty()) {
-              std::printf(" | %-9s error: %s\n", r->name.c_str(), r->error.c_str());
+              std::printf(" | %-15s error: %s\n", r->name.c_str(), r->error.c_str());
             } else {
-              std::printf(" | %-9s %10.3f %8.1f %6.2fx  %s\n", r->name.c_str(), r->stats.median_s * 1e3,
-                          gflops_of(flops, r->stats.median_s), r->stats.median_s / ours.median_s, r->kernel.c_str());
+              std::printf(" | %-15s %10.3f %8.1f %6.2fx %7.0f  %s\n", r->name.c_str(), r->stats.median_s * 1e3,
+                          gflops_of(flops, r->stats.median_s), r->stats.median_s / ours.median_s,
+                          r->stats.peak_rss_mb, r->kernel.c_str());
             }
           };
           if (peers.empty()) print_row(nullptr);

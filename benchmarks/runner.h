@@ -9,20 +9,31 @@
 
 namespace stacom::bench {
 
-struct Options {
-  int min_reps = 5;          // timed repetitions at least
-  int max_reps = 1000;       // and at most
-  double min_time_s = 0.5;   // keep repeating until this much time is spent in timed repetitions
-  double warmup_s = 0.05;    // untimed repetitions (at least one) for this long
-};
-
-struct Stats {
-  int reps = 0;
-  double median_s = 0, min_s = 0, max_s = 0;
-};
-
 // Warm-up, then adaptive repetitions (Options); each repetition timed alone with a steady clock.
 Stats time_work(const Work& work, const Options& options);
+
+// The options a case runs with: `options` with the case's repetition cap (Case::max_reps) applied.
+Options options_for(const Case& c, Options options);
+
+// Peak memory (Linux /proc; elsewhere both return −1). reset_peak_rss() first returns freed heap to the
+// system (malloc_trim, so that what an earlier case freed does not count), then resets VmHWM to the current
+// resident set and returns that (MiB). peak_rss_mb() is VmHWM since the last reset (MiB).
+double reset_peak_rss();
+double peak_rss_mb();
+
+// A child process: argv[0] is the program's path; its environment is ours minus `unset_env` plus `set_env`
+// ("KEY=value" entries, replacing ours). stdout is captured, stderr goes to ours.
+struct ChildResult {
+  int exit_code = -1;  // −1: killed by a signal
+  std::string out;
+};
+ChildResult run_child(const std::vector<std::string>& argv, const std::vector<std::string>& unset_env,
+                      const std::vector<std::string>& set_env = {});
+
+// Parses a peer's report: the last non-empty line of `output`, one JSON object {reps, median_s, min_s, max_s,
+// kernel, peak_rss_mb, base_rss_mb} (the last three optional). An object with a "skipped" entry throws
+// PeerSkipped with its text; anything else unexpected throws std::runtime_error naming `who`.
+Stats parse_peer_report(const std::string& output, const std::string& who, std::string* kernel);
 
 // Runs `peer` of `case_name` in a child: this executable re-run with --peer-run, its environment
 // without peer.unset_env. Returns the child's statistics and reported kernel; throws
@@ -31,7 +42,7 @@ Stats run_peer_in_child(const std::string& case_name, const Peer& peer, int thre
                         std::string* kernel);
 
 // The hidden --peer-run mode: times peer `peer_name` of case `case_name` here and prints one JSON
-// object {reps, median_s, min_s, max_s, kernel} on stdout. Returns the process exit code.
+// object {reps, median_s, min_s, max_s, kernel, peak_rss_mb, base_rss_mb} on stdout. Returns the process exit code.
 int peer_run_main(const std::string& case_name, const std::string& peer_name, int threads, const Options& options);
 
 // Measured fp32 FMA throughput of this machine with `threads` threads (GFLOP/s), from a
