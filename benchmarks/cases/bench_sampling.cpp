@@ -2,7 +2,9 @@
 // full-size velocity network with test weights, the synthetic body's joints-only Halpe path for the contact
 // guidance):
 //   sampling_guidance_step_128   one step at k = 10: network velocity + masked contact gradient + smoothness;
-//   sampling_guided_30_128       the complete 30-step guided run (identity stage hook).
+//   sampling_guided_30_128       the complete 30-step guided run (identity stage hook);
+//   sampling_guidance_step_x1hat_128  one step at k = 10 with the losses on x̂₁ = x + (1 − t)·f(x), the gradients
+//                                pulled back through the network on the tape (GuidanceTarget::PredictedClean).
 // Peers (benchmarks/peers/torch_sampling.py, torch eager on the same inputs, weights and body, written to a
 // temporary folder): "torch" runs the same algorithm (joints-only skinning of the vertices the Halpe regressor
 // needs), "torch_full_mesh" the release's (every vertex skinned at every step).
@@ -107,5 +109,27 @@ STACOM_BENCH_CASE(sampling_guided_30_128) {
   };
   c.peers = torch_sampling_peers("run");
   c.max_reps = 3;  // ~5-60 s a repetition (ours, torch, torch_full_mesh): 3 keeps a full run in minutes
+  return c;
+}
+
+STACOM_BENCH_CASE(sampling_guidance_step_x1hat_128) {
+  Case c;
+  c.name = "sampling_guidance_step_x1hat_128";
+  c.description =
+      "one x1_hat-guided step (k = 10): full-size net on the tape, contact + smoothness at x + (1 - t) f(x), each "
+      "gradient pulled back through the net, T 128 (no torch peer yet)";
+  c.setup = [](const Context&) {
+    auto st = std::make_shared<SamplingState>();
+    // A raw pointer: the state owns the function, a shared_ptr here would keep the state alive forever.
+    SamplingState* raw = st.get();
+    st->ctx.velocity_vjp = sampling::tape_velocity_vjp(
+        [raw](Tape& tape, Var x, float t) { return raw->net.velocity_tape(tape, raw->window, x, t); });
+    sampling::SamplerOptions options;
+    options.guidance_target = sampling::GuidanceTarget::PredictedClean;
+    return Work([st, options] {
+      const Tensor v = sampling::guided_velocity(st->velocity, st->in.x0, kGuidanceStep, st->ctx, options);
+      do_not_optimise(v.data());
+    });
+  };
   return c;
 }
