@@ -2,14 +2,19 @@
 """tools/reference/convert_checkpoint.py — converts the StaCOM release's checkpoints into our weights format.
 
     /usr/bin/python3 tools/reference/convert_checkpoint.py --motion-ckpt FILE --contact-ckpt FILE --out DIR [--npz]
+        [--body-disc-ckpt FILE] [--interaction-disc-ckpt FILE]
 
-Either checkpoint may be given alone (the flag names are the release demo's). A release checkpoint is a torch
-pickle whose `model` entry is the state_dict. Every key and shape is validated against the reference modules of
-tools/reference/release_models.py (sizes are read from the shapes, so reduced models convert too; heads are not
+Any checkpoint may be given alone (the motion/contact flag names are the release demo's). A release checkpoint is
+a torch pickle whose `model` entry is the state_dict; the release's discriminator trainers
+(model/amp_discriminator.py AMPTrainer / InteractionAMPTrainer.save_discriminator) write
+`discriminator_state_dict` beside the optimizer state (and, for the interaction one, `feature_dim`): that entry is
+read instead; a bare state_dict is accepted too. The optimizer state holds Python floats, which torch 1.13's
+weights-only loader refuses: such files need --allow-pickle there. Every key and shape is validated against the
+reference modules of tools/reference/release_models.py (sizes are read from the shapes, so reduced models convert too; heads are not
 visible in shapes and come from --motion-heads / --contact-heads, default the release's 8); the 26
 `smpl.model.*` SMPL-X entries of the motion checkpoint are kept (RELEASE_ARCHITECTURE.md §1.1, §8). Output:
-DIR/motion and DIR/contact (folders of manifest.json + one .npy per tensor, or DIR/motion.npz and
-DIR/contact.npz with --npz), each with the architecture name, its configuration (sizes, eps, steps 30,
+DIR/motion, DIR/contact, DIR/body_disc, DIR/interaction_disc (folders of manifest.json + one .npy per tensor, or
+DIR/<name>.npz with --npz), each with the architecture name, its configuration (sizes, eps, steps 30,
 guidance weights 200/400, ...), the 235-d normalisation statistics (motion model) and the BPS basis
 regenerated as §5 (numpy default_rng(42)), checked against ../shared/data/stacom_test01/bps_basis_seed42.npy
 when that file exists.
@@ -260,6 +265,8 @@ def load_state_dict(path: pathlib.Path, allow_pickle: bool) -> Dict[str, torch.T
         raise ConversionError(f"{path}: cannot be read as a torch checkpoint: {str(err).splitlines()[0]}{hint}")
     if isinstance(ckpt, dict) and isinstance(ckpt.get("model"), dict):
         sd = ckpt["model"]
+    elif isinstance(ckpt, dict) and isinstance(ckpt.get("discriminator_state_dict"), dict):
+        sd = ckpt["discriminator_state_dict"]   # AMPTrainer / InteractionAMPTrainer.save_discriminator
     elif isinstance(ckpt, dict) and ckpt and all(isinstance(v, torch.Tensor) for v in ckpt.values()):
         sd = ckpt  # a bare state_dict
     else:
@@ -333,6 +340,44 @@ def convert_contact(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: 
                   "release": "boycehbz/StaCOM", "is_release_size": cfg == rm.FULL_CONTACT,
                   "trained": True}
     return write_model(out, "contact", module, provenance, as_npz)
+
+
+def infer_body_disc_config(sd: Dict[str, torch.Tensor]) -> rm.BodyDiscConfig:
+    joints = len({int(m.group(1)) for k in sd for m in [re.match(r"pose_out\.(\d+)\.", k)] if m})
+    return rm.BodyDiscConfig(num_joints=joints, channels=sd["D_conv1.weight"].shape[0],
+                             hidden_dim=sd["D_alljoints_fc1.weight"].shape[0])
+
+
+def infer_interaction_disc_config(sd: Dict[str, torch.Tensor]) -> rm.InteractionDiscConfig:
+    return rm.InteractionDiscConfig(input_dim=sd["net.0.weight"].shape[1], hidden1=sd["net.0.weight"].shape[0],
+                                    hidden2=sd["net.2.weight"].shape[0])
+
+
+def convert_discriminator(kind: str, path: pathlib.Path, out: pathlib.Path, as_npz: bool,
+                          allow_pickle: bool) -> pathlib.Path:
+    """kind "body-disc" (AMPDiscriminator) or "interaction-disc" (InteractionAMPDiscriminator)."""
+    sd = load_state_dict(path, allow_pickle)
+    body = kind == "body-disc"
+    for key in ("D_conv1.weight", "D_alljoints_fc1.weight") if body else ("net.0.weight", "net.2.weight"):
+        if key not in sd:
+            what = "body discriminator" if body else "interaction discriminator"
+            raise ConversionError(f"{path}: missing tensor {key}: not a StaCOM {what} checkpoint")
+    if body:
+        cfg = infer_body_disc_config(sd)
+        if cfg.num_joints != 21:
+            raise ConversionError(f"{path}: {cfg.num_joints} pose_out heads, expected 21 (SMPL joints 1..21)")
+        module = rm.AMPDiscriminator(cfg)
+        full = rm.FULL_BODY_DISC
+    else:
+        cfg = infer_interaction_disc_config(sd)
+        module = rm.InteractionAMPDiscriminator(cfg)
+        full = rm.FULL_INTERACTION_DISC
+    validate(path, sd, module, None)
+    module.load_state_dict(sd, strict=True)
+    provenance = {"source": "converted release checkpoint", "checkpoint": path.name,
+                  "checkpoint_bytes": path.stat().st_size, "script": "tools/reference/convert_checkpoint.py",
+                  "release": "boycehbz/StaCOM", "is_release_size": cfg == full, "trained": True}
+    return write_model(out, kind, module, provenance, as_npz)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -415,6 +460,38 @@ def self_test() -> int:
             except ConversionError as err:
                 check(needle in str(err) and name in str(err), f"{name} rejected: {err}")
             check(not (tmp / "never").exists(), f"{name}: no output written")
+        # Discriminator checkpoints as the release's trainers save them (state dict + Adam state, feature_dim).
+        for size, bcfg, icfg in [("full", rm.FULL_BODY_DISC, rm.FULL_INTERACTION_DISC),
+                                 ("reduced", rm.REDUCED_BODY_DISC, rm.REDUCED_INTERACTION_DISC)]:
+            for kind, module in [("body-disc", rm.AMPDiscriminator(bcfg)),
+                                 ("interaction-disc", rm.InteractionAMPDiscriminator(icfg))]:
+                optimizer = torch.optim.Adam(module.parameters(), lr=1e-4, betas=(0.5, 0.999))
+                shape = (2, 21, 3, 3) if kind == "body-disc" else (2, icfg.input_dim)
+                module(torch.randn(*shape, generator=gen)).sum().backward()
+                optimizer.step()
+                ckpt = {"discriminator_state_dict": module.state_dict(), "optimizer_state_dict": optimizer.state_dict()}
+                if kind == "interaction-disc":
+                    ckpt["feature_dim"] = icfg.input_dim
+                torch.save(ckpt, tmp / f"{kind}_{size}.pth")
+                torch.save(module.state_dict(), tmp / f"{kind}_{size}_bare.pth")
+                # The trainer's file holds the Adam state (Python floats), which torch 1.13's weights-only loader
+                # rejects: it needs --allow-pickle there; a bare state dict loads without it.
+                for as_npz, name, allow in [(False, f"{kind}_{size}.pth", True),
+                                            (True, f"{kind}_{size}_bare.pth", False)]:
+                    path = convert_discriminator(kind, tmp / name, tmp / f"disc_{size}_{as_npz}" / kind, as_npz, allow)
+                    manifest, tensors = read_weights(path)
+                    same = all(np.array_equal(tensors[k], _tensor_to_numpy(v)) for k, v in module.state_dict().items())
+                    check(same and manifest["architecture"] == ARCHITECTURES[kind]
+                          and len(tensors) == len(module.state_dict())
+                          and manifest["config"] == model_config(kind, module.cfg),
+                          f"{size} {kind} {'npz' if as_npz else 'folder'} from {name}: {len(tensors)} tensors, "
+                          f"config {manifest['config']}")
+        try:
+            convert_discriminator("body-disc", tmp / "contact_full.pkl", tmp / "never", False, False)
+            check(False, "contact checkpoint rejected as a body discriminator")
+        except ConversionError as err:
+            check("missing tensor D_conv1.weight" in str(err),
+                  f"contact checkpoint rejected as a body discriminator: {err}")
     print(f"BPS basis: {check_bps_basis(bps_basis())}")
     print("self-test", "passed" if failures == 0 else f"FAILED ({failures})")
     return 1 if failures else 0
@@ -424,6 +501,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--motion-ckpt", help="release motion checkpoint (torch pickle, 'model' = state_dict)")
     parser.add_argument("--contact-ckpt", help="release contact-model checkpoint")
+    parser.add_argument("--body-disc-ckpt", help="body (AMP) discriminator checkpoint (AMPTrainer.save_discriminator)")
+    parser.add_argument("--interaction-disc-ckpt",
+                        help="interaction discriminator checkpoint (InteractionAMPTrainer.save_discriminator)")
     parser.add_argument("--out", help="output folder")
     parser.add_argument("--npz", action="store_true", help="write motion.npz / contact.npz instead of folders")
     parser.add_argument("--motion-heads", type=int, default=8, help="attention heads of the motion model (release 8)")
@@ -434,8 +514,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.self_test:
         return self_test()
-    if not args.motion_ckpt and not args.contact_ckpt:
-        parser.error("give --motion-ckpt and/or --contact-ckpt")
+    if not (args.motion_ckpt or args.contact_ckpt or args.body_disc_ckpt or args.interaction_disc_ckpt):
+        parser.error("give --motion-ckpt, --contact-ckpt, --body-disc-ckpt and/or --interaction-disc-ckpt")
     if not args.out:
         parser.error("--out is required")
     out = pathlib.Path(args.out)
@@ -446,6 +526,11 @@ def main(argv=None) -> int:
         if args.contact_ckpt:
             path = convert_contact(pathlib.Path(args.contact_ckpt), out / "contact", args.npz, args.contact_heads, args.allow_pickle)
             print(f"wrote {path}")
+        for kind, ckpt, name in [("body-disc", args.body_disc_ckpt, "body_disc"),
+                                 ("interaction-disc", args.interaction_disc_ckpt, "interaction_disc")]:
+            if ckpt:
+                path = convert_discriminator(kind, pathlib.Path(ckpt), out / name, args.npz, args.allow_pickle)
+                print(f"wrote {path}")
     except ConversionError as err:
         print(f"error: {err}", file=sys.stderr)
         return 3
