@@ -12,11 +12,15 @@
 // so that person p's queries read the other person's keys in the same batch index.
 #include "engine/models/velocity_transformer.h"
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <ctime>
 
 #include "kernels/gemm.h"
+#include "kernels/gemm/gemm_prepacked.h"
 #include "kernels/ops/activation.h"
 #include "kernels/ops/attention.h"
 #include "kernels/ops/embedding.h"
@@ -26,6 +30,59 @@
 namespace stacom::models {
 
 namespace {
+
+// Where the time of one run() goes: compile with -DSTACOM_PROFILE_VELOCITY and every call prints
+// the wall time of each named stage (summed over the blocks) to stderr. Off by default: then
+// mark() is an empty inline function and the profile costs nothing.
+#ifdef STACOM_PROFILE_VELOCITY
+class StageProfile {
+ public:
+  StageProfile() : last_wall_(wall_now()), last_cpu_(cpu_now()) {}
+  StageProfile(const StageProfile&) = delete;
+  StageProfile& operator=(const StageProfile&) = delete;
+  // Charges the time since the previous mark to `stage` (a string literal).
+  void mark(const char* stage) {
+    const double wall = wall_now(), cpu = cpu_now();
+    int i = 0;
+    while (i < count_ && names_[i] != stage) ++i;
+    if (i == kMaxStages) return;
+    if (i == count_) names_[count_++] = stage;
+    wall_[i] += wall - last_wall_;
+    cpu_[i] += cpu - last_cpu_;
+    last_wall_ = wall;
+    last_cpu_ = cpu;
+  }
+  // Wall time, and the CPU time of the calling thread (less disturbed by other processes on a
+  // shared machine; equal to the work done when the stage runs on one thread).
+  ~StageProfile() {
+    double wall = 0, cpu = 0;
+    for (int i = 0; i < count_; ++i) wall += wall_[i], cpu += cpu_[i];
+    std::fprintf(stderr, "velocity run: wall %.2f ms, calling thread's cpu %.2f ms\n", wall * 1e3, cpu * 1e3);
+    for (int i = 0; i < count_; ++i)
+      std::fprintf(stderr, "  %-12s wall %8.2f ms  cpu %8.2f ms %5.1f %%\n", names_[i], wall_[i] * 1e3, cpu_[i] * 1e3,
+                   100 * cpu_[i] / cpu);
+  }
+
+ private:
+  static constexpr int kMaxStages = 32;
+  static double wall_now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+  static double cpu_now() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+  }
+  double last_wall_, last_cpu_;
+  const char* names_[kMaxStages] = {};
+  double wall_[kMaxStages] = {}, cpu_[kMaxStages] = {};
+  int count_ = 0;
+};
+#else
+struct StageProfile {
+  void mark(const char*) {}
+};
+#endif
 
 constexpr int kAdaLnPerBlock = 6;  // sa.norm, ca.norm, ca.xf_norm, oca.norm, oca.xf_norm, ffn.norm
 const char* const kAdaLnNames[kAdaLnPerBlock] = {"sa_block.norm",          "ca_block.norm",
@@ -69,17 +126,21 @@ float json_float(const nlohmann::json& c, const char* key, float fallback, const
 
 // y (rows, d) = LN(x)·(1 + scale[t]) + shift[t], the release's AdaLN (non-affine LN). Row r of x
 // belongs to frame r % T. mod: (T, 2d) [scale | shift] with row stride mod_stride. Destination row of
-// source row r is dest_row(r) (identity, or the person swap of the CA keys).
+// source row r is dest_row(r) (identity, or the person swap of the CA keys). normed: (rows, d) for the
+// LN output; it may be y itself when dest_row is the identity. One LN call over all rows (its own
+// threads), then one modulation pass: calling the LN per row from inside a parallel loop opened a
+// nested OpenMP region per row, which cost about 1 ms per AdaLN here (22 % of a forward).
 template <class DestRow>
 void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, const float* mod, int64_t mod_stride,
-                float* y, DestRow dest_row) {
-#pragma omp parallel for schedule(static)
+                float* normed, float* y, DestRow dest_row) {
+  layer_norm_forward_f32(x, rows, d, nullptr, nullptr, eps, normed, nullptr);
+#pragma omp parallel for schedule(static) if (rows * d >= 32768)
   for (int64_t r = 0; r < rows; ++r) {
-    float* out = y + dest_row(r) * d;
-    layer_norm_forward_f32(x + r * d, 1, d, nullptr, nullptr, eps, out, nullptr);
+    const float* in = normed + r * d;                 // in: (d)
+    float* out = y + dest_row(r) * d;                 // out: (d)
     const float* scale = mod + (r % T) * mod_stride;  // scale: (d)
     const float* shift = scale + d;                   // shift: (d)
-    for (int64_t e = 0; e < d; ++e) out[e] = out[e] * (1.f + scale[e]) + shift[e];
+    for (int64_t e = 0; e < d; ++e) out[e] = in[e] * (1.f + scale[e]) + shift[e];
   }
 }
 
@@ -97,6 +158,96 @@ void require_shape(const Tensor& t, const Shape& s, const char* what) {
 }
 
 }  // namespace
+
+// The fused path's weights in the GEMM micro-kernel's panel layout (kernels/gemm/gemm_prepacked.h),
+// packed once here instead of on every GEMM call (the packing copy of the weights was about a fifth
+// of a forward's time).
+struct VelocityTransformer::Packed {
+  // Every AdaLN's emb_layers.1 stacked, so that all modulations of one call are one GEMM:
+  // weight (L·6·2d, d), bias adaln_bias (L·6·2d); per block the order is kAdaLnNames.
+  PrepackedB adaln;
+  Tensor adaln_bias;
+  PrepackedB motion_embed;  // (238 → d)
+  struct Block {
+    PrepackedB sa_qkv;           // in_proj (d → 3d)
+    PrepackedB ca_q, ca_kv;      // in_proj rows [0, d) and [d, 3d)
+    PrepackedB oca_q, oca_kv;
+    PrepackedB sa_out, ca_out, oca_out;  // out_proj (d → d)
+    PrepackedB ffn1, ffn2;       // d → ff → d
+  };
+  std::vector<Block> blocks;
+  // The four heads (head, shape_head, cam_head, joints_head), each LN(affine) → Linear, as one Linear
+  // on the non-affine LN x̂ of the final tokens: W_i·(x̂ ⊙ γ_i + β_i) + b_i = (W_i diag γ_i)·x̂ + (W_i·β_i + b_i),
+  // folded in double; rows in the output's feature order (144 + 10 + 3 + 78 = 235).
+  PrepackedB heads;
+  Tensor heads_bias;  // (235)
+
+  Packed(const VelocityConfig& cfg, const VelocityTransformer& net);
+};
+
+VelocityTransformer::Packed::Packed(const VelocityConfig& cfg, const VelocityTransformer& net) {
+  const int64_t d = cfg.d_model, L = cfg.num_layers, ff = cfg.ff_size;
+  const auto P = [&](const std::string& name) -> const Tensor& { return net.param(name); };
+  const auto linear = [&](const std::string& prefix) {
+    const Tensor& w = P(prefix + ".weight");
+    return PrepackedB::linear_weight(w.data(), w.dim(0), w.dim(1));
+  };
+  {
+    Tensor stacked({L * kAdaLnPerBlock * 2 * d, d});  // stacked: (L·6·2d, d)
+    adaln_bias = Tensor({L * kAdaLnPerBlock * 2 * d});
+    for (int64_t i = 0; i < L; ++i)
+      for (int j = 0; j < kAdaLnPerBlock; ++j) {
+        const std::string prefix = block_key(int(i), std::string(kAdaLnNames[j]) + ".emb_layers.1");
+        const int64_t row0 = (i * kAdaLnPerBlock + j) * 2 * d;
+        std::memcpy(stacked.data() + row0 * d, P(prefix + ".weight").data(), sizeof(float) * 2 * d * d);
+        std::memcpy(adaln_bias.data() + row0, P(prefix + ".bias").data(), sizeof(float) * 2 * d);
+      }
+    adaln = PrepackedB::linear_weight(stacked.data(), L * kAdaLnPerBlock * 2 * d, d);
+  }
+  motion_embed = linear("motion_embed");
+  for (int64_t i = 0; i < L; ++i) {
+    const std::string bk = "blocks." + std::to_string(i) + ".";
+    Block b;
+    b.sa_qkv = PrepackedB::linear_weight(P(bk + "sa_block.attention.in_proj_weight").data(), 3 * d, d);
+    const float* ca = P(bk + "ca_block.attention.in_proj_weight").data();
+    b.ca_q = PrepackedB::linear_weight(ca, d, d);
+    b.ca_kv = PrepackedB::linear_weight(ca + d * d, 2 * d, d);
+    const float* oca = P(bk + "object_ca_block.attention.in_proj_weight").data();
+    b.oca_q = PrepackedB::linear_weight(oca, d, d);
+    b.oca_kv = PrepackedB::linear_weight(oca + d * d, 2 * d, d);
+    b.sa_out = linear(bk + "sa_block.attention.out_proj");
+    b.ca_out = linear(bk + "ca_block.attention.out_proj");
+    b.oca_out = linear(bk + "object_ca_block.attention.out_proj");
+    b.ffn1 = linear(bk + "ffn.linear1");
+    b.ffn2 = linear(bk + "ffn.linear2");
+    if (b.ffn1.n() != ff || b.ffn2.k() != ff) throw std::logic_error("velocity transformer: ffn sizes");
+    blocks.push_back(std::move(b));
+  }
+  {
+    const char* const names[4] = {"head", "shape_head", "cam_head", "joints_head"};
+    Tensor folded({kFeatureDim, d});  // folded: (235, d)
+    heads_bias = Tensor({kFeatureDim});
+    int64_t row = 0;
+    for (const char* n : names) {
+      const std::string name = n;
+      const Tensor& gamma = P(name + ".0.weight");  // (d)
+      const Tensor& beta = P(name + ".0.bias");     // (d)
+      const Tensor& w = P(name + ".1.weight");      // (width, d)
+      const Tensor& b = P(name + ".1.bias");        // (width)
+      for (int64_t o = 0; o < w.dim(0); ++o, ++row) {
+        double acc = b.data()[o];
+        for (int64_t e = 0; e < d; ++e) {
+          const double we = w.data()[o * d + e];
+          folded.data()[row * d + e] = float(we * double(gamma.data()[e]));
+          acc += we * double(beta.data()[e]);
+        }
+        heads_bias.data()[row] = float(acc);
+      }
+    }
+    if (row != kFeatureDim) throw std::logic_error("velocity transformer: head widths do not sum to 235");
+    heads = PrepackedB::linear_weight(folded.data(), kFeatureDim, d);
+  }
+}
 
 VelocityConfig VelocityConfig::full() { return VelocityConfig{}; }
 
@@ -222,17 +373,7 @@ VelocityTransformer::VelocityTransformer(const VelocityConfig& cfg, const Tensor
                                   ", got " + t.shape().str());
     params_[spec.name] = t.clone();
   }
-  // Stack the AdaLN modulation layers: adaln_weight_ (L·6·2d, d), adaln_bias_ (L·6·2d).
-  const int64_t d = cfg.d_model, L = cfg.num_layers;
-  adaln_weight_ = Tensor({L * kAdaLnPerBlock * 2 * d, d});
-  adaln_bias_ = Tensor({L * kAdaLnPerBlock * 2 * d});
-  for (int64_t i = 0; i < L; ++i)
-    for (int j = 0; j < kAdaLnPerBlock; ++j) {
-      const std::string prefix = block_key(int(i), std::string(kAdaLnNames[j]) + ".emb_layers.1");
-      const int64_t row0 = (i * kAdaLnPerBlock + j) * 2 * d;
-      std::memcpy(adaln_weight_.data() + row0 * d, param(prefix + ".weight").data(), sizeof(float) * 2 * d * d);
-      std::memcpy(adaln_bias_.data() + row0, param(prefix + ".bias").data(), sizeof(float) * 2 * d);
-    }
+  packed_ = std::make_shared<const Packed>(cfg, *this);
 }
 
 VelocityTransformer VelocityTransformer::load(const wf::WeightsFile& file) {
@@ -381,6 +522,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   const Tensor x = x_in.contiguous();
   const Shape out_shape{S, T, kPersons, F};
   if (out.empty() || out.shape() != out_shape || !out.is_contiguous()) out = Tensor(out_shape);
+  StageProfile prof;
 
   // emb: (T, d) = time_mlp(t) + feature_embed(cond); silu_emb = SiLU(emb).
   const Tensor temb = time_embedding(t);
@@ -391,8 +533,10 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   // mods: (T, L·6·2d) every AdaLN's [scale | shift] for every frame, one GEMM for the whole network.
   const int64_t mod_width = L * kAdaLnPerBlock * 2 * d;
   float* mods = arena.alloc({T, mod_width}).data();
-  linear_forward_f32(silu_emb, adaln_weight_.data(), adaln_bias_.data(), T, d, mod_width, mods);
+  const Packed& pk = *packed_;
+  gemm_f32_prepacked(T, d, silu_emb, d, pk.adaln, 0.f, mods, mod_width, pk.adaln_bias.data());
   auto mod_of = [&](int64_t block, int j) { return mods + (block * kAdaLnPerBlock + j) * 2 * d; };
+  prof.mark("modulations");
 
   // Token embedding: motion_in (R, 238) = [x_p, rel_p]; rel = R_rootᵀ (obj translation − transl), de-normalised.
   const float* mean = global_mean().data();
@@ -437,7 +581,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   }
   // h: (R, d) tokens, person-major.
   float* h = arena.alloc({R, d}).data();
-  linear_forward_f32(motion_in, p("motion_embed.weight").data(), p("motion_embed.bias").data(), R, F + 3, d, h);
+  gemm_f32_prepacked(R, F + 3, motion_in, F + 3, pk.motion_embed, 0.f, h, d, p("motion_embed.bias").data());
   const float* pe = p("sequence_pos_encoder.pe").data();
   for (int64_t r = 0; r < R; ++r)
     for (int64_t e = 0; e < d; ++e) h[r * d + e] += pe[(r % T) * d + e];
@@ -450,12 +594,14 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
           std::memcpy(&dst.at(s, f, pp, 0), src + ((s * kPersons + pp) * T + f) * d, sizeof(float) * d);
   };
   if (trace) to_release_layout(h, trace->tokens);
+  prof.mark("embed");
 
   float* a = arena.alloc({R, d}).data();          // a: (R, d) AdaLN output (queries)
   float* kv_in = arena.alloc({R, d}).data();      // kv_in: (R, d) CA key/value input, person-swapped
+  float* normed = arena.alloc({R, d}).data();     // normed: (R, d) LN output before a row permutation
   float* qkv = arena.alloc({R, 3 * d}).data();    // qkv: (R, 3d) projections
   float* ctx = arena.alloc({R, d}).data();        // ctx: (R, d) attention context
-  float* h1 = arena.alloc({R, d}).data();         // h1: (R, d)
+  float* h1 = arena.alloc({R, d}).data();         // h1: (R, d) the residual stream inside a block
   float* ffh = arena.alloc({R, cfg_.ff_size}).data();  // ffh: (R, ff)
   float* obj_a = arena.alloc({T, d}).data();      // obj_a: (T, d) OCA xf_norm(obj_tokens)
   float* obj_kv = arena.alloc({T, 2 * d}).data();  // obj_kv: (T, 2d) object K | V
@@ -473,89 +619,83 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
     const int64_t sp = r / T, f = r % T;
     return ((sp ^ 1) * T) + f;
   };
-  // out (R, d) += out_proj(ctx)
-  auto out_proj_add = [&](const std::string& prefix, float* residual) {
-    gemm_f32(Trans::No, Trans::Yes, R, d, d, 1.f, ctx, d, p(prefix + ".out_proj.weight").data(), d, 1.f, residual, d);
-    const float* b = p(prefix + ".out_proj.bias").data();
-#pragma omp parallel for schedule(static)
-    for (int64_t r = 0; r < R; ++r)
-      for (int64_t e = 0; e < d; ++e) residual[r * d + e] += b[e];
-  };
 
   for (int64_t i = 0; i < L; ++i) {
     const std::string bk = "blocks." + std::to_string(i) + ".";
+    const Packed::Block& pb = pk.blocks[size_t(i)];
     // --- SA: h1 = h + SA(AdaLN(h)).
-    adaln_rows(h, R, T, d, eps, mod_of(i, 0), mod_width, a, same_row);
+    adaln_rows(h, R, T, d, eps, mod_of(i, 0), mod_width, a, a, same_row);
+    prof.mark("adaln");
     {
       const std::string pre = bk + "sa_block.attention";
-      linear_forward_f32(a, p(pre + ".in_proj_weight").data(), p(pre + ".in_proj_bias").data(), R, d, 3 * d, qkv);
+      gemm_f32_prepacked(R, d, a, d, pb.sa_qkv, 0.f, qkv, 3 * d, p(pre + ".in_proj_bias").data());
+      prof.mark("sa_qkv");
       SeqView q{qkv, T * 3 * d, 3 * d}, k{qkv + d, T * 3 * d, 3 * d}, v{qkv + 2 * d, T * 3 * d, 3 * d};
       attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
+      prof.mark("attention");
       std::memcpy(h1, h, sizeof(float) * R * d);
-      out_proj_add(pre, h1);
+      gemm_f32_prepacked(R, d, ctx, d, pb.sa_out, 1.f, h1, d, p(pre + ".out_proj.bias").data());
+      prof.mark("out_proj");
     }
     // --- CA: h2 = h1 + CA(AdaLN(h1), AdaLN_xf(other person's block input h)). Keys written swapped.
-    adaln_rows(h1, R, T, d, eps, mod_of(i, 1), mod_width, a, same_row);
-    adaln_rows(h, R, T, d, eps, mod_of(i, 2), mod_width, kv_in, swapped_row);
+    adaln_rows(h1, R, T, d, eps, mod_of(i, 1), mod_width, a, a, same_row);
+    adaln_rows(h, R, T, d, eps, mod_of(i, 2), mod_width, normed, kv_in, swapped_row);
+    prof.mark("adaln");
     {
       const std::string pre = bk + "ca_block.attention";
-      const float* wt = p(pre + ".in_proj_weight").data();
       const float* bs = p(pre + ".in_proj_bias").data();
       // q: qkv[:, 0:d], k|v: qkv[:, d:3d]
-      gemm_f32(Trans::No, Trans::Yes, R, d, d, 1.f, a, d, wt, d, 0.f, qkv, 3 * d);
-      gemm_f32(Trans::No, Trans::Yes, R, 2 * d, d, 1.f, kv_in, d, wt + d * d, d, 0.f, qkv + d, 3 * d);
-#pragma omp parallel for schedule(static)
-      for (int64_t r = 0; r < R; ++r)
-        for (int64_t e = 0; e < 3 * d; ++e) qkv[r * 3 * d + e] += bs[e];
+      gemm_f32_prepacked(R, d, a, d, pb.ca_q, 0.f, qkv, 3 * d, bs);
+      gemm_f32_prepacked(R, d, kv_in, d, pb.ca_kv, 0.f, qkv + d, 3 * d, bs + d);
+      prof.mark("ca_proj");
       SeqView q{qkv, T * 3 * d, 3 * d}, k{qkv + d, T * 3 * d, 3 * d}, v{qkv + 2 * d, T * 3 * d, 3 * d};
       attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
-      out_proj_add(pre, h1);  // h1 now holds h2
+      prof.mark("attention");
+      gemm_f32_prepacked(R, d, ctx, d, pb.ca_out, 1.f, h1, d, p(pre + ".out_proj.bias").data());  // h1 holds h2
+      prof.mark("out_proj");
     }
     // --- OCA: h3 = h2 + OCA(AdaLN(h2), AdaLN_xf(obj_tokens)); the object K/V once for all rows.
-    adaln_rows(h1, R, T, d, eps, mod_of(i, 3), mod_width, a, same_row);
-    adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_of(i, 4), mod_width, obj_a, same_row);
+    adaln_rows(h1, R, T, d, eps, mod_of(i, 3), mod_width, a, a, same_row);
+    adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_of(i, 4), mod_width, obj_a, obj_a, same_row);
+    prof.mark("adaln");
     {
       const std::string pre = bk + "object_ca_block.attention";
-      const float* wt = p(pre + ".in_proj_weight").data();
       const float* bs = p(pre + ".in_proj_bias").data();
-      linear_forward_f32(a, wt, bs, R, d, d, qkv);  // q only: (R, d) with row stride d here
-      linear_forward_f32(obj_a, wt + d * d, bs + d, T, d, 2 * d, obj_kv);
+      gemm_f32_prepacked(R, d, a, d, pb.oca_q, 0.f, qkv, d, bs);  // q only: (R, d) with row stride d here
+      gemm_f32_prepacked(T, d, obj_a, d, pb.oca_kv, 0.f, obj_kv, 2 * d, bs + d);
+      prof.mark("oca_proj");
       SeqView q{qkv, T * d, d}, k{obj_kv, 0, 2 * d}, v{obj_kv + d, 0, 2 * d};
       attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
-      out_proj_add(pre, h1);  // h1 now holds h3
+      prof.mark("attention");
+      gemm_f32_prepacked(R, d, ctx, d, pb.oca_out, 1.f, h1, d, p(pre + ".out_proj.bias").data());  // h1 holds h3
+      prof.mark("out_proj");
     }
-    // --- FFN: h = h3 + linear2(GELU(linear1(AdaLN(h3)))).
-    adaln_rows(h1, R, T, d, eps, mod_of(i, 5), mod_width, a, same_row);
-    linear_forward_f32(a, p(bk + "ffn.linear1.weight").data(), p(bk + "ffn.linear1.bias").data(), R, d, cfg_.ff_size,
-                       ffh);
-    activation_forward_f32(Activation::GeluErf, ffh, R * cfg_.ff_size, ffh);
-    linear_forward_f32(ffh, p(bk + "ffn.linear2.weight").data(), p(bk + "ffn.linear2.bias").data(), R, cfg_.ff_size,
-                       d, h);
-#pragma omp parallel for schedule(static)
-    for (int64_t r = 0; r < R * d; ++r) h[r] += h1[r];
+    // --- FFN: h = h3 + linear2(GELU(linear1(AdaLN(h3)))), bias and GELU in the GEMM epilogue, the
+    // residual as beta = 1 on h1; then h1 is the block output and the buffers swap roles.
+    adaln_rows(h1, R, T, d, eps, mod_of(i, 5), mod_width, a, a, same_row);
+    prof.mark("adaln");
+    gemm_f32_prepacked(R, d, a, d, pb.ffn1, 0.f, ffh, cfg_.ff_size, p(bk + "ffn.linear1.bias").data(),
+                       GemmActivation::GeluErf);
+    prof.mark("ffn1");
+    gemm_f32_prepacked(R, cfg_.ff_size, ffh, cfg_.ff_size, pb.ffn2, 1.f, h1, d, p(bk + "ffn.linear2.bias").data());
+    std::swap(h, h1);
+    prof.mark("ffn2");
     if (trace) {
       trace->blocks.emplace_back();
       to_release_layout(h, trace->blocks.back());
     }
   }
 
-  // Heads: [head (144), shape_head (10), cam_head (3), joints_head (78)], each LN(affine) + Linear.
-  float* head_out = arena.alloc({R, kHalpeDim > kPoseDim ? kHalpeDim : kPoseDim}).data();  // (R, ≤144)
-  const struct {
-    const char* name;
-    int64_t width, begin;
-  } heads[4] = {{"head", kPoseDim, 0}, {"shape_head", kShapeDim, kPoseDim}, {"cam_head", kTransDim, kTransBegin},
-                {"joints_head", kHalpeDim, kTransBegin + kTransDim}};
-  for (const auto& hd : heads) {
-    const std::string n = hd.name;
-    ln_linear(h, R, d, hd.width, p(n + ".0.weight"), p(n + ".0.bias"), cfg_.layer_norm_eps, p(n + ".1.weight"),
-              p(n + ".1.bias"), a, head_out);
-    for (int64_t s = 0; s < S; ++s)
-      for (int64_t pp = 0; pp < kPersons; ++pp)
-        for (int64_t f = 0; f < T; ++f)
-          std::memcpy(&out.at(s, f, pp, hd.begin), head_out + ((s * kPersons + pp) * T + f) * hd.width,
-                      sizeof(float) * hd.width);
-  }
+  // Heads: [head (144), shape_head (10), cam_head (3), joints_head (78)] as one folded Linear on the
+  // non-affine LN of the final tokens (Packed::heads), written straight into the (S, T, P, F) output:
+  // row (s, p, t) of the token matrix goes to out[s, t, p, :], so each (s, p) sequence is one GEMM
+  // with output row stride P·F.
+  layer_norm_forward_f32(h, R, d, nullptr, nullptr, cfg_.layer_norm_eps, a, nullptr);
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t pp = 0; pp < kPersons; ++pp)
+      gemm_f32_prepacked(T, d, a + (s * kPersons + pp) * T * d, d, pk.heads, 0.f, &out.at(s, 0, pp, 0), kPersons * F,
+                         pk.heads_bias.data());
+  prof.mark("heads");
 }
 
 }  // namespace stacom::models

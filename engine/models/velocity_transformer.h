@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -128,11 +129,11 @@ class VelocityTransformer {
  private:
   VelocityConfig cfg_;
   std::map<std::string, Tensor> params_;  // state_dict key → tensor (contiguous, owned)
-  // Every AdaLN's emb_layers.1 stacked, so that all modulations of one call are one GEMM:
-  // adaln_weight (L·6·2d, d), adaln_bias (L·6·2d); per block the order is sa.norm, ca.norm, ca.xf_norm,
-  // oca.norm, oca.xf_norm, ffn.norm.
-  Tensor adaln_weight_;
-  Tensor adaln_bias_;
+  // The fused path's weights, packed once at construction for the GEMM micro-kernel (every Linear,
+  // all AdaLN modulation layers stacked into one, the four heads folded into one); defined in
+  // velocity_transformer.cpp. Immutable; copies of the network share it.
+  struct Packed;
+  std::shared_ptr<const Packed> packed_;
   const Tensor& p(const std::string& name) const { return param(name); }
   // The fused forward: out gets (S, T, 2, 235) (reused when it already has that shape); every
   // temporary from `arena`; trace (optional) receives the intermediates.

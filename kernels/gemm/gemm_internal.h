@@ -15,6 +15,7 @@
 
 #include "kernels/cpu.h"
 #include "kernels/gemm.h"
+#include "kernels/gemm/gemm_prepacked.h"
 
 namespace stacom::gemm_detail {
 
@@ -52,5 +53,30 @@ const GemmKernel& gemm_kernel_for(Isa isa);
 // The blocked, packed, OpenMP-parallel driver (gemm_driver.cpp).
 void gemm_packed(const GemmKernel& kernel, Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha,
                  const float* A, int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
+
+// The driver's k-block length for a product over K with the kernel's kc (a function of K and kc
+// alone): kc, balanced so that the last block is not a sliver, or K itself when K ≤ 1.25·kc.
+int64_t k_block_length(int64_t K, int64_t kc);
+
+// An op(B) (K × N) packed ahead of time (gemm_prepacked.h) in the layout the driver packs on the fly:
+// for every k-block [k0, k0 + kc) of k_block_length(K, kernel.kc), the NR-column panels of
+// pack_b(op(B)[k0 : k0 + kc, 0 : N]) — block at data + k0·n_padded, its panel q at + q·kc·NR.
+struct PackedBView {
+  const float* data = nullptr;
+  int64_t n_padded = 0;  // N rounded up to a multiple of NR
+};
+
+// Applied to every C tile right after its last k-block (while the tile is in L1), in this order:
+// C += bias[column], then C = act(C). Elementwise, so it cannot depend on the thread count.
+struct TileEpilogue {
+  const float* bias = nullptr;           // (N) or nullptr
+  GemmActivation act = GemmActivation::None;
+};
+
+// C = epilogue(alpha·A·op(B) + beta·C) with op(B) prepacked for `kernel`, A (M, K) not transposed.
+// Loop nest, tiles and k-blocks exactly as gemm_packed: bitwise the same C as gemm_packed followed by
+// the epilogue, for any thread count.
+void gemm_packed_b(const GemmKernel& kernel, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
+                   int64_t lda, const PackedBView& B, float beta, float* C, int64_t ldc, const TileEpilogue& epilogue);
 
 }  // namespace stacom::gemm_detail

@@ -6,10 +6,13 @@
 
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string>
 
+#include "kernels/cpu.h"
 #include "kernels/gemm.h"
+#include "kernels/gemm/gemm_internal.h"
 #include "kernels/ops/softmax.h"
 
 namespace stacom {
@@ -58,34 +61,110 @@ void check_inputs(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, cons
 
 }  // namespace
 
-void attention_core_forward_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
-                                float* probs, SeqView ctx, Arena& arena) {
-  s.validate("attention_core_forward_f32");
-  const int64_t H = s.num_heads, D = s.head_dim(), L = s.q_len, S = s.kv_len, Sz = s.key_count();
+namespace {
+
+int64_t round_up(int64_t n, int64_t m) { return (n + m - 1) / m * m; }
+
+// The GEMM tile used by the fused core: among the active ISA's micro-kernels, the one that wastes the
+// fewest padded multiply-adds on the two products of one (batch, head), q·kᵀ (L × S × D) and P·v
+// (L × D × S). Every micro-kernel of one ISA sums each element over k in the same order with the same
+// operations, so the choice changes the speed, never the bits.
+const gemm_detail::GemmKernel& attention_kernel(int64_t L, int64_t S, int64_t D) {
+  const Isa isa = active_isa();
+  const std::span<const gemm_detail::GemmKernel> variants = isa == Isa::Avx512 ? gemm_detail::gemm_kernel_variants_avx512()
+                                                            : isa == Isa::Avx2 ? gemm_detail::gemm_kernel_variants_avx2()
+                                                                               : gemm_detail::gemm_kernel_variants_generic();
+  const gemm_detail::GemmKernel* best = &variants[0];
+  double best_cost = -1;
+  for (const gemm_detail::GemmKernel& k : variants) {
+    const double cost = double(round_up(L, k.mr)) * double(round_up(S, k.nr) * D + round_up(D, k.nr) * S);
+    if (best_cost < 0 || cost < best_cost) {
+      best_cost = cost;
+      best = &k;
+    }
+  }
+  return *best;
+}
+
+// The attention core of one (batch, head) pair, fused so that no operand is packed twice and the
+// probabilities of a query block stay in L1: kᵀ and v are packed once into the micro-kernel's B
+// panels; then for every MR-row block of queries the logits (MR, Sz) are computed straight from the
+// packed panels, softmaxed in place, packed (as P·v's A operand) by the kernel's own packing routine,
+// and multiplied into ctx. k-blocks as the GEMM driver makes them (over D for the logits, over S for
+// P·v; the first with beta 0, the rest adding on). probs (L, Sz) keeps the probabilities for the
+// backward (the logits are computed in it), or nullptr: then one MR-row block of scratch is reused.
+// The same code with and without probs, so both give the same bits.
+// Scratch layout (floats) in `work`: kp (D·S_pad), vp (S·D_pad), qp (MR·KD), logits (MR·Sz), pp (MR·KS).
+void attention_pair_fused(const gemm_detail::GemmKernel& kern, const MhaShape& s, const float* q, int64_t ldq,
+                          const float* k, int64_t ldk, const float* v, int64_t ldv, const uint8_t* mask, float* probs,
+                          float* ctx, int64_t ldctx, float* work) {
+  const int64_t L = s.q_len, S = s.kv_len, Sz = s.key_count(), D = s.head_dim();
+  const int64_t MR = kern.mr, NR = kern.nr;
+  const int64_t S_pad = round_up(S, NR), D_pad = round_up(D, NR);
+  const int64_t KD = gemm_detail::k_block_length(D, kern.kc), KS = gemm_detail::k_block_length(S, kern.kc);
+  float* kp = work;                // kp: op(B) = kᵀ (D × S) in k-blocks over D, block dc at dc·S_pad
+  float* vp = kp + D * S_pad;      // vp: op(B) = v (S × D) in k-blocks over S, block sc at sc·D_pad
+  float* qp = vp + S * D_pad;      // qp: one packed MR-row query block, (KD, MR)
+  float* scratch_logits = qp + MR * KD;  // (MR, Sz) when probs is not kept
+  float* pp = scratch_logits + MR * Sz;  // pp: one packed MR-row block of P, (KS, MR)
   const float scale = 1.f / std::sqrt(float(D));
-  // Without a probs buffer every thread gets its own (L, Sz) scratch block.
-  float* scratch = probs ? nullptr : arena.alloc({int64_t(omp_get_max_threads()), L, Sz}).data();
-  const int64_t pairs = s.batch * H;
-#pragma omp parallel for schedule(static)
-  for (int64_t bh = 0; bh < pairs; ++bh) {
-    const int64_t b = bh / H, h = bh % H;
-    // p: (L, Sz) logits, then probabilities, of this (b, h).
-    float* p = probs ? probs + bh * L * Sz : scratch + int64_t(omp_get_thread_num()) * L * Sz;
-    // logits[:, :S] = (q_bh·k_bhᵀ)/√D
-    gemm_f32(Trans::No, Trans::Yes, L, S, D, scale, q.at(b, 0) + h * D, q.row_stride, k.at(b, 0) + h * D,
-             k.row_stride, 0.f, p, Sz);
-    const uint8_t* mask = key_padding_mask ? key_padding_mask + b * S : nullptr;
-    for (int64_t i = 0; i < L; ++i) {
-      float* row = p + i * Sz;
+  for (int64_t dc = 0; dc < D; dc += KD)
+    kern.pack_b(Trans::Yes, k, ldk, dc, 0, std::min(KD, D - dc), S, kp + dc * S_pad);
+  for (int64_t sc = 0; sc < S; sc += KS)
+    kern.pack_b(Trans::No, v, ldv, sc, 0, std::min(KS, S - sc), D, vp + sc * D_pad);
+
+  for (int64_t i0 = 0; i0 < L; i0 += MR) {
+    const int m = int(std::min(MR, L - i0));
+    float* logits = probs ? probs + i0 * Sz : scratch_logits;  // logits: (m, Sz)
+    // logits[:, :S] = (q_block·kᵀ)/√D
+    for (int64_t dc = 0; dc < D; dc += KD) {
+      const int64_t kc = std::min(KD, D - dc);
+      kern.pack_a(Trans::No, q, ldq, i0, dc, m, kc, qp);
+      for (int64_t j = 0; j < S; j += NR)
+        kern.micro(kc, qp, kp + dc * S_pad + j * kc, logits + j, Sz, m, int(std::min(NR, S - j)), scale,
+                   dc == 0 ? 0.f : 1.f);
+    }
+    for (int i = 0; i < m; ++i) {
+      float* row = logits + i * Sz;
       if (s.add_zero_attn) row[S] = 0.f;  // q·(zero key) = 0
       if (mask)
         for (int64_t j = 0; j < S; ++j)
           if (mask[j]) row[j] = -std::numeric_limits<float>::infinity();
       softmax_row_f32(row, Sz, row);
     }
-    // ctx_bh = P[:, :S]·v_bh (the zero value adds nothing)
-    gemm_f32(Trans::No, Trans::No, L, D, S, 1.f, p, Sz, v.at(b, 0) + h * D, v.row_stride, 0.f, ctx.at(b, 0) + h * D,
-             ctx.row_stride);
+    // ctx_block = P[:, :S]·v (the zero value adds nothing)
+    float* c = ctx + i0 * ldctx;
+    for (int64_t sc = 0; sc < S; sc += KS) {
+      const int64_t kc = std::min(KS, S - sc);
+      kern.pack_a(Trans::No, logits, Sz, 0, sc, m, kc, pp);
+      for (int64_t j = 0; j < D; j += NR)
+        kern.micro(kc, pp, vp + sc * D_pad + j * kc, c + j, ldctx, m, int(std::min(NR, D - j)), 1.f,
+                   sc == 0 ? 0.f : 1.f);
+    }
+  }
+}
+
+}  // namespace
+
+void attention_core_forward_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
+                                float* probs, SeqView ctx, Arena& arena) {
+  s.validate("attention_core_forward_f32");
+  const int64_t H = s.num_heads, D = s.head_dim(), L = s.q_len, S = s.kv_len, Sz = s.key_count();
+  const gemm_detail::GemmKernel& kern = attention_kernel(L, S, D);
+  const int64_t MR = kern.mr, NR = kern.nr;
+  const int64_t KD = gemm_detail::k_block_length(D, kern.kc), KS = gemm_detail::k_block_length(S, kern.kc);
+  // Per-thread scratch of attention_pair_fused, rounded to whole cache lines.
+  const int64_t per_thread =
+      round_up(D * round_up(S, NR) + S * round_up(D, NR) + MR * KD + MR * Sz + MR * KS, 16);
+  float* work = static_cast<float*>(arena.alloc_bytes(size_t(omp_get_max_threads() * per_thread) * sizeof(float)));
+  const int64_t pairs = s.batch * H;
+#pragma omp parallel for schedule(static)
+  for (int64_t bh = 0; bh < pairs; ++bh) {
+    const int64_t b = bh / H, h = bh % H;
+    attention_pair_fused(kern, s, q.at(b, 0) + h * D, q.row_stride, k.at(b, 0) + h * D, k.row_stride,
+                         v.at(b, 0) + h * D, v.row_stride, key_padding_mask ? key_padding_mask + b * S : nullptr,
+                         probs ? probs + bh * L * Sz : nullptr, ctx.at(b, 0) + h * D, ctx.row_stride,
+                         work + int64_t(omp_get_thread_num()) * per_thread);
   }
 }
 

@@ -1,0 +1,64 @@
+// kernels/gemm/gemm_prepacked.h — GEMM with the B operand packed once ahead of time, and a fused
+// epilogue (bias, activation) on every finished C tile.
+//
+// A network's weights do not change between calls, yet gemm_f32 packs op(B) into the micro-kernel's
+// panel layout on every call (a transposing copy of the whole weight, for a linear layer's
+// y = x·Wᵀ). PrepackedB does that copy once, at load; gemm_f32_prepacked then reads the panels
+// directly. The epilogue adds the bias and applies GELU to each tile right after its last k-block,
+// while the tile is still in L1, instead of two more passes over C.
+//
+// Results: bitwise the same as the packed path of gemm_f32_isa (same ISA; gemm_f32 takes an unpacked
+// path for tiny products instead) followed by the bias loop and the activation, and bitwise
+// independent of the thread count (the driver's tiles and k-blocks depend on the shape
+// alone; gemm_internal.h). The naive reference is gemm_ref (kernels/gemm.h) plus the bias and
+// kernels/ops/reference/activation_ref.h.
+#pragma once
+
+#include <cstdint>
+
+#include "kernels/cpu.h"
+#include "kernels/gemm.h"
+#include "kernels/tensor.h"
+
+namespace stacom {
+
+namespace gemm_detail {
+struct GemmKernel;
+}
+
+// What the epilogue applies after the bias (kernels/ops/activation.h semantics).
+enum class GemmActivation : uint8_t { None, GeluErf };
+
+// op(B) (K × N) in the panel layout of one micro-kernel (the default kernel of an ISA). Immutable
+// once packed; copies share the panels.
+class PrepackedB {
+ public:
+  PrepackedB() = default;
+  // op(B) = B (K × N, row stride ldb) or Bᵀ (B stored (N, K)); packed for the default kernel of isa
+  // (throws std::invalid_argument when the CPU lacks it, or on bad sizes).
+  static PrepackedB pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N);
+  // A linear layer's weight W (out, in) as PyTorch stores it: op(B) = Wᵀ, K = in, N = out. Packed for
+  // active_isa().
+  static PrepackedB linear_weight(const float* W, int64_t out, int64_t in);
+
+  bool empty() const { return kernel_ == nullptr; }
+  int64_t k() const { return k_; }
+  int64_t n() const { return n_; }
+  const char* kernel_name() const;
+  const gemm_detail::GemmKernel* kernel() const { return kernel_; }
+  const float* panels() const { return panels_.data(); }  // see gemm_internal.h PackedBView
+  int64_t n_padded() const { return n_padded_; }
+
+ private:
+  const gemm_detail::GemmKernel* kernel_ = nullptr;
+  int64_t k_ = 0, n_ = 0, n_padded_ = 0;
+  Tensor panels_;  // panels_: (K·n_padded) floats, k-block after k-block
+};
+
+// C (M, N) = act(A·op(B) + beta·C + bias), A (M, K) row-major with row stride lda, B.k() == K.
+// bias: (N) or nullptr. beta = 0 never reads C. With beta = 1 and C holding a residual stream, this
+// is the residual update of a transformer block in one pass.
+void gemm_f32_prepacked(int64_t M, int64_t K, const float* A, int64_t lda, const PrepackedB& B, float beta, float* C,
+                        int64_t ldc, const float* bias = nullptr, GemmActivation act = GemmActivation::None);
+
+}  // namespace stacom
