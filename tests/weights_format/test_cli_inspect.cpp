@@ -3,53 +3,21 @@
 // corrupt ones. Skips (with a message) when the stacom binary has not been built.
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
-
 #include <algorithm>
-#include <cstdio>
-#include <filesystem>
 #include <fstream>
-#include <sstream>
 
+#include "tests/cli_support.h"
 #include "tests/test_support.h"
 #include "weights_format/file_io.h"
 #include "weights_format/manifest.h"
 #include "weights_format/test_weights.h"
 
 using namespace stacom;
-namespace fs = std::filesystem;
-
-namespace {
-
-struct Run {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-Run run_stacom(const std::string& args, const std::string& dir) {
-  const std::string bin = test::binary_dir() + "/tools/stacom";
-  const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
-  const int status = std::system((bin + " " + args + " >" + out + " 2>" + err).c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::stringstream o, e;
-  o << std::ifstream(out).rdbuf();
-  e << std::ifstream(err).rdbuf();
-  r.out = o.str();
-  r.err = e.str();
-  return r;
-}
-
-bool have_binary() {
-  if (fs::exists(test::binary_dir() + "/tools/stacom")) return true;
-  std::fprintf(stderr, "SKIP: %s/tools/stacom not built\n", test::binary_dir().c_str());
-  return false;
-}
-
-}  // namespace
+using test::run_stacom;
+using Run = test::CliRun;
 
 TEST_CASE("stacom make-test-weights writes a valid model that stacom inspect lists") {
-  if (!have_binary()) return;
+  if (!test::have_stacom_binary()) return;
   const std::string dir = test::temp_dir("cli_inspect");
   for (const std::string& out : {dir + "/model", dir + "/model.npz"}) {
     CAPTURE(out);
@@ -70,7 +38,7 @@ TEST_CASE("stacom make-test-weights writes a valid model that stacom inspect lis
 }
 
 TEST_CASE("stacom inspect exits 3 with a one-line message on bad input") {
-  if (!have_binary()) return;
+  if (!test::have_stacom_binary()) return;
   const std::string dir = test::temp_dir("cli_inspect_bad");
   REQUIRE(run_stacom("make-test-weights --out " + dir + "/m", dir).exit_code == 0);
   // A tensor file cut short.

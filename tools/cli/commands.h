@@ -9,5 +9,6 @@ namespace stacom::cli {
 void add_info_command(CLI::App& app);
 void add_inspect_commands(CLI::App& app);  // inspect, make-test-weights (inspect.cpp)
 void add_generate_command(CLI::App& app);  // generate (generate.cpp)
+void add_eval_command(CLI::App& app);      // eval (eval.cpp)
 
 }  // namespace stacom::cli

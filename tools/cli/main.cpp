@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   add_info_command(app);
   add_inspect_commands(app);
   add_generate_command(app);
+  add_eval_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,176 @@
+// tools/cli/eval.cpp — `stacom eval`: the metrics of DESIGN.md §5b between a generated motion.npz and a
+// ground truth (a motion.npz, or the release's gt_contact.npz for contacts only), printed as a table or
+// as one JSON object. The work is engine/metrics/evaluate.h; this file loads the inputs and formats.
+//
+// A metric whose inputs are missing is listed under "skipped" with the reason (exit 0); a malformed or
+// missing input file is an error (one line, exit 3), as everywhere in the tool.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "engine/body/synthetic_body.h"
+#include "engine/geometry/mesh.h"
+#include "engine/metrics/evaluate.h"
+#include "engine/output/motion_npz.h"
+#include "tools/cli/commands.h"
+#include "weights_format/npy.h"
+
+namespace stacom::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EvalArgs {
+  std::string generated, ground_truth, object, body_model;
+  double obj_scale = 1.0;
+  double floor_height = 0.0;
+  bool json = false;
+};
+
+void require_npz(const std::string& path, const char* option) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw wf::FormatError(path, "file", "does not exist");
+  if (fs::path(path).extension() != ".npz")
+    throw wf::FormatError(path, "file", std::string(option) + " expects an .npz file");
+}
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+void print_json(const EvalArgs& a, const std::string& truth_kind, const std::string& body_name,
+                const metrics::EvalReport& r) {
+  nlohmann::json j;
+  j["generated"] = a.generated;
+  j["ground_truth"] = a.ground_truth.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.ground_truth);
+  j["ground_truth_kind"] = truth_kind.empty() ? nlohmann::json(nullptr) : nlohmann::json(truth_kind);
+  j["object"] = a.object.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.object);
+  j["body_model"] = body_name;
+  j["samples"] = r.samples;
+  j["frames"] = r.frames;
+  j["valid_frames"] = r.valid_frames;
+  j["compared_frames"] = r.compared_frames;
+  nlohmann::json values = nlohmann::json::object(), units = nlohmann::json::object(),
+                 details = nlohmann::json::object();
+  for (const metrics::MetricValue& v : r.values) {
+    values[v.key] = number_or_null(v.value);
+    units[v.key] = v.unit;
+    if (!v.detail.empty()) details[v.key] = v.detail;
+  }
+  j["metrics"] = values;
+  j["units"] = units;
+  j["details"] = details;
+  if (r.find("contact_accuracy"))
+    j["contact_counts"] = {{"true_positive", r.contact.true_positive},
+                           {"false_positive", r.contact.false_positive},
+                           {"true_negative", r.contact.true_negative},
+                           {"false_negative", r.contact.false_negative}};
+  nlohmann::json skipped = nlohmann::json::array();
+  for (const metrics::SkippedMetric& s : r.skipped) skipped.push_back({{"metric", s.metric}, {"reason", s.reason}});
+  j["skipped"] = skipped;
+  j["notes"] = r.notes;
+  std::printf("%s\n", j.dump().c_str());
+}
+
+void print_table(const EvalArgs& a, const std::string& truth_kind, const std::string& body_name,
+                 const metrics::EvalReport& r) {
+  std::printf("generated:    %s (%lld samples x %lld frames, %lld valid)\n", a.generated.c_str(),
+              static_cast<long long>(r.samples), static_cast<long long>(r.frames),
+              static_cast<long long>(r.valid_frames));
+  if (!a.ground_truth.empty())
+    std::printf("ground truth: %s (%s; %lld frames compared)\n", a.ground_truth.c_str(), truth_kind.c_str(),
+                static_cast<long long>(r.compared_frames));
+  else
+    std::printf("ground truth: none\n");
+  if (a.object.empty()) std::printf("object:       none\n");
+  else std::printf("object:       %s (scale %g)\n", a.object.c_str(), a.obj_scale);
+  std::printf("body model:   %s\n\n", body_name.c_str());
+  std::printf("%-26s %12s  %-5s  %s\n", "metric", "value", "unit", "detail");
+  for (const metrics::MetricValue& v : r.values) {
+    char value[32];
+    if (std::isfinite(v.value)) std::snprintf(value, sizeof value, "%.6g", v.value);
+    else std::snprintf(value, sizeof value, "n/a");
+    std::printf("%-26s %12s  %-5s  %s\n", v.label.c_str(), value, v.unit.c_str(), v.detail.c_str());
+  }
+  if (!r.skipped.empty()) {
+    std::printf("\nskipped:\n");
+    for (const metrics::SkippedMetric& s : r.skipped) std::printf("  %-12s %s\n", s.metric.c_str(), s.reason.c_str());
+  }
+  if (!r.notes.empty()) {
+    std::printf("\nnotes:\n");
+    for (const std::string& n : r.notes) std::printf("  %s\n", n.c_str());
+  }
+}
+
+void run_eval(const EvalArgs& a) {
+  require_npz(a.generated, "--generated");
+  const output::MotionFile generated = output::read_motion_npz(a.generated);
+
+  std::optional<output::MotionFile> truth;
+  std::optional<metrics::ContactLabels> truth_contacts;
+  std::string truth_kind;
+  if (!a.ground_truth.empty()) {
+    require_npz(a.ground_truth, "--ground-truth");
+    if (metrics::looks_like_gt_contact_npz(a.ground_truth)) {
+      truth_contacts = metrics::read_gt_contact_npz(a.ground_truth);
+      truth_kind = "gt_contact.npz: contacts only";
+    } else {
+      truth = output::read_motion_npz(a.ground_truth);
+      truth_kind = "motion.npz: bodies and contacts";
+    }
+  }
+
+  std::optional<geometry::LoadedMesh> object;
+  if (!a.object.empty()) {
+    geometry::LoadOptions lo;
+    lo.scale = a.obj_scale;
+    object = geometry::load_mesh(a.object, lo);
+  }
+
+  std::optional<body::BodyModel> loaded_body;
+  std::string body_name = "synthetic stand-in body (not SMPL-X: --body-model SMPLX_NEUTRAL.npz for real results)";
+  if (!a.body_model.empty()) {
+    loaded_body = body::load_body_model(a.body_model);
+    body_name = a.body_model;
+  }
+
+  metrics::EvalInputs in;
+  in.generated = &generated;
+  in.truth = truth ? &*truth : nullptr;
+  in.truth_contacts = truth_contacts ? &*truth_contacts : nullptr;
+  in.object = object ? &object->mesh : nullptr;
+  in.body = loaded_body ? &*loaded_body : &body::default_body_model();
+  metrics::EvalOptions options;
+  options.foot.floor_height = a.floor_height;
+  metrics::EvalReport report = metrics::evaluate(in, options);
+  if (object)
+    for (const std::string& w : object->warnings) report.notes.push_back(w);
+
+  if (a.json) print_json(a, truth_kind, body_name, report);
+  else print_table(a, truth_kind, body_name, report);
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Metrics of a generated motion.npz against a ground truth: contact accuracy/precision/recall/F1, "
+              "penetration, IDF, hand drift, foot sliding, diversity (DESIGN.md section 5b)");
+  auto a = std::make_shared<EvalArgs>();
+  cmd->add_option("--generated", a->generated, "the generated motion.npz")->required();
+  cmd->add_option("--ground-truth", a->ground_truth,
+                  "ground truth: a motion.npz (bodies and contacts) or the release's gt_contact.npz (contacts)");
+  cmd->add_option("--object", a->object, "the object mesh (OBJ/GLB/glTF), in its own frame");
+  cmd->add_option("--obj-scale", a->obj_scale, "multiplies the mesh's coordinates (0.01 for centimetre OBJs)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--body-model", a->body_model,
+                  "SMPL-X .npz used to pose the bodies (default: the synthetic stand-in body)");
+  cmd->add_option("--floor-height", a->floor_height, "floor height (world Y) for foot sliding, metres (default 0)");
+  cmd->add_flag("--json", a->json, "print one JSON object instead of the table");
+  cmd->callback([a] { run_eval(*a); });
+}
+
+}  // namespace stacom::cli
