@@ -36,22 +36,14 @@ void check_inputs(const PriorDiscriminators& d, int64_t samples, int64_t frames,
                                 std::to_string(d.interaction->config().input_dim));
 }
 
-template <class T, bool kFused>
-void body_log_d(const models::AMPDiscriminator& d, const T* rot, int64_t n, T* log_d, T* grad) {
+// log D of n input rows of either discriminator (grad may be null): the fused float path or the naive reference.
+template <class T, bool kFused, class Disc>
+void disc_log_d(const Disc& d, const T* input, int64_t n, T* log_d, T* grad) {
   if constexpr (kFused) {
     Arena scratch;
-    d.log_d_grad(rot, n, log_d, grad, scratch);
+    d.log_d_grad(input, n, log_d, grad, scratch);
   } else {
-    d.log_d_grad_ref<T>(rot, n, log_d, grad);
-  }
-}
-template <class T, bool kFused>
-void interaction_log_d(const models::InteractionAMPDiscriminator& d, const T* f, int64_t n, T* log_d, T* grad) {
-  if constexpr (kFused) {
-    Arena scratch;
-    d.log_d_grad(f, n, log_d, grad, scratch);
-  } else {
-    d.log_d_grad_ref<T>(f, n, log_d, grad);
+    d.template log_d_grad_ref<T>(input, n, log_d, grad);
   }
 }
 
@@ -88,7 +80,7 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
   if (discs.body) {
     std::vector<T> log_d(static_cast<size_t>(rows));
     std::vector<T> g(grad ? rot.size() : 0);
-    body_log_d<T, kFused>(*discs.body, rot.data(), rows, log_d.data(), grad ? g.data() : nullptr);
+    disc_log_d<T, kFused>(*discs.body, rot.data(), rows, log_d.data(), grad ? g.data() : nullptr);
     for (int64_t r = 0; r < rows; ++r) {
       const int64_t s = r / (frames * kPersons), t = (r / kPersons) % frames;
       const T c = weight(t) / (T(kPersons) * frames_norm);  // (body·w).sum / (A·frames)
@@ -111,8 +103,7 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
       }
     std::vector<T> log_d(static_cast<size_t>(pairs));
     if (grad) dpair.assign(feats.size(), T(0));
-    interaction_log_d<T, kFused>(*discs.interaction, feats.data(), pairs, log_d.data(),
-                                 grad ? dpair.data() : nullptr);
+    disc_log_d<T, kFused>(*discs.interaction, feats.data(), pairs, log_d.data(), grad ? dpair.data() : nullptr);
     for (int64_t p = 0; p < pairs; ++p) {
       const int64_t s = p / frames, t = p % frames;
       const T c = weight(t) / frames_norm;
