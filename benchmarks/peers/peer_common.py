@@ -42,8 +42,8 @@ def parse_args(description, add_arguments=None):
 # glibc malloc for the torch peers (read by the dynamic loader, so it must be in the environment at exec): keep
 # freed blocks for reuse instead of returning them to the system (mmap / trim thresholds 4 GiB) and back the heap
 # with transparent huge pages. Torch eager allocates fresh tensors for every op and this VM pays ~14 µs per
-# first-touch page fault (DESIGN.md §10): measured here on the full-mesh guidance step, 1 thread, 5.0 s with
-# glibc's defaults, 2.1 s with the thresholds, 0.79 s with both.
+# first-touch page fault (DESIGN.md §10): measured here on the full-mesh guidance step, 1 thread (loaded
+# machine), 4.7-6.4 s with glibc's defaults, 1.5-1.7 s with these; no loss seen on the other peers.
 MALLOC_TUNABLES = ("glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4294967296:"
                    "glibc.malloc.trim_threshold=4294967296")
 
@@ -57,6 +57,11 @@ def best_environment(threads):
     env.pop("OPENBLAS_CORETYPE", None)
     env.pop("OPENBLAS_L2_SIZE", None)
     env["OPENBLAS_NUM_THREADS"] = str(threads)
+    # Torch's OpenMP workers and OpenBLAS's pthreads both spin after their work: with 2 threads on 2 cores the
+    # idle pool's spinning steals the core the busy one needs. Measured here (velocity forward, 2 threads, a loaded
+    # machine): 21-26 s with OMP_WAIT_POLICY unset or ACTIVE, 1.2-1.8 s with PASSIVE. An explicit setting stays.
+    if threads > 1:
+        env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     # STACOM_PEER_GLIBC_TUNABLES replaces MALLOC_TUNABLES (empty: glibc's defaults), to re-measure the choice.
     env["GLIBC_TUNABLES"] = os.environ.get("STACOM_PEER_GLIBC_TUNABLES", MALLOC_TUNABLES)
     return env
@@ -66,7 +71,7 @@ def import_torch(threads):
     """torch with `threads` intra-op threads in best_environment(threads) — the script re-executes itself once
     if its environment differs (before numpy or torch are loaded) — or None after printing the skip report."""
     env = best_environment(threads)
-    keys = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "OPENBLAS_NUM_THREADS", "GLIBC_TUNABLES")
+    keys = ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "OPENBLAS_NUM_THREADS", "GLIBC_TUNABLES", "OMP_WAIT_POLICY")
     if any(os.environ.get(k) != env.get(k) for k in keys):
         if "numpy" in sys.modules or "torch" in sys.modules:
             raise RuntimeError("peer_common.import_torch must run before numpy or torch are imported")
@@ -98,10 +103,12 @@ def _openblas():
 
 
 def kernel_name(torch, threads):
-    """e.g. "torch 1.13.0a0 eager, 1 thread, malloc THP + no trim, OpenBLAS Cooperlake x1"."""
+    """e.g. "torch 1.13.0a0 eager, 2 threads, malloc THP + no trim, OMP_WAIT_POLICY=PASSIVE, OpenBLAS Cooperlake x2"."""
     text = f"torch {torch.__version__} eager, {threads} thread{'s' if threads != 1 else ''}"
     if os.environ.get("GLIBC_TUNABLES") == MALLOC_TUNABLES:
         text += ", malloc THP + no trim"
+    if os.environ.get("OMP_WAIT_POLICY"):
+        text += f", OMP_WAIT_POLICY={os.environ['OMP_WAIT_POLICY']}"
     lib = _openblas()
     if lib is not None:
         lib.openblas_get_corename.restype = ctypes.c_char_p
