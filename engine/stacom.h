@@ -11,8 +11,8 @@
 //   }
 //
 // Errors are exceptions of the kinds in engine/errors.h (bad input: wf::FormatError or InputError; an output
-// that could not be written: OutputError); an Engine is immutable after load() and generate() may run from
-// several threads at once. Results depend only on the inputs and the seed, never on the thread count.
+// that could not be written: OutputError); an Engine is immutable after load() (generate() is const).
+// Results depend only on the inputs and the seed, never on the thread count.
 #pragma once
 
 #include <cstdint>
@@ -87,6 +87,7 @@ struct GenerateOptions {
   std::string inject;               // .npz of inputs to use instead of sampling them (sampling/inject_dump.h)
   std::string dump;                 // .npz to write intermediates to
   std::function<void(const Progress&)> progress;  // called from the generating thread; may be empty
+  std::function<void(const std::string&)> log;   // each line of Generation::log as it happens; may be empty
 };
 
 struct Generation {

@@ -23,6 +23,7 @@
 #include "engine/random.h"
 #include "engine/sampling/inject_dump.h"
 #include "engine/sampling/sampler.h"
+#include "engine/sampling/velocity_vjp.h"
 #include "engine/version.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"
@@ -44,32 +45,6 @@ void require_shape(const Tensor& t, const Shape& expected, const std::string& wh
 void require_finite(const Tensor& t, const std::string& what) {
   for (int64_t i = 0; i < t.numel(); ++i)
     if (!std::isfinite(t.data()[i])) throw InputError(what + ": non-finite value at flat index " + std::to_string(i));
-}
-
-// The sampler settings of a motion manifest's config.sampler (tools/reference/convert_checkpoint.py
-// SAMPLER_CONFIG), or the release's when there is no manifest (the model zoo's in-memory weights).
-struct SamplerDefaults {
-  int steps = 30;
-  float contact = 200.f, smooth = 400.f, prior = 0.f, integration_strength = 1.f;
-};
-SamplerDefaults sampler_defaults(const nlohmann::json& config, const std::string& file) {
-  SamplerDefaults d;
-  const auto it = config.find("sampler");
-  if (it == config.end() || !it->is_object()) return d;
-  auto number = [&](const char* key, double fallback) {
-    const auto v = it->find(key);
-    if (v == it->end()) return fallback;
-    if (!v->is_number() || !std::isfinite(v->get<double>()) || v->get<double>() < 0)
-      throw wf::FormatError(file, std::string("config.sampler.") + key, "expected a number >= 0, got " + v->dump());
-    return v->get<double>();
-  };
-  d.steps = int(number("steps", d.steps));
-  if (d.steps < 1) throw wf::FormatError(file, "config.sampler.steps", "expected an integer >= 1");
-  d.contact = float(number("contact_guidance", d.contact));
-  d.smooth = float(number("smooth_guidance", d.smooth));
-  d.prior = float(number("prior_guidance", d.prior));
-  d.integration_strength = float(number("integration_strength", d.integration_strength));
-  return d;
 }
 
 // The BPS basis a weights file carries (manifest "bps": {"basis": name}), or nullopt.
@@ -183,7 +158,6 @@ struct Engine::Impl {
   std::optional<models::VelocityTransformer> velocity;
   std::optional<models::ContactRegressor> contact;
   Tensor motion_basis, contact_basis;  // (1024, 3) each
-  SamplerDefaults sampler;
   std::unique_ptr<body::BodyModel> owned_body;
   std::unique_ptr<body::KeypointPlan> owned_halpe;
   const body::BodyModel* body = nullptr;
@@ -214,7 +188,6 @@ Engine Engine::load(const EngineOptions& options) {
   } else {
     const wf::WeightsFile file = wf::WeightsFile::open(options.motion_weights);
     e.velocity.emplace(models::VelocityTransformer::load(file));
-    e.sampler = sampler_defaults(file.manifest().config, file.path());
     if (auto basis = manifest_bps_basis(file)) e.motion_basis = *basis;
     e.motion_provenance = provenance_line(file.manifest().provenance);
     e.untrained = e.untrained || !trained(file.manifest().provenance);
@@ -281,20 +254,22 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   auto progress = [&](const char* stage, int step, int steps) {
     if (options.progress) options.progress(Progress{stage, step, steps});
   };
-  auto log = [&](const std::string& line) { g.log.push_back(line); };
+  auto log = [&](const std::string& line) {
+    g.log.push_back(line);
+    if (options.log) options.log(line);
+  };
   if (e.untrained)
     log("NOTE: random untrained weights (seeded test weights) until the training issue lands: the motion is not a trained model's");
 
   // --- validate the request -------------------------------------------------------------------------------
   if (options.samples < 1 || options.samples > 1024) throw InputError("--batch: expected 1..1024 samples, got " + std::to_string(options.samples));
-  const int steps = options.steps > 0 ? options.steps : e.sampler.steps;
+  const int steps = options.steps > 0 ? options.steps : e.velocity->config().sampler.steps;
   if (steps < 2 || steps > 10000) throw InputError("--steps: expected 2..10000 Euler steps, got " + std::to_string(steps));
   for (float w : {options.contact_guidance, options.smooth_guidance, options.prior_guidance})
     if (!std::isfinite(w)) throw InputError("guidance weights must be finite");
-  const float prior = options.prior_guidance >= 0 ? options.prior_guidance : e.sampler.prior;
-  if (prior > 0)
-    throw InputError("--prior-guidance: discriminator guidance needs the discriminators in the sampler, which is not built "
-                     "yet; use 0 (the default for release weights)");
+  if (options.prior_guidance > 0)
+    throw InputError("--prior-guidance: discriminator guidance needs discriminator weights, which `stacom generate` "
+                     "does not load yet; use 0 (the default for release weights)");
   if (object.poses.ndim() != 3 || object.poses.dim(1) != 4 || object.poses.dim(2) != 4 || object.poses.dim(0) < 1)
     throw InputError("object poses: expected (T, 4, 4), got " + object.poses.shape().str());
   if (object.mesh.faces.empty()) throw InputError("object mesh: no triangles");
@@ -395,23 +370,39 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   Tensor x0 = inject.x0.empty() ? sampling::make_noise(options.seed, S, T) : inject.x0;
   require_shape(x0, Shape{S, T, 2, kFeatureDim}, options.inject + ": x0");
 
-  sampling::SamplerOptions so;
+  // K, the guidance weights and the guidance target come with the weights (config.sampler of the manifest);
+  // options override them.
+  sampling::SamplerOptions so = sampling::defaults_for(net.config());
   so.steps = steps;
-  so.contact_weight = options.contact_guidance >= 0 ? options.contact_guidance : e.sampler.contact;
-  so.smooth_weight = options.smooth_guidance >= 0 ? options.smooth_guidance : e.sampler.smooth;
-  so.integration_strength = e.sampler.integration_strength;
+  if (options.contact_guidance >= 0) so.contact_weight = options.contact_guidance;
+  if (options.smooth_guidance >= 0) so.smooth_weight = options.smooth_guidance;
   so.hand_order = options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;
   so.record_steps = !options.dump.empty();
-  sampling::GuidanceContext context{e.body, e.halpe, &net.global_mean(), &net.global_std(), &contacts.points,
-                                    &contacts.valid, window.valid};
-  Arena arena;
+  sampling::GuidanceContext context;
+  context.body = e.body;
+  context.halpe = e.halpe;
+  context.mean = &net.global_mean();
+  context.std = &net.global_std();
+  context.contact_points = &contacts.points;
+  context.contact_valid = &contacts.valid;
+  context.frame_valid = window.valid;
+  // The sampler evaluates the network once per Euler step (through one of the two functions below, by the
+  // guidance target), so counting calls is counting steps.
   int calls = 0;
-  // The sampler evaluates the network once per Euler step, so counting calls is counting steps.
+  Arena arena;
   const sampling::VelocityFn velocity = [&](const Tensor& x, float t, Tensor& v) {
-    progress("sampling", calls, steps);
+    progress("sampling", calls++, steps);
     net.velocity(cond, x, t, v, arena);
-    ++calls;
   };
+  if (so.guidance_target == sampling::GuidanceTarget::PredictedClean) {
+    const sampling::VelocityVjpFn vjp = sampling::tape_velocity_vjp(
+        [&](Tape& tape, Var x, float t) { return net.velocity_tape(tape, cond, x, t); });
+    context.velocity_vjp = [&, vjp](const Tensor& x, float t) {
+      progress("sampling", calls++, steps);
+      return vjp(x, t);
+    };
+    log("guidance: on the predicted clean sample x1_hat (the weights' manifest asks for it)");
+  }
   char line[160];
   std::snprintf(line, sizeof line, "sampling: %d Euler steps, %lld sample(s), seed %llu, guidance contact %g smooth %g prior 0",
                 steps, static_cast<long long>(S), static_cast<unsigned long long>(options.seed), so.contact_weight,

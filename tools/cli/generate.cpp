@@ -80,6 +80,7 @@ void run_generate(GenerateArgs& a) {
   const bool terminal = ::isatty(::fileno(stderr)) == 1;
   ProgressReporter reporter(terminal, a.quiet);
   a.gen.progress = [&reporter](const Progress& p) { reporter.update(p); };
+  a.gen.log = [&reporter](const std::string& line) { reporter.log(line); };
 
   // --- what can be checked quickly -------------------------------------------------------------------------
   if (a.contacts == "file" && a.files.contacts.empty()) throw InputError("--contacts file needs --contacts-file FILE");
@@ -117,7 +118,6 @@ void run_generate(GenerateArgs& a) {
   // --- generate and write ----------------------------------------------------------------------------------
   const Generation g = engine.generate(object, a.gen);
   reporter.finish();
-  for (const std::string& l : g.log) reporter.log(l);
   engine.write_outputs(g, object, a.output_dir);
   const double seconds = reporter.elapsed_seconds();
   reporter.log("wrote " + a.output_dir + "/{motion.npz, scene.glb, preview.png} in " + format_duration(seconds));

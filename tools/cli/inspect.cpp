@@ -2,11 +2,12 @@
 // summary; each tensor's name, dtype, shape and min/max/mean), validated on the way; and
 // `stacom make-test-weights --out PATH [--seed N]`: a small seeded "test-mlp" model from the
 // deterministic generator of weights_format/SPEC.md §8, so that a fresh build has a file to inspect;
-// with `--arch velocity|contact --size full|reduced` a release-architecture model (release_test_weights.h).
+// with `--arch velocity|contact --size full|reduced` a release-architecture model (engine/pipeline/release_test_weights.h).
 //
 // Bad input throws (FormatError or std::runtime_error); main.cpp prints the one-line message and
 // exits with kExitBadInput (3). Each file kind has its own inspect function, chosen by
-// inspect_path(); other kinds (meshes, trajectories) add an entry to kInspectors.
+// inspect_path(); the data files (meshes, trajectories, motion.npz, gt_contact.npz, affordance .npz) are
+// inspect_data.cpp's, registered in kInspectors before the generic .npz/.npy listing.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,8 +18,9 @@
 #include <vector>
 
 #include "tools/cli/commands.h"
+#include "engine/pipeline/release_test_weights.h"
 #include "tools/cli/exit_codes.h"
-#include "tools/cli/release_test_weights.h"
+#include "tools/cli/inspect_data.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"
 #include "weights_format/test_weights.h"
@@ -150,6 +152,13 @@ const std::vector<Inspector>& inspectors() {
   static const std::vector<Inspector> kInspectors = {
       {"weights folder", [](const std::string& p) { return fs::is_directory(p); }, inspect_weights},
       {"weights .npz", is_weights_npz, inspect_weights},
+      // The data files of inspect_data.h; archives are then listed array by array.
+      {"mesh", is_mesh_file, inspect_mesh},
+      {"motion.npz", is_motion_npz, [](const std::string& p) { inspect_motion(p), inspect_npz(p); }},
+      {"gt_contact.npz", is_gt_contact_npz, [](const std::string& p) { inspect_gt_contact(p), inspect_npz(p); }},
+      {"affordance .npz", is_affordance_npz, [](const std::string& p) { inspect_affordance(p), inspect_npz(p); }},
+      {"trajectory", is_trajectory_file,
+       [](const std::string& p) { inspect_trajectory(p), has_extension(p, ".npz") ? inspect_npz(p) : inspect_npy(p); }},
       {".npz archive", [](const std::string& p) { return has_extension(p, ".npz"); }, inspect_npz},
       {".npy array", [](const std::string& p) { return has_extension(p, ".npy"); }, inspect_npy},
   };
@@ -161,7 +170,7 @@ void inspect_path(const std::string& path) {
   if (!fs::exists(path, ec)) throw wf::FormatError(path, "file", "does not exist");
   for (const Inspector& i : inspectors())
     if (i.matches(path)) return i.run(path);
-  throw wf::FormatError(path, "file", "unsupported kind (expected a weights folder, .npz or .npy)");
+  throw wf::FormatError(path, "file", "unsupported kind (expected a weights folder, .npz, .npy, or a mesh .obj/.gltf/.glb)");
 }
 
 // The "test-mlp" architecture: LayerNorm → Linear → GELU → Linear, with input statistics.
@@ -194,9 +203,11 @@ wf::NamedArrays test_mlp_tensors(uint64_t seed, wf::Manifest& m) {
 }  // namespace
 
 void add_inspect_commands(CLI::App& app) {
-  CLI::App* inspect = app.add_subcommand("inspect", "Print and validate what a weights folder, .npz or .npy holds");
+  CLI::App* inspect = app.add_subcommand(
+      "inspect", "Print and validate what a file holds: weights (folder/.npz/.npy), mesh (.obj/.gltf/.glb), trajectory "
+                 "((T,4,4) .npy/.npz), motion.npz, gt_contact.npz, affordance .npz");
   auto path = std::make_shared<std::string>();
-  inspect->add_option("FILE", *path, "weights folder, .npz or .npy")->required();
+  inspect->add_option("FILE", *path, "weights folder, .npz, .npy, or mesh")->required();
   inspect->callback([path] { inspect_path(*path); });
 
   CLI::App* make = app.add_subcommand("make-test-weights",
@@ -211,14 +222,14 @@ void add_inspect_commands(CLI::App& app) {
   make->add_option("--seed", *seed, "generator seed (default 1)");
   make->add_flag("--compress", *compress, "deflate the .npz members");
   make->add_option("--arch", *arch, "test-mlp (default), or a release architecture: velocity, contact "
-                                    "(release_test_weights.h)")
+                                    "(engine/pipeline/release_test_weights.h)")
       ->check(CLI::IsMember({"test-mlp", "velocity", "contact"}));
   make->add_option("--size", *size, "release architectures: full (the release's sizes) or reduced (default)")
       ->check(CLI::IsMember({"full", "reduced"}));
   make->callback([out, seed, compress, arch, size] {
     wf::Manifest m;
     const wf::NamedArrays tensors =
-        *arch == "test-mlp" ? test_mlp_tensors(*seed, m) : release_test_tensors(*arch, *size, *seed, m);
+        *arch == "test-mlp" ? test_mlp_tensors(*seed, m) : pipeline::release_test_tensors(*arch, *size, *seed, m);
     const bool as_npz = has_extension(*out, ".npz");
     const fs::path parent = fs::path(*out).parent_path();
     std::error_code ec;

@@ -1,9 +1,9 @@
-// tools/cli/release_test_weights.cpp — see release_test_weights.h. The manifest fields mirror
+// engine/pipeline/release_test_weights.cpp — see release_test_weights.h. The manifest fields mirror
 // tools/reference/convert_checkpoint.py (model_config, SAMPLER_CONFIG, write_model) and
 // make_random_weights.py (provenance). One difference, stated in the manifest: the BPS basis is ours
 // (engine/geometry/bps.h generate_bps_basis with seed 42), not numpy's default_rng(42) basis, which C++ does
 // not reproduce; the pipeline reads whichever basis a file carries.
-#include "tools/cli/release_test_weights.h"
+#include "engine/pipeline/release_test_weights.h"
 
 #include <stdexcept>
 
@@ -11,7 +11,7 @@
 #include "engine/models/model_zoo.h"
 #include "engine/random.h"
 
-namespace stacom::cli {
+namespace stacom::pipeline {
 
 namespace {
 
@@ -99,4 +99,11 @@ wf::NamedArrays release_test_tensors(const std::string& arch, const std::string&
   return t;
 }
 
-}  // namespace stacom::cli
+void write_release_test_weights(const std::string& path, const std::string& arch, const std::string& size, uint64_t seed) {
+  wf::Manifest m;
+  const wf::NamedArrays tensors = release_test_tensors(arch, size, seed, m);
+  const bool as_npz = path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0;
+  wf::write_weights(path, m, tensors, as_npz);
+}
+
+}  // namespace stacom::pipeline

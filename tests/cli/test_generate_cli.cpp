@@ -1,0 +1,204 @@
+// tests/cli/test_generate_cli.cpp — `stacom generate` as a user runs it (the built binary, its path from CMake):
+// the embedded default scene and the release demo's real inputs with small reduced-size weight files made by
+// `stacom make-test-weights --arch … --size reduced`, --json on stdout, the glTF validator on scene.glb; and
+// every kind of bad input (missing file, wrong extension, wrong shape, NaN in the trajectory, empty mesh,
+// weights of the wrong architecture, unwritable output folder): one line on stderr, the documented exit code,
+// no output left behind.
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/output/motion_npz.h"
+#include "tests/output/gltf_validator.h"
+#include "tests/test_support.h"
+#include "weights_format/npy.h"
+
+using namespace stacom;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string out, err;
+  int err_lines() const { return int(std::count(err.begin(), err.end(), '\n')); }
+};
+
+Run run_stacom(const std::string& args, const std::string& dir) {
+  const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
+  const int status = std::system((std::string(STACOM_CLI_BINARY) + " " + args + " >" + out + " 2>" + err).c_str());
+  Run r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::stringstream o, e;
+  o << std::ifstream(out).rdbuf();
+  e << std::ifstream(err).rdbuf();
+  r.out = o.str();
+  r.err = e.str();
+  return r;
+}
+
+// Reduced-size weight files, made once per test binary by the tool itself.
+const std::string& weights_dir() {
+  static const std::string dir = [] {
+    const std::string d = test::temp_dir("cli_weights");
+    REQUIRE(run_stacom("make-test-weights --arch velocity --size reduced --seed 3 --out " + d + "/velocity.npz", d).exit_code == 0);
+    REQUIRE(run_stacom("make-test-weights --arch contact --size reduced --seed 3 --out " + d + "/contact.npz", d).exit_code == 0);
+    return d;
+  }();
+  return dir;
+}
+
+std::string reduced_weights() {
+  return " --motion-weights " + weights_dir() + "/velocity.npz --contact-weights " + weights_dir() + "/contact.npz";
+}
+
+std::vector<std::string> entries(const std::string& dir) {
+  std::vector<std::string> names;
+  if (fs::exists(dir))
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+void write_npy(const std::string& path, const std::vector<float>& values, std::vector<int64_t> shape) {
+  wf::write_npy(path, wf::NpyArray::from_float32(values.data(), std::move(shape)));
+}
+
+// A bad-input run: exit `code`, exactly one line on stderr (with --quiet) that names `mention`, nothing in out/.
+void check_refused(const std::string& args, int code, const std::string& mention) {
+  const std::string dir = test::temp_dir("cli_bad");
+  const Run r = run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/out " + args, dir);
+  INFO("args: " << args << "\nstderr: " << r.err);
+  CHECK(r.exit_code == code);
+  CHECK(r.err_lines() == 1);
+  CHECK(r.err.rfind("stacom: error: ", 0) == 0);
+  CHECK(r.err.find(mention) != std::string::npos);
+  CHECK(r.out.empty());
+  CHECK(entries(dir + "/out").empty());
+}
+
+}  // namespace
+
+TEST_CASE("stacom generate --help lists the flags") {
+  const std::string dir = test::temp_dir("cli_help");
+  const Run r = run_stacom("generate --help", dir);
+  CHECK(r.exit_code == 0);
+  for (const char* flag : {"--obj-mesh", "--obj-scale", "--obj-traj", "--affordance", "--contact-weights", "--motion-weights",
+                           "--body-model", "--output-dir", "--physics", "--seed", "--steps", "--threads", "--contacts",
+                           "--contacts-file", "--batch", "--quiet", "--json", "--inject", "--dump", "--contact-guidance",
+                           "--smooth-guidance", "--prior-guidance"})
+    CHECK_MESSAGE(r.out.find(flag) != std::string::npos, flag);
+}
+
+TEST_CASE("stacom generate on the embedded default: three outputs, --json summary, zero glTF validator errors") {
+  const std::string dir = test::temp_dir("cli_default");
+  const Run r = run_stacom("generate --steps 3 --batch 2 --physics --json --output-dir " + dir + "/out" + reduced_weights(), dir);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(entries(dir + "/out") == std::vector<std::string>{"motion.npz", "preview.png", "scene.glb"});
+  const nlohmann::json summary = nlohmann::json::parse(r.out);
+  CHECK(summary["status"] == "ok");
+  CHECK(summary["samples"] == 2);
+  CHECK(summary["steps"] == 3);
+  CHECK(summary["trained_weights"] == false);
+  // The log says plainly what it used.
+  CHECK(r.err.find("embedded default") != std::string::npos);
+  CHECK(r.err.find("random untrained weights") != std::string::npos);
+  CHECK(r.err.find("stability stage is not built yet") != std::string::npos);
+  const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
+  CHECK(m.samples == 2);
+  CHECK(m.frames == 128);
+  const auto run = test::run_gltf_validator(dir + "/out/scene.glb");
+  if (run.ran) {
+    test::print_validator_issues("stacom generate (embedded default)", run.report);
+    CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
+  }
+}
+
+TEST_CASE("stacom generate on the release demo's inputs (stacom_test01) with its ground-truth contacts") {
+  const auto mesh = test::shared_data("stacom_test01/box001.obj");
+  const auto traj = test::shared_data("stacom_test01/trajectory.npy");
+  const auto aff = test::shared_data("stacom_test01/affordance.npz");
+  const auto contacts = test::shared_data("stacom_test01/gt_contact.npz");
+  if (!mesh || !traj || !aff || !contacts) return;
+  const std::string dir = test::temp_dir("cli_real");
+  const Run r = run_stacom("generate --steps 3 --quiet --json --obj-mesh " + *mesh + " --obj-traj " + *traj +
+                               " --affordance " + *aff + " --contacts file --contacts-file " + *contacts +
+                               " --output-dir " + dir + "/out" + reduced_weights(),
+                           dir);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.err.empty());  // --quiet
+  const nlohmann::json summary = nlohmann::json::parse(r.out);
+  CHECK(summary["real_frames"] == 128);  // 156 frames trimmed to one window
+  const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
+  // The ground truth's contacts in storage order [left, right]: frame 60, person 0, left hand.
+  const wf::NpyArray gt = wf::NpzReader(*contacts).read("points");
+  const std::vector<float> gt_points = gt.to_float32();
+  for (int c = 0; c < 3; ++c) CHECK(m.contact_points[size_t((60 * 4 + 0) * 3 + c)] == gt_points[size_t((60 * 4 + 0) * 3 + c)]);
+  const auto run = test::run_gltf_validator(dir + "/out/scene.glb");
+  if (run.ran) CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
+}
+
+TEST_CASE("stacom generate: bad inputs exit with their documented code, one line, no output") {
+  const std::string dir = test::temp_dir("cli_inputs");
+  const std::string box = dir + "/box.obj";
+  std::ofstream(box) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  const std::string traj = dir + "/traj.npy";
+  std::vector<float> poses(10 * 16, 0.f);
+  for (int t = 0; t < 10; ++t)
+    for (int i = 0; i < 4; ++i) poses[size_t(t * 16 + i * 5)] = 1.f;
+  write_npy(traj, poses, {10, 4, 4});
+  const std::string object = " --obj-mesh " + box + " --obj-traj " + traj;
+
+  SUBCASE("missing file") { check_refused("--obj-mesh " + dir + "/absent.obj --obj-traj " + traj, 3, "absent.obj"); }
+  SUBCASE("wrong extension") {
+    std::ofstream(dir + "/mesh.stl") << "solid x\n";
+    check_refused("--obj-mesh " + dir + "/mesh.stl --obj-traj " + traj, 3, "unsupported extension");
+  }
+  SUBCASE("wrong shape") {
+    write_npy(dir + "/bad_shape.npy", std::vector<float>(10 * 9, 0.f), {10, 3, 3});
+    check_refused("--obj-mesh " + box + " --obj-traj " + dir + "/bad_shape.npy", 3, "bad_shape.npy");
+  }
+  SUBCASE("NaN in the trajectory") {
+    std::vector<float> nan_poses = poses;
+    nan_poses[size_t(3 * 16 + 3)] = std::nanf("");
+    write_npy(dir + "/nan.npy", nan_poses, {10, 4, 4});
+    check_refused("--obj-mesh " + box + " --obj-traj " + dir + "/nan.npy", 3, "nan.npy");
+  }
+  SUBCASE("empty mesh") {
+    std::ofstream(dir + "/empty.obj") << "# nothing\nv 0 0 0\n";
+    check_refused("--obj-mesh " + dir + "/empty.obj --obj-traj " + traj, 3, "empty.obj");
+  }
+  SUBCASE("weights of the wrong architecture") {
+    check_refused(object + " --motion-weights " + weights_dir() + "/contact.npz --contact-weights " + weights_dir() +
+                      "/contact.npz",
+                  3, "architecture");
+  }
+  SUBCASE("a contacts file of the wrong length") {
+    const std::vector<float> points(7 * 12, 0.f), valid(7 * 4, 0.f);
+    wf::write_npz(dir + "/contacts.npz", {{"points", wf::NpyArray::from_float32(points.data(), {7, 2, 2, 3})},
+                                          {"valid", wf::NpyArray::from_float32(valid.data(), {7, 2, 2})}});
+    check_refused(object + " --contacts file --contacts-file " + dir + "/contacts.npz", 3, "points");
+  }
+  SUBCASE("unwritable output folder") {
+    std::ofstream(dir + "/a_file") << "x";
+    const Run r = run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/a_file/out" + object, dir);
+    INFO(r.err);
+    CHECK(r.exit_code == 4);
+    CHECK(r.err_lines() == 1);
+    CHECK(r.err.find("a_file/out") != std::string::npos);
+  }
+  SUBCASE("bad command line") {
+    const Run r = run_stacom("generate --contacts sometimes", dir);
+    CHECK(r.exit_code == 2);
+  }
+}
