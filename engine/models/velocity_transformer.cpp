@@ -6,18 +6,24 @@
 // contiguous attention batch item; the output is written back in the release's (S, T, P, F) order.
 //
 // Work shared per call (DESIGN.md §10): the time embedding and every block's six AdaLN modulations
-// (one stacked GEMM of width L·6·2d on the T per-frame embeddings, used by both persons and all samples);
-// the object tokens' OCA keys/values per block (one (T, 2d) projection, read by every sample and person
-// through a zero batch stride); CA keys/values are projected once for all rows, written person-swapped
-// so that person p's queries read the other person's keys in the same batch index.
+// (one stacked GEMM of width 6·2d per block on the T per-frame embeddings, used by both persons and all
+// samples); the object tokens' OCA keys/values per block (one (T, 2d) projection, read by every sample
+// and person through a zero batch stride); CA keys/values are projected once per row, from the other
+// person's tokens written into the row of the person whose queries read them.
+// Speed (measured with the stage profile below): weights packed once at construction, bias/GELU/
+// residual fused into the GEMMs, a fused attention core, and threads split by whole sequences
+// (VelocityTransformer::run).
 #include "engine/models/velocity_transformer.h"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <stdexcept>
 #include <ctime>
+#include <stdexcept>
 
 #include "kernels/gemm.h"
 #include "kernels/gemm/gemm_prepacked.h"
@@ -125,19 +131,17 @@ float json_float(const nlohmann::json& c, const char* key, float fallback, const
 }
 
 // y (rows, d) = LN(x)·(1 + scale[t]) + shift[t], the release's AdaLN (non-affine LN). Row r of x
-// belongs to frame r % T. mod: (T, 2d) [scale | shift] with row stride mod_stride. Destination row of
-// source row r is dest_row(r) (identity, or the person swap of the CA keys). normed: (rows, d) for the
-// LN output; it may be y itself when dest_row is the identity. One LN call over all rows (its own
-// threads), then one modulation pass: calling the LN per row from inside a parallel loop opened a
-// nested OpenMP region per row, which cost about 1 ms per AdaLN here (22 % of a forward).
-template <class DestRow>
+// belongs to frame r % T (x starts at a sequence boundary). mod: (T, 2d) [scale | shift] with row
+// stride mod_stride. normed: (rows, d) for the LN output; it may be y itself. One LN call over all rows,
+// then one modulation pass, on the calling thread (run() splits the rows over its threads itself:
+// calling the LN per row from inside a parallel loop opened a nested OpenMP region per row, which cost
+// about 1 ms per AdaLN here, a fifth of a forward).
 void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, const float* mod, int64_t mod_stride,
-                float* normed, float* y, DestRow dest_row) {
+                float* normed, float* y) {
   layer_norm_forward_f32(x, rows, d, nullptr, nullptr, eps, normed, nullptr);
-#pragma omp parallel for schedule(static) if (rows * d >= 32768)
   for (int64_t r = 0; r < rows; ++r) {
     const float* in = normed + r * d;                 // in: (d)
-    float* out = y + dest_row(r) * d;                 // out: (d)
+    float* out = y + r * d;                           // out: (d)
     const float* scale = mod + (r % T) * mod_stride;  // scale: (d)
     const float* shift = scale + d;                   // shift: (d)
     for (int64_t e = 0; e < d; ++e) out[e] = in[e] * (1.f + scale[e]) + shift[e];
@@ -163,17 +167,19 @@ void require_shape(const Tensor& t, const Shape& s, const char* what) {
 // packed once here instead of on every GEMM call (the packing copy of the weights was about a fifth
 // of a forward's time).
 struct VelocityTransformer::Packed {
-  // Every AdaLN's emb_layers.1 stacked, so that all modulations of one call are one GEMM:
-  // weight (L·6·2d, d), bias adaln_bias (L·6·2d); per block the order is kAdaLnNames.
-  PrepackedB adaln;
-  Tensor adaln_bias;
   PrepackedB motion_embed;  // (238 → d)
   struct Block {
+    // The block's six AdaLN emb_layers.1 stacked (order kAdaLnNames), so that its modulations are one
+    // GEMM: weight (6·2d, d), adaln_bias (6·2d).
+    PrepackedB adaln;
+    Tensor adaln_bias;
     PrepackedB sa_qkv;           // in_proj (d → 3d)
     PrepackedB ca_q, ca_kv;      // in_proj rows [0, d) and [d, 3d)
     PrepackedB oca_q, oca_kv;
     PrepackedB sa_out, ca_out, oca_out;  // out_proj (d → d)
     PrepackedB ffn1, ffn2;       // d → ff → d
+    // Biases (views of the state_dict tensors): in_proj (3d), out_proj (d), ffn (ff), (d).
+    Tensor sa_in_bias, ca_in_bias, oca_in_bias, sa_out_bias, ca_out_bias, oca_out_bias, ffn1_bias, ffn2_bias;
   };
   std::vector<Block> blocks;
   // The four heads (head, shape_head, cam_head, joints_head), each LN(affine) → Linear, as one Linear
@@ -192,22 +198,28 @@ VelocityTransformer::Packed::Packed(const VelocityConfig& cfg, const VelocityTra
     const Tensor& w = P(prefix + ".weight");
     return PrepackedB::linear_weight(w.data(), w.dim(0), w.dim(1));
   };
-  {
-    Tensor stacked({L * kAdaLnPerBlock * 2 * d, d});  // stacked: (L·6·2d, d)
-    adaln_bias = Tensor({L * kAdaLnPerBlock * 2 * d});
-    for (int64_t i = 0; i < L; ++i)
-      for (int j = 0; j < kAdaLnPerBlock; ++j) {
-        const std::string prefix = block_key(int(i), std::string(kAdaLnNames[j]) + ".emb_layers.1");
-        const int64_t row0 = (i * kAdaLnPerBlock + j) * 2 * d;
-        std::memcpy(stacked.data() + row0 * d, P(prefix + ".weight").data(), sizeof(float) * 2 * d * d);
-        std::memcpy(adaln_bias.data() + row0, P(prefix + ".bias").data(), sizeof(float) * 2 * d);
-      }
-    adaln = PrepackedB::linear_weight(stacked.data(), L * kAdaLnPerBlock * 2 * d, d);
-  }
   motion_embed = linear("motion_embed");
   for (int64_t i = 0; i < L; ++i) {
     const std::string bk = "blocks." + std::to_string(i) + ".";
     Block b;
+    {
+      Tensor stacked({kAdaLnPerBlock * 2 * d, d});  // stacked: (6·2d, d)
+      b.adaln_bias = Tensor({kAdaLnPerBlock * 2 * d});
+      for (int j = 0; j < kAdaLnPerBlock; ++j) {
+        const std::string prefix = bk + kAdaLnNames[j] + ".emb_layers.1";
+        std::memcpy(stacked.data() + j * 2 * d * d, P(prefix + ".weight").data(), sizeof(float) * 2 * d * d);
+        std::memcpy(b.adaln_bias.data() + j * 2 * d, P(prefix + ".bias").data(), sizeof(float) * 2 * d);
+      }
+      b.adaln = PrepackedB::linear_weight(stacked.data(), kAdaLnPerBlock * 2 * d, d);
+    }
+    b.sa_in_bias = P(bk + "sa_block.attention.in_proj_bias");
+    b.ca_in_bias = P(bk + "ca_block.attention.in_proj_bias");
+    b.oca_in_bias = P(bk + "object_ca_block.attention.in_proj_bias");
+    b.sa_out_bias = P(bk + "sa_block.attention.out_proj.bias");
+    b.ca_out_bias = P(bk + "ca_block.attention.out_proj.bias");
+    b.oca_out_bias = P(bk + "object_ca_block.attention.out_proj.bias");
+    b.ffn1_bias = P(bk + "ffn.linear1.bias");
+    b.ffn2_bias = P(bk + "ffn.linear2.bias");
     b.sa_qkv = PrepackedB::linear_weight(P(bk + "sa_block.attention.in_proj_weight").data(), 3 * d, d);
     const float* ca = P(bk + "ca_block.attention.in_proj_weight").data();
     b.ca_q = PrepackedB::linear_weight(ca, d, d);
@@ -512,9 +524,20 @@ Tensor VelocityTransformer::velocity_traced(const Window& w, const Tensor& x, fl
   return out;
 }
 
+// The fused forward. Work is split over threads by whole (sample, person) sequences: thread g owns
+// the token rows of the sequences [sp0, sp1) and runs every step of a block on them alone (its GEMMs,
+// LayerNorms and attention heads serial, no nested parallel regions), so that one forward has only
+// L + 1 barriers: after the per-block shared work (modulations and object keys/values), and after
+// each block (the cross-attention of the next block reads the other person's rows). On a shared
+// machine every barrier can cost a scheduler time slice; the previous split of each GEMM and
+// attention call over the threads made about two hundred of them per forward.
+// Bits: every row (and every attention head) is computed by the same code in the same order whichever
+// thread owns it and however many rows a thread's GEMM has (the micro-kernel sums each element over
+// k in the same order for any tile), so the output does not depend on the thread count.
 void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tensor& out, Arena& arena,
                               Trace* trace) const {
   const int64_t T = w.frames, d = cfg_.d_model, H = cfg_.num_heads, L = cfg_.num_layers, F = kFeatureDim;
+  const int64_t ff = cfg_.ff_size;
   if (x_in.ndim() != 4 || x_in.dim(1) != T || x_in.dim(2) != kPersons || x_in.dim(3) != F || x_in.dim(0) < 1)
     throw std::invalid_argument("velocity transformer: x: expected (S, " + std::to_string(T) + ", 2, 235), got " +
                                 x_in.shape().str());
@@ -522,6 +545,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   const Tensor x = x_in.contiguous();
   const Shape out_shape{S, T, kPersons, F};
   if (out.empty() || out.shape() != out_shape || !out.is_contiguous()) out = Tensor(out_shape);
+  const Packed& pk = *packed_;
   StageProfile prof;
 
   // emb: (T, d) = time_mlp(t) + feature_embed(cond); silu_emb = SiLU(emb).
@@ -530,23 +554,75 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   for (int64_t f = 0; f < T; ++f)
     for (int64_t e = 0; e < d; ++e) silu_emb[f * d + e] = w.feature_emb.data()[f * d + e] + temb.data()[e];
   activation_forward_f32(Activation::Silu, silu_emb, T * d, silu_emb);
-  // mods: (T, L·6·2d) every AdaLN's [scale | shift] for every frame, one GEMM for the whole network.
-  const int64_t mod_width = L * kAdaLnPerBlock * 2 * d;
-  float* mods = arena.alloc({T, mod_width}).data();
-  const Packed& pk = *packed_;
-  gemm_f32_prepacked(T, d, silu_emb, d, pk.adaln, 0.f, mods, mod_width, pk.adaln_bias.data());
-  auto mod_of = [&](int64_t block, int j) { return mods + (block * kAdaLnPerBlock + j) * 2 * d; };
-  prof.mark("modulations");
 
-  // Token embedding: motion_in (R, 238) = [x_p, rel_p]; rel = R_rootᵀ (obj translation − transl), de-normalised.
+  // Buffers (all from the arena, reused by every call once it has grown).
+  const int64_t mod_width = L * kAdaLnPerBlock * 2 * d;
+  float* mods = arena.alloc({T, mod_width}).data();        // mods: (T, L·6·2d) every AdaLN's [scale | shift]
+  float* obj_kv = arena.alloc({L, T, 2 * d}).data();       // obj_kv: (L, T, 2d) each block's object K | V
+  float* obj_a = arena.alloc({L, T, d}).data();            // obj_a: (L, T, d) OCA xf_norm(obj_tokens)
+  float* motion_in = arena.alloc({R, F + 3}).data();       // motion_in: (R, 238) = [x_p, rel_p]
+  float* h = arena.alloc({R, d}).data();                   // h: (R, d) block input tokens
+  float* h1 = arena.alloc({R, d}).data();                  // h1: (R, d) residual stream inside a block
+  float* a = arena.alloc({R, d}).data();                   // a: (R, d) AdaLN output (queries)
+  float* kv_in = arena.alloc({R, d}).data();               // kv_in: (R, d) CA key/value input (other person)
+  float* normed = arena.alloc({R, d}).data();              // normed: (R, d) LN output before modulation
+  float* qkv = arena.alloc({R, 3 * d}).data();             // qkv: (R, 3d) projections
+  float* ctx = arena.alloc({R, d}).data();                 // ctx: (R, d) attention context
+  float* ffh = arena.alloc({R, ff}).data();                // ffh: (R, ff)
+  MhaShape shape;
+  shape.batch = SP;
+  shape.q_len = T;
+  shape.kv_len = T;
+  shape.embed_dim = d;
+  shape.num_heads = H;
+  shape.add_zero_attn = true;
+  const int threads = int(std::min<int64_t>(omp_get_max_threads(), SP));
+  const int64_t attn_floats = attention_core_scratch_floats(shape);
+  float* attn_scratch = static_cast<float*>(arena.alloc_bytes(size_t(threads * attn_floats) * sizeof(float)));
+  if (trace) {
+    trace->rel = Tensor({S, T, kPersons, 3});
+    trace->tokens = Tensor({S, T, kPersons, d});
+    trace->blocks.assign(size_t(L), Tensor());
+    for (Tensor& b : trace->blocks) b = Tensor({S, T, kPersons, d});
+  }
+  const float eps = cfg_.adaln_eps;
   const float* mean = global_mean().data();
   const float* std_ = global_std().data();
-  float* motion_in = arena.alloc({R, F + 3}).data();
-  for (int64_t s = 0; s < S; ++s)
-    for (int64_t pp = 0; pp < kPersons; ++pp)
+  const float* pe = p("sequence_pos_encoder.pe").data();
+  prof.mark("setup");
+
+#pragma omp parallel num_threads(threads)
+  {
+    const int g = omp_get_thread_num(), G = omp_get_num_threads();
+    // This thread's sequences [sp0, sp1) and token rows [r0, r0 + rows).
+    const int64_t sp0 = SP * g / G, sp1 = SP * (g + 1) / G;
+    const int64_t r0 = sp0 * T, rows = (sp1 - sp0) * T;
+    float* const scratch = attn_scratch + int64_t(g) * attn_floats;
+    // Copies rows [r0, r0 + rows) of src (R, d), person-major, into dst (S, T, P, d).
+    const auto to_release_layout = [&](const float* src, Tensor& dst) {
+      for (int64_t sp = sp0; sp < sp1; ++sp)
+        for (int64_t f = 0; f < T; ++f)
+          std::memcpy(&dst.at(sp / kPersons, f, sp % kPersons, 0), src + (sp * T + f) * d, sizeof(float) * d);
+    };
+
+    // --- Shared per call, split by blocks: each block's six modulations (one GEMM on the T frame
+    // embeddings, for both persons and all samples) and the object tokens' OCA keys/values.
+    for (int64_t i = L * g / G; i < L * (g + 1) / G; ++i) {
+      const Packed::Block& pb = pk.blocks[size_t(i)];
+      float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;  // (T, 6·2d) with row stride mod_width
+      gemm_f32_prepacked(T, d, silu_emb, d, pb.adaln, 0.f, mod_i, mod_width, pb.adaln_bias.data());
+      float* oa = obj_a + i * T * d;
+      adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_i + 4 * 2 * d, mod_width, oa, oa);
+      gemm_f32_prepacked(T, d, oa, d, pb.oca_kv, 0.f, obj_kv + i * T * 2 * d, 2 * d, pb.oca_in_bias.data() + d);
+    }
+    if (g == 0) prof.mark("modulations");
+
+    // --- Token embedding of this thread's rows: rel = R_rootᵀ (obj translation − transl), de-normalised.
+    for (int64_t sp = sp0; sp < sp1; ++sp) {
+      const int64_t s = sp / kPersons, pp = sp % kPersons;
       for (int64_t f = 0; f < T; ++f) {
         const float* xp = x.data() + ((s * T + f) * kPersons + pp) * F;  // xp: (235)
-        float* row = motion_in + ((s * kPersons + pp) * T + f) * (F + 3);
+        float* row = motion_in + (sp * T + f) * (F + 3);
         std::memcpy(row, xp, sizeof(float) * F);
         float d6[6];
         for (int k = 0; k < 6; ++k) d6[k] = xp[k] * std_[k] + mean[k];
@@ -570,132 +646,90 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
           off[k] = m[k * 4 + 3] - (xp[kTransBegin + k] * std_[kTransBegin + k] + mean[kTransBegin + k]);
         // Rᵀ·off with R's rows b1, b2, b3: component k = Σ_r R[r][k]·off[r].
         for (int k = 0; k < 3; ++k) row[F + k] = b1[k] * off[0] + b2[k] * off[1] + b3[k] * off[2];
+        if (trace)
+          for (int k = 0; k < 3; ++k) trace->rel.at(s, f, pp, k) = row[F + k];
       }
-  if (trace) {
-    trace->rel = Tensor({S, T, kPersons, 3});
-    for (int64_t s = 0; s < S; ++s)
-      for (int64_t pp = 0; pp < kPersons; ++pp)
-        for (int64_t f = 0; f < T; ++f)
-          for (int k = 0; k < 3; ++k)
-            trace->rel.at(s, f, pp, k) = motion_in[((s * kPersons + pp) * T + f) * (F + 3) + F + k];
+    }
+    gemm_f32_prepacked(rows, F + 3, motion_in + r0 * (F + 3), F + 3, pk.motion_embed, 0.f, h + r0 * d, d,
+                       p("motion_embed.bias").data());
+    for (int64_t r = r0; r < r0 + rows; ++r)
+      for (int64_t e = 0; e < d; ++e) h[r * d + e] += pe[(r % T) * d + e];
+    if (trace) to_release_layout(h, trace->tokens);
+    if (g == 0) prof.mark("embed");
+#pragma omp barrier
+
+    // The block input and the residual stream swap roles after every block: private pointers (h and h1
+    // themselves are shared by the threads), and this thread's slices of the row buffers.
+    float *h_in = h, *h_res = h1;
+    float *hm = h + r0 * d, *h1m = h1 + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;
+    float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff, *nm = normed + r0 * d;
+    const SeqView ctx_view{ctx, T * d, d};
+    for (int64_t i = 0; i < L; ++i) {
+      const Packed::Block& pb = pk.blocks[size_t(i)];
+      const float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;
+      const auto mod = [&](int j) { return mod_i + j * 2 * d; };
+      // --- SA: h1 = h + SA(AdaLN(h)).
+      adaln_rows(hm, rows, T, d, eps, mod(0), mod_width, am, am);
+      if (g == 0) prof.mark("adaln");
+      gemm_f32_prepacked(rows, d, am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
+      if (g == 0) prof.mark("sa_qkv");
+      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
+                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp1, scratch);
+      if (g == 0) prof.mark("attention");
+      std::memcpy(h1m, hm, sizeof(float) * size_t(rows * d));
+      gemm_f32_prepacked(rows, d, ctxm, d, pb.sa_out, 1.f, h1m, d, pb.sa_out_bias.data());
+      if (g == 0) prof.mark("out_proj");
+      // --- CA: h2 = h1 + CA(AdaLN(h1), AdaLN_xf(h of the other person of the same sample)): sequence
+      // (s, p) reads the block input of (s, 1 − p), which the barrier after the previous block made ready.
+      adaln_rows(h1m, rows, T, d, eps, mod(1), mod_width, am, am);
+      for (int64_t sp = sp0; sp < sp1; ++sp)
+        adaln_rows(h_in + (sp ^ 1) * T * d, T, T, d, eps, mod(2), mod_width, nm, kv_in + sp * T * d);
+      if (g == 0) prof.mark("adaln");
+      gemm_f32_prepacked(rows, d, am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());  // q: qkv[:, 0:d]
+      gemm_f32_prepacked(rows, d, kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
+      if (g == 0) prof.mark("ca_proj");
+      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
+                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp1, scratch);
+      if (g == 0) prof.mark("attention");
+      gemm_f32_prepacked(rows, d, ctxm, d, pb.ca_out, 1.f, h1m, d, pb.ca_out_bias.data());  // h1 holds h2
+      if (g == 0) prof.mark("out_proj");
+      // --- OCA: h3 = h2 + OCA(AdaLN(h2), AdaLN_xf(obj_tokens)); the object K/V (shared) from above.
+      adaln_rows(h1m, rows, T, d, eps, mod(3), mod_width, am, am);
+      if (g == 0) prof.mark("adaln");
+      gemm_f32_prepacked(rows, d, am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
+      if (g == 0) prof.mark("oca_proj");
+      const float* kv_i = obj_kv + i * T * 2 * d;
+      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{const_cast<float*>(kv_i), 0, 2 * d},
+                                SeqView{const_cast<float*>(kv_i) + d, 0, 2 * d}, nullptr, nullptr, ctx_view, sp0, sp1,
+                                scratch);
+      if (g == 0) prof.mark("attention");
+      gemm_f32_prepacked(rows, d, ctxm, d, pb.oca_out, 1.f, h1m, d, pb.oca_out_bias.data());  // h1 holds h3
+      if (g == 0) prof.mark("out_proj");
+      // --- FFN: h1 += linear2(GELU(linear1(AdaLN(h3)))): bias and GELU in the GEMM epilogue, the residual
+      // as beta = 1 on h1, which then holds the block output.
+      adaln_rows(h1m, rows, T, d, eps, mod(5), mod_width, am, am);
+      if (g == 0) prof.mark("adaln");
+      gemm_f32_prepacked(rows, d, am, d, pb.ffn1, 0.f, ffm, ff, pb.ffn1_bias.data(), GemmActivation::GeluErf);
+      if (g == 0) prof.mark("ffn1");
+      gemm_f32_prepacked(rows, ff, ffm, ff, pb.ffn2, 1.f, h1m, d, pb.ffn2_bias.data());
+      if (g == 0) prof.mark("ffn2");
+      if (trace) to_release_layout(h_res, trace->blocks[size_t(i)]);
+      // Every thread has read this block's input h (the CA keys) before anyone overwrites it as the
+      // next block's h1.
+#pragma omp barrier
+      std::swap(h_in, h_res);
+      std::swap(hm, h1m);
+    }
+
+    // --- Heads: [head (144), shape_head (10), cam_head (3), joints_head (78)] as one folded Linear on
+    // the non-affine LN of the final tokens (Packed::heads), written straight into out (S, T, P, F):
+    // each sequence (s, p) is one GEMM with output row stride P·F.
+    layer_norm_forward_f32(hm, rows, d, nullptr, nullptr, cfg_.layer_norm_eps, am, nullptr);
+    for (int64_t sp = sp0; sp < sp1; ++sp)
+      gemm_f32_prepacked(T, d, a + sp * T * d, d, pk.heads, 0.f, &out.at(sp / kPersons, 0, sp % kPersons, 0),
+                         kPersons * F, pk.heads_bias.data());
+    if (g == 0) prof.mark("heads");
   }
-  // h: (R, d) tokens, person-major.
-  float* h = arena.alloc({R, d}).data();
-  gemm_f32_prepacked(R, F + 3, motion_in, F + 3, pk.motion_embed, 0.f, h, d, p("motion_embed.bias").data());
-  const float* pe = p("sequence_pos_encoder.pe").data();
-  for (int64_t r = 0; r < R; ++r)
-    for (int64_t e = 0; e < d; ++e) h[r * d + e] += pe[(r % T) * d + e];
-
-  auto to_release_layout = [&](const float* src, Tensor& dst) {  // (S, P, T, d) → (S, T, P, d)
-    dst = Tensor({S, T, kPersons, d});
-    for (int64_t s = 0; s < S; ++s)
-      for (int64_t pp = 0; pp < kPersons; ++pp)
-        for (int64_t f = 0; f < T; ++f)
-          std::memcpy(&dst.at(s, f, pp, 0), src + ((s * kPersons + pp) * T + f) * d, sizeof(float) * d);
-  };
-  if (trace) to_release_layout(h, trace->tokens);
-  prof.mark("embed");
-
-  float* a = arena.alloc({R, d}).data();          // a: (R, d) AdaLN output (queries)
-  float* kv_in = arena.alloc({R, d}).data();      // kv_in: (R, d) CA key/value input, person-swapped
-  float* normed = arena.alloc({R, d}).data();     // normed: (R, d) LN output before a row permutation
-  float* qkv = arena.alloc({R, 3 * d}).data();    // qkv: (R, 3d) projections
-  float* ctx = arena.alloc({R, d}).data();        // ctx: (R, d) attention context
-  float* h1 = arena.alloc({R, d}).data();         // h1: (R, d) the residual stream inside a block
-  float* ffh = arena.alloc({R, cfg_.ff_size}).data();  // ffh: (R, ff)
-  float* obj_a = arena.alloc({T, d}).data();      // obj_a: (T, d) OCA xf_norm(obj_tokens)
-  float* obj_kv = arena.alloc({T, 2 * d}).data();  // obj_kv: (T, 2d) object K | V
-
-  MhaShape shape;
-  shape.batch = SP;
-  shape.q_len = T;
-  shape.kv_len = T;
-  shape.embed_dim = d;
-  shape.num_heads = H;
-  shape.add_zero_attn = true;
-  const float eps = cfg_.adaln_eps;
-  auto same_row = [](int64_t r) { return r; };
-  auto swapped_row = [T](int64_t r) {  // (s, p, t) → (s, 1 − p, t)
-    const int64_t sp = r / T, f = r % T;
-    return ((sp ^ 1) * T) + f;
-  };
-
-  for (int64_t i = 0; i < L; ++i) {
-    const std::string bk = "blocks." + std::to_string(i) + ".";
-    const Packed::Block& pb = pk.blocks[size_t(i)];
-    // --- SA: h1 = h + SA(AdaLN(h)).
-    adaln_rows(h, R, T, d, eps, mod_of(i, 0), mod_width, a, a, same_row);
-    prof.mark("adaln");
-    {
-      const std::string pre = bk + "sa_block.attention";
-      gemm_f32_prepacked(R, d, a, d, pb.sa_qkv, 0.f, qkv, 3 * d, p(pre + ".in_proj_bias").data());
-      prof.mark("sa_qkv");
-      SeqView q{qkv, T * 3 * d, 3 * d}, k{qkv + d, T * 3 * d, 3 * d}, v{qkv + 2 * d, T * 3 * d, 3 * d};
-      attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
-      prof.mark("attention");
-      std::memcpy(h1, h, sizeof(float) * R * d);
-      gemm_f32_prepacked(R, d, ctx, d, pb.sa_out, 1.f, h1, d, p(pre + ".out_proj.bias").data());
-      prof.mark("out_proj");
-    }
-    // --- CA: h2 = h1 + CA(AdaLN(h1), AdaLN_xf(other person's block input h)). Keys written swapped.
-    adaln_rows(h1, R, T, d, eps, mod_of(i, 1), mod_width, a, a, same_row);
-    adaln_rows(h, R, T, d, eps, mod_of(i, 2), mod_width, normed, kv_in, swapped_row);
-    prof.mark("adaln");
-    {
-      const std::string pre = bk + "ca_block.attention";
-      const float* bs = p(pre + ".in_proj_bias").data();
-      // q: qkv[:, 0:d], k|v: qkv[:, d:3d]
-      gemm_f32_prepacked(R, d, a, d, pb.ca_q, 0.f, qkv, 3 * d, bs);
-      gemm_f32_prepacked(R, d, kv_in, d, pb.ca_kv, 0.f, qkv + d, 3 * d, bs + d);
-      prof.mark("ca_proj");
-      SeqView q{qkv, T * 3 * d, 3 * d}, k{qkv + d, T * 3 * d, 3 * d}, v{qkv + 2 * d, T * 3 * d, 3 * d};
-      attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
-      prof.mark("attention");
-      gemm_f32_prepacked(R, d, ctx, d, pb.ca_out, 1.f, h1, d, p(pre + ".out_proj.bias").data());  // h1 holds h2
-      prof.mark("out_proj");
-    }
-    // --- OCA: h3 = h2 + OCA(AdaLN(h2), AdaLN_xf(obj_tokens)); the object K/V once for all rows.
-    adaln_rows(h1, R, T, d, eps, mod_of(i, 3), mod_width, a, a, same_row);
-    adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_of(i, 4), mod_width, obj_a, obj_a, same_row);
-    prof.mark("adaln");
-    {
-      const std::string pre = bk + "object_ca_block.attention";
-      const float* bs = p(pre + ".in_proj_bias").data();
-      gemm_f32_prepacked(R, d, a, d, pb.oca_q, 0.f, qkv, d, bs);  // q only: (R, d) with row stride d here
-      gemm_f32_prepacked(T, d, obj_a, d, pb.oca_kv, 0.f, obj_kv, 2 * d, bs + d);
-      prof.mark("oca_proj");
-      SeqView q{qkv, T * d, d}, k{obj_kv, 0, 2 * d}, v{obj_kv + d, 0, 2 * d};
-      attention_core_forward_f32(shape, q, k, v, nullptr, nullptr, SeqView{ctx, T * d, d}, arena);
-      prof.mark("attention");
-      gemm_f32_prepacked(R, d, ctx, d, pb.oca_out, 1.f, h1, d, p(pre + ".out_proj.bias").data());  // h1 holds h3
-      prof.mark("out_proj");
-    }
-    // --- FFN: h = h3 + linear2(GELU(linear1(AdaLN(h3)))), bias and GELU in the GEMM epilogue, the
-    // residual as beta = 1 on h1; then h1 is the block output and the buffers swap roles.
-    adaln_rows(h1, R, T, d, eps, mod_of(i, 5), mod_width, a, a, same_row);
-    prof.mark("adaln");
-    gemm_f32_prepacked(R, d, a, d, pb.ffn1, 0.f, ffh, cfg_.ff_size, p(bk + "ffn.linear1.bias").data(),
-                       GemmActivation::GeluErf);
-    prof.mark("ffn1");
-    gemm_f32_prepacked(R, cfg_.ff_size, ffh, cfg_.ff_size, pb.ffn2, 1.f, h1, d, p(bk + "ffn.linear2.bias").data());
-    std::swap(h, h1);
-    prof.mark("ffn2");
-    if (trace) {
-      trace->blocks.emplace_back();
-      to_release_layout(h, trace->blocks.back());
-    }
-  }
-
-  // Heads: [head (144), shape_head (10), cam_head (3), joints_head (78)] as one folded Linear on the
-  // non-affine LN of the final tokens (Packed::heads), written straight into the (S, T, P, F) output:
-  // row (s, p, t) of the token matrix goes to out[s, t, p, :], so each (s, p) sequence is one GEMM
-  // with output row stride P·F.
-  layer_norm_forward_f32(h, R, d, nullptr, nullptr, cfg_.layer_norm_eps, a, nullptr);
-  for (int64_t s = 0; s < S; ++s)
-    for (int64_t pp = 0; pp < kPersons; ++pp)
-      gemm_f32_prepacked(T, d, a + (s * kPersons + pp) * T * d, d, pk.heads, 0.f, &out.at(s, 0, pp, 0), kPersons * F,
-                         pk.heads_bias.data());
-  prof.mark("heads");
 }
 
 }  // namespace stacom::models

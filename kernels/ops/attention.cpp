@@ -144,28 +144,51 @@ void attention_pair_fused(const gemm_detail::GemmKernel& kern, const MhaShape& s
   }
 }
 
+// attention_pair_fused on the pair bh = b·H + h of the views.
+void attention_pair(const gemm_detail::GemmKernel& kern, const MhaShape& s, SeqView q, SeqView k, SeqView v,
+                    const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t bh, float* scratch) {
+  const int64_t H = s.num_heads, D = s.head_dim(), b = bh / H, h = bh % H;
+  attention_pair_fused(kern, s, q.at(b, 0) + h * D, q.row_stride, k.at(b, 0) + h * D, k.row_stride, v.at(b, 0) + h * D,
+                       v.row_stride, key_padding_mask ? key_padding_mask + b * s.kv_len : nullptr,
+                       probs ? probs + bh * s.q_len * s.key_count() : nullptr, ctx.at(b, 0) + h * D, ctx.row_stride,
+                       scratch);
+}
+
 }  // namespace
 
-void attention_core_forward_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
-                                float* probs, SeqView ctx, Arena& arena) {
-  s.validate("attention_core_forward_f32");
-  const int64_t H = s.num_heads, D = s.head_dim(), L = s.q_len, S = s.kv_len, Sz = s.key_count();
+int64_t attention_core_scratch_floats(const MhaShape& s) {
+  s.validate("attention_core_scratch_floats");
+  const int64_t D = s.head_dim(), L = s.q_len, S = s.kv_len, Sz = s.key_count();
   const gemm_detail::GemmKernel& kern = attention_kernel(L, S, D);
   const int64_t MR = kern.mr, NR = kern.nr;
   const int64_t KD = gemm_detail::k_block_length(D, kern.kc), KS = gemm_detail::k_block_length(S, kern.kc);
-  // Per-thread scratch of attention_pair_fused, rounded to whole cache lines.
-  const int64_t per_thread =
-      round_up(D * round_up(S, NR) + S * round_up(D, NR) + MR * KD + MR * Sz + MR * KS, 16);
-  float* work = static_cast<float*>(arena.alloc_bytes(size_t(omp_get_max_threads() * per_thread) * sizeof(float)));
-  const int64_t pairs = s.batch * H;
-#pragma omp parallel for schedule(static)
-  for (int64_t bh = 0; bh < pairs; ++bh) {
-    const int64_t b = bh / H, h = bh % H;
-    attention_pair_fused(kern, s, q.at(b, 0) + h * D, q.row_stride, k.at(b, 0) + h * D, k.row_stride,
-                         v.at(b, 0) + h * D, v.row_stride, key_padding_mask ? key_padding_mask + b * S : nullptr,
-                         probs ? probs + bh * L * Sz : nullptr, ctx.at(b, 0) + h * D, ctx.row_stride,
-                         work + int64_t(omp_get_thread_num()) * per_thread);
-  }
+  // attention_pair_fused's buffers, rounded to whole cache lines so that slots stay 64-byte aligned.
+  return round_up(D * round_up(S, NR) + S * round_up(D, NR) + MR * KD + MR * Sz + MR * KS, 16);
+}
+
+void attention_core_serial_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
+                               float* probs, SeqView ctx, int64_t b0, int64_t b1, float* scratch) {
+  s.validate("attention_core_serial_f32");
+  if (b0 < 0 || b1 > s.batch || b0 > b1)
+    throw std::invalid_argument("attention_core_serial_f32: batch range [" + std::to_string(b0) + ", " +
+                                std::to_string(b1) + ") outside [0, " + std::to_string(s.batch) + ")");
+  const int64_t H = s.num_heads;
+  const gemm_detail::GemmKernel& kern = attention_kernel(s.q_len, s.kv_len, s.head_dim());
+  for (int64_t bh = b0 * H; bh < b1 * H; ++bh)
+    attention_pair(kern, s, q, k, v, key_padding_mask, probs, ctx, bh, scratch);
+}
+
+void attention_core_forward_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
+                                float* probs, SeqView ctx, Arena& arena) {
+  const int64_t per_thread = attention_core_scratch_floats(s);
+  const int threads = omp_in_parallel() ? 1 : omp_get_max_threads();
+  float* work = static_cast<float*>(arena.alloc_bytes(size_t(threads * per_thread) * sizeof(float)));
+  const gemm_detail::GemmKernel& kern = attention_kernel(s.q_len, s.kv_len, s.head_dim());
+  const int64_t pairs = s.batch * s.num_heads;
+  // One (b, h) pair per iteration: each pair is computed by one thread, whatever the thread count.
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int64_t bh = 0; bh < pairs; ++bh)
+    attention_pair(kern, s, q, k, v, key_padding_mask, probs, ctx, bh, work + int64_t(omp_get_thread_num()) * per_thread);
 }
 
 void mha_forward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, const float* query, const float* key,

@@ -97,6 +97,14 @@ void mha_backward_f32(const MhaShape& shape, const MhaWeights& w, MhaInputs inpu
 void attention_core_forward_f32(const MhaShape& shape, SeqView q, SeqView k, SeqView v,
                                 const uint8_t* key_padding_mask, float* probs, SeqView ctx, Arena& arena);
 
+// The same core for the batch items [b0, b1) only, on the calling thread alone (no OpenMP region):
+// for callers that split the work over their own threads. scratch: attention_core_scratch_floats(shape)
+// floats, 64-byte aligned, private to the calling thread. Same bits as attention_core_forward_f32.
+int64_t attention_core_scratch_floats(const MhaShape& shape);
+void attention_core_serial_f32(const MhaShape& shape, SeqView q, SeqView k, SeqView v,
+                               const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t b0, int64_t b1,
+                               float* scratch);
+
 // The Tensor-level form: weights as PyTorch stores them (state_dict names of nn.MultiheadAttention).
 struct MhaParams {
   Tensor in_proj_weight;   // (3E, E)
