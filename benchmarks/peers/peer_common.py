@@ -197,23 +197,34 @@ def load_inputs(folder):
 
 def test_velocity_model(size, seed, cache, mean=None, std=None):
     """The release-architecture velocity network with the test weights of make_random_weights (the generator the
-    C++ model zoo implements), parameters cached under `cache` for the rest of the stacom-bench run (generating
-    61 M full-size values takes ~10 s)."""
+    C++ model zoo implements). Generating the 61 M full-size values takes ~10 s, so the parameters are cached
+    under `cache` for the rest of the stacom-bench run: one flat float32 file read back one tensor at a time, so
+    that loading holds no second copy of the weights (it would show in the peer's peak memory)."""
+    import numpy as np
     import torch
     import make_random_weights as mrw
     import release_models as rm
     cfg = mrw.SIZES["velocity"][size]
     model = rm.VelocityTransformer(cfg, mean, std)
-    path = pathlib.Path(cache) / f"velocity-{size}-seed{seed}.pt" if cache else None
-    if path is not None and path.exists():
-        params = torch.load(path)
-        with torch.no_grad():
+    stem = pathlib.Path(cache) / f"velocity-{size}-seed{seed}" if cache else None
+    if stem is not None and stem.with_suffix(".json").exists():
+        index = json.loads(stem.with_suffix(".json").read_text())          # name → [offset in floats, count]
+        with open(stem.with_suffix(".f32"), "rb") as f, torch.no_grad():
             for name, p in model.named_parameters():
-                p.copy_(params[name])
+                offset, count = index[name]
+                f.seek(4 * offset)
+                values = np.fromfile(f, dtype=np.float32, count=count)
+                p.copy_(torch.from_numpy(values).reshape(p.shape))
         return model.eval()
     mrw.fill_test_weights(model, seed)
-    if path is not None:
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        torch.save({name: p.detach() for name, p in model.named_parameters()}, tmp)
-        os.replace(tmp, path)
+    if stem is not None:
+        index, offset = {}, 0
+        tmp = stem.with_suffix(f".f32.tmp{os.getpid()}")
+        with open(tmp, "wb") as f:
+            for name, p in model.named_parameters():
+                p.detach().numpy().astype(np.float32).tofile(f)
+                index[name] = [offset, p.numel()]
+                offset += p.numel()
+        os.replace(tmp, stem.with_suffix(".f32"))
+        stem.with_suffix(".json").write_text(json.dumps(index))          # last: its presence marks a complete cache
     return model.eval()
