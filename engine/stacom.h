@@ -36,6 +36,10 @@ struct EngineOptions {
   // (seed 1) — NOT a trained model, and every generation's log says so.
   std::string motion_weights;
   std::string contact_weights;
+  // The discriminators for prior guidance (architectures stacom-release-body-discriminator /
+  // stacom-release-interaction-discriminator); empty: none (prior guidance needs at least one).
+  std::string body_disc_weights;
+  std::string interaction_disc_weights;
   // SMPL-X .npz (the licensed SMPLX_NEUTRAL.npz). Empty: the synthetic stand-in body (engine/body/synthetic_body.h).
   std::string body_model;
   // (26, V) Halpe keypoint regressor .npy for body_model; empty: J_regressor_halpe_smplx.npy beside body_model.
@@ -78,7 +82,8 @@ struct GenerateOptions {
   uint64_t seed = 1;      // the noise x0 (sample i uses stream i: sample i of a batch = the same seed alone)
   int samples = 1;        // S samples of the same input
   int steps = 0;          // Euler steps K; 0 = the motion weights' manifest (the release: 30)
-  // Guidance weights (DESIGN.md §3); negative = the manifest's value (release 200 / 400; prior 0); 0 = off.
+  // Guidance weights (DESIGN.md §3); negative = the manifest's value (release 200 / 400) and 0 for the prior
+  // (the paper's η; > 0 needs discriminator weights); 0 = off.
   float contact_guidance = -1.f;
   float smooth_guidance = -1.f;
   float prior_guidance = -1.f;

@@ -32,7 +32,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
 
-# End-to-end runs of `stacom generate`: test_cli runs the built binary (its path from CMake), test_pipeline and
+# End-to-end runs of `stacom generate`: test_cli runs the built binary, test_pipeline and
 # test_cli validate scene.glb with the glTF validator harness of tests/output.
 foreach(area pipeline cli)
   if(TARGET test_${area})
@@ -40,6 +40,5 @@ foreach(area pipeline cli)
   endif()
 endforeach()
 if(TARGET test_cli AND TARGET stacom)
-  target_compile_definitions(test_cli PRIVATE STACOM_CLI_BINARY="$<TARGET_FILE:stacom>")
-  add_dependencies(test_cli stacom)
+  add_dependencies(test_cli stacom)  # the tests run ${PROJECT_BINARY_DIR}/tools/stacom (tests/cli_support.h)
 endif()

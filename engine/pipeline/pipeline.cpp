@@ -16,6 +16,7 @@
 #include "engine/geometry/sampling.h"
 #include "engine/geometry/trajectory.h"
 #include "engine/models/contact_regressor.h"
+#include "engine/models/discriminators.h"
 #include "engine/models/model_zoo.h"
 #include "engine/models/velocity_transformer.h"
 #include "engine/pipeline/default_scene.h"
@@ -157,6 +158,8 @@ ObjectInput load_object(const ObjectFiles& files) {
 struct Engine::Impl {
   std::optional<models::VelocityTransformer> velocity;
   std::optional<models::ContactRegressor> contact;
+  std::optional<models::AMPDiscriminator> body_disc;
+  std::optional<models::InteractionAMPDiscriminator> interaction_disc;
   Tensor motion_basis, contact_basis;  // (1024, 3) each
   std::unique_ptr<body::BodyModel> owned_body;
   std::unique_ptr<body::KeypointPlan> owned_halpe;
@@ -166,6 +169,34 @@ struct Engine::Impl {
   bool untrained = false;
   std::vector<std::string> description;
 };
+
+namespace {
+
+// One network (velocity transformer or contact regressor) from `path`, or, when `path` is empty, its seeded
+// random full-size default; records the provenance, the BPS basis the file carries and a description line.
+template <class Model, class MakeDefault>
+void load_network(const std::string& path, const char* label, std::optional<Model>& model, Tensor& basis,
+                  std::string& provenance, bool& untrained, std::vector<std::string>& description,
+                  MakeDefault make_default) {
+  if (path.empty()) {
+    model.emplace(make_default());
+    provenance = nlohmann::json{{"source", "random test weights"}, {"generator", "stacom test-weight hash (DESIGN.md §4)"},
+                                {"seed", pipeline::kDefaultWeightsSeed}, {"trained", false}}.dump();
+    untrained = true;
+    description.push_back(std::string(label) + " weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
+    return;
+  }
+  const wf::WeightsFile file = wf::WeightsFile::open(path);
+  model.emplace(Model::load(file));
+  if (auto b = manifest_bps_basis(file)) basis = *b;
+  provenance = provenance_line(file.manifest().provenance);
+  const bool is_trained = trained(file.manifest().provenance);
+  untrained = untrained || !is_trained;
+  description.push_back(std::string(label) + " weights: " + path + " (" + file.manifest().architecture + ")" +
+                          (is_trained ? "" : ": seeded RANDOM test weights, not a trained model"));
+}
+
+}  // namespace
 
 Engine::Engine(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Engine::Engine(Engine&&) noexcept = default;
@@ -177,39 +208,24 @@ Engine Engine::load(const EngineOptions& options) {
   auto impl = std::make_unique<Impl>();
   Impl& e = *impl;
   for (const std::string* p : {&options.motion_weights, &options.contact_weights, &options.body_model,
-                               &options.halpe_regressor})
+                               &options.halpe_regressor, &options.body_disc_weights, &options.interaction_disc_weights})
     if (!p->empty() && !fs::exists(*p)) throw wf::FormatError(*p, "file", "does not exist");
 
-  if (options.motion_weights.empty()) {
-    e.velocity.emplace(models::make_test_velocity(models::VelocityConfig::full(), pipeline::kDefaultWeightsSeed));
-    e.motion_provenance = R"j({"source":"random test weights","generator":"stacom test-weight hash (DESIGN.md §4)","seed":1,"trained":false})j";
-    e.untrained = true;
-    e.description.push_back("motion weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
-  } else {
-    const wf::WeightsFile file = wf::WeightsFile::open(options.motion_weights);
-    e.velocity.emplace(models::VelocityTransformer::load(file));
-    if (auto basis = manifest_bps_basis(file)) e.motion_basis = *basis;
-    e.motion_provenance = provenance_line(file.manifest().provenance);
-    e.untrained = e.untrained || !trained(file.manifest().provenance);
-    e.description.push_back("motion weights: " + options.motion_weights + " (d_model " +
-                            std::to_string(e.velocity->config().d_model) + ", " +
-                            std::to_string(e.velocity->config().num_layers) + " blocks)" +
-                            (trained(file.manifest().provenance) ? "" : ": seeded RANDOM test weights, not a trained model"));
+  load_network(options.motion_weights, "motion", e.velocity, e.motion_basis, e.motion_provenance, e.untrained,
+               e.description, [] {
+    return models::make_test_velocity(models::VelocityConfig::full(), pipeline::kDefaultWeightsSeed);
+  });
+  load_network(options.contact_weights, "contact", e.contact, e.contact_basis, e.contact_provenance, e.untrained,
+               e.description, [] {
+    return models::make_test_contact(models::ContactConfig::full(), pipeline::kDefaultWeightsSeed);
+  });
+  if (!options.body_disc_weights.empty()) {
+    e.body_disc.emplace(models::AMPDiscriminator::load(options.body_disc_weights));
+    e.description.push_back("body discriminator: " + options.body_disc_weights);
   }
-  if (options.contact_weights.empty()) {
-    e.contact.emplace(models::make_test_contact(models::ContactConfig::full(), pipeline::kDefaultWeightsSeed));
-    e.contact_provenance = R"({"source":"random test weights","seed":1,"trained":false})";
-    e.untrained = true;
-    e.description.push_back("contact weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
-  } else {
-    const wf::WeightsFile file = wf::WeightsFile::open(options.contact_weights);
-    e.contact.emplace(models::ContactRegressor::load(file));
-    if (auto basis = manifest_bps_basis(file)) e.contact_basis = *basis;
-    e.contact_provenance = provenance_line(file.manifest().provenance);
-    e.untrained = e.untrained || !trained(file.manifest().provenance);
-    e.description.push_back("contact weights: " + options.contact_weights + " (hidden " +
-                            std::to_string(e.contact->config().hidden_dim) + ")" +
-                            (trained(file.manifest().provenance) ? "" : ": seeded RANDOM test weights, not a trained model"));
+  if (!options.interaction_disc_weights.empty()) {
+    e.interaction_disc.emplace(models::InteractionAMPDiscriminator::load(options.interaction_disc_weights));
+    e.description.push_back("interaction discriminator: " + options.interaction_disc_weights);
   }
   // A basis the weights do not carry: ours, uniform in the unit ball (geometry/bps.h; not numpy's basis).
   for (auto [basis, dim] : {std::pair{&e.motion_basis, e.velocity->config().bps_dim},
@@ -267,9 +283,10 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   if (steps < 2 || steps > 10000) throw InputError("--steps: expected 2..10000 Euler steps, got " + std::to_string(steps));
   for (float w : {options.contact_guidance, options.smooth_guidance, options.prior_guidance})
     if (!std::isfinite(w)) throw InputError("guidance weights must be finite");
-  if (options.prior_guidance > 0)
-    throw InputError("--prior-guidance: discriminator guidance needs discriminator weights, which `stacom generate` "
-                     "does not load yet; use 0 (the default for release weights)");
+  const float prior = std::max(options.prior_guidance, 0.f);
+  if (prior > 0 && !e.body_disc && !e.interaction_disc)
+    throw InputError("--prior-guidance: discriminator guidance needs --body-disc-weights and/or "
+                     "--interaction-disc-weights");
   if (object.poses.ndim() != 3 || object.poses.dim(1) != 4 || object.poses.dim(2) != 4 || object.poses.dim(0) < 1)
     throw InputError("object poses: expected (T, 4, 4), got " + object.poses.shape().str());
   if (object.mesh.faces.empty()) throw InputError("object mesh: no triangles");
@@ -376,6 +393,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   so.steps = steps;
   if (options.contact_guidance >= 0) so.contact_weight = options.contact_guidance;
   if (options.smooth_guidance >= 0) so.smooth_weight = options.smooth_guidance;
+  so.prior_weight = prior;
   so.hand_order = options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;
   so.record_steps = !options.dump.empty();
   sampling::GuidanceContext context;
@@ -386,6 +404,8 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   context.contact_points = &contacts.points;
   context.contact_valid = &contacts.valid;
   context.frame_valid = window.valid;
+  context.body_disc = e.body_disc ? &*e.body_disc : nullptr;
+  context.interaction_disc = e.interaction_disc ? &*e.interaction_disc : nullptr;
   // The sampler evaluates the network once per Euler step (through one of the two functions below, by the
   // guidance target), so counting calls is counting steps.
   int calls = 0;
@@ -404,9 +424,9 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     log("guidance: on the predicted clean sample x1_hat (the weights' manifest asks for it)");
   }
   char line[160];
-  std::snprintf(line, sizeof line, "sampling: %d Euler steps, %lld sample(s), seed %llu, guidance contact %g smooth %g prior 0",
+  std::snprintf(line, sizeof line, "sampling: %d Euler steps, %lld sample(s), seed %llu, guidance contact %g smooth %g prior %g",
                 steps, static_cast<long long>(S), static_cast<unsigned long long>(options.seed), so.contact_weight,
-                so.smooth_weight);
+                so.smooth_weight, so.prior_weight);
   log(line);
   if (options.physics) log("physics: --physics asked for, but the stability stage is not built yet");
   sampling::SampleResult result = sampling::guided_sample(velocity, x0, context, so, sampling::identity_stage_hook());
@@ -429,7 +449,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   nlohmann::json meta = nlohmann::json::parse(output::make_motion_meta({options.seed, steps, "release", e.motion_provenance}));
   meta["samples"] = S;
   meta["contact_weights_provenance"] = e.contact_provenance;
-  meta["guidance"] = {{"contact", so.contact_weight}, {"smooth", so.smooth_weight}, {"prior", 0.0}};
+  meta["guidance"] = {{"contact", so.contact_weight}, {"smooth", so.smooth_weight}, {"prior", so.prior_weight}};
   meta["physics"] = options.physics ? "asked; stability stage not built yet (identity)" : "off";
   meta["trained_weights"] = !e.untrained;
   meta["source_frames"] = source_frames;

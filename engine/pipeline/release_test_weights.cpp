@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "engine/geometry/bps.h"
+#include "engine/models/discriminators.h"
 #include "engine/models/model_zoo.h"
 #include "engine/random.h"
 
@@ -79,9 +80,29 @@ wf::NamedArrays release_test_tensors(const std::string& arch, const std::string&
     m.architecture = models::kContactArchitecture;
     m.config = contact_config_json(cfg);
     bps_dim = cfg.bps_dim;
+  } else if (arch == "body-disc") {
+    const models::BodyDiscConfig cfg = full ? models::BodyDiscConfig::full() : models::BodyDiscConfig::reduced();
+    add_tensors(models::make_test_body_disc(cfg, seed), models::body_disc_tensor_specs(cfg), t);
+    m.architecture = models::kBodyDiscArchitecture;
+    m.config = {{"num_joints", cfg.num_joints}, {"channels", cfg.channels}, {"hidden_dim", cfg.hidden_dim},
+                {"joint_weights", cfg.joint_weights}, {"log_d", "logsigmoid(weighted mean)"}};
+  } else if (arch == "interaction-disc") {
+    const models::InteractionDiscConfig cfg =
+        full ? models::InteractionDiscConfig::full() : models::InteractionDiscConfig::reduced();
+    add_tensors(models::make_test_interaction_disc(cfg, seed), models::interaction_disc_tensor_specs(cfg), t);
+    m.architecture = models::kInteractionDiscArchitecture;
+    m.config = {{"input_dim", cfg.input_dim}, {"hidden1", cfg.hidden1}, {"hidden2", cfg.hidden2},
+                {"negative_slope", 0.2}, {"activation", "leaky_relu"}, {"log_d", "logsigmoid(logit)"}};
   } else {
-    throw std::invalid_argument("--arch must be velocity or contact, got " + arch);
+    throw std::invalid_argument("--arch must be velocity, contact, body-disc or interaction-disc, got " + arch);
   }
+  m.provenance = {{"source", "random test weights"},
+                  {"generator", "stacom test-weight hash (DESIGN.md §4)"},
+                  {"seed", seed},
+                  {"script", "stacom make-test-weights"},
+                  {"statistics", "mean 0, std 1"},
+                  {"trained", false}};
+  if (bps_dim == 0) return t;  // the discriminators see no object: no BPS basis (as convert_checkpoint.py)
   Rng rng(42);
   t.emplace_back("bps_basis", wf::NpyArray::from_tensor(geometry::generate_bps_basis(bps_dim, rng)));
   m.bps = {{"basis", "bps_basis"},
@@ -90,12 +111,6 @@ wf::NamedArrays release_test_tensors(const std::string& arch, const std::string&
            {"generator", "stacom Rng (engine/random.h) uniform in the unit ball; not numpy's default_rng basis"},
            {"surface_samples", 4096},
            {"check", "not checked (not the release's numpy basis)"}};
-  m.provenance = {{"source", "random test weights"},
-                  {"generator", "stacom test-weight hash (DESIGN.md §4)"},
-                  {"seed", seed},
-                  {"script", "stacom make-test-weights"},
-                  {"statistics", "mean 0, std 1"},
-                  {"trained", false}};
   return t;
 }
 

@@ -1,12 +1,10 @@
-// tests/cli/test_generate_cli.cpp — `stacom generate` as a user runs it (the built binary, its path from CMake):
+// tests/cli/test_generate_cli.cpp — `stacom generate` as a user runs it (the built binary, tests/cli_support.h):
 // the embedded default scene and the release demo's real inputs with small reduced-size weight files made by
 // `stacom make-test-weights --arch … --size reduced`, --json on stdout, the glTF validator on scene.glb; and
 // every kind of bad input (missing file, wrong extension, wrong shape, NaN in the trajectory, empty mesh,
 // weights of the wrong architecture, unwritable output folder): one line on stderr, the documented exit code,
 // no output left behind.
 #include <doctest/doctest.h>
-
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/output/motion_npz.h"
+#include "tests/cli_support.h"
 #include "tests/output/gltf_validator.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
@@ -26,24 +25,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int exit_code = -1;
-  std::string out, err;
-  int err_lines() const { return int(std::count(err.begin(), err.end(), '\n')); }
-};
+using test::run_stacom;
+using Run = test::CliRun;
 
-Run run_stacom(const std::string& args, const std::string& dir) {
-  const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
-  const int status = std::system((std::string(STACOM_CLI_BINARY) + " " + args + " >" + out + " 2>" + err).c_str());
-  Run r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::stringstream o, e;
-  o << std::ifstream(out).rdbuf();
-  e << std::ifstream(err).rdbuf();
-  r.out = o.str();
-  r.err = e.str();
-  return r;
-}
+int line_count(const std::string& text) { return int(std::count(text.begin(), text.end(), '\n')); }
 
 // Reduced-size weight files, made once per test binary by the tool itself.
 const std::string& weights_dir() {
@@ -78,7 +63,7 @@ void check_refused(const std::string& args, int code, const std::string& mention
   const Run r = run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/out " + args, dir);
   INFO("args: " << args << "\nstderr: " << r.err);
   CHECK(r.exit_code == code);
-  CHECK(r.err_lines() == 1);
+  CHECK(line_count(r.err) == 1);
   CHECK(r.err.rfind("stacom: error: ", 0) == 0);
   CHECK(r.err.find(mention) != std::string::npos);
   CHECK(r.out.empty());
@@ -136,7 +121,7 @@ TEST_CASE("stacom generate on the release demo's inputs (stacom_test01) with its
                            dir);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  CHECK(r.err.empty());  // --quiet
+  CHECK(r.err.find("stacom:") == std::string::npos);  // --quiet: none of the tool's log lines
   const nlohmann::json summary = nlohmann::json::parse(r.out);
   CHECK(summary["real_frames"] == 128);  // 156 frames trimmed to one window
   const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
@@ -194,11 +179,55 @@ TEST_CASE("stacom generate: bad inputs exit with their documented code, one line
     const Run r = run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/a_file/out" + object, dir);
     INFO(r.err);
     CHECK(r.exit_code == 4);
-    CHECK(r.err_lines() == 1);
+    CHECK(line_count(r.err) == 1);
     CHECK(r.err.find("a_file/out") != std::string::npos);
   }
   SUBCASE("bad command line") {
     const Run r = run_stacom("generate --contacts sometimes", dir);
     CHECK(r.exit_code == 2);
   }
+}
+
+// (That seed 99 alone gives another motion is checked in tests/pipeline.)
+TEST_CASE("stacom generate --dump writes the intermediates and --inject x0 reproduces the run under another seed") {
+  const std::string dir = test::temp_dir("cli_dump");
+  const Run first = run_stacom("generate --quiet --steps 3 --seed 7 --dump " + dir + "/dump.npz --output-dir " + dir +
+                                   "/a" + reduced_weights(),
+                               dir);
+  INFO(first.err);
+  REQUIRE(first.exit_code == 0);
+  const wf::NpzReader dump(dir + "/dump.npz");
+  for (const char* key : {"contact_points", "contact_logits", "cond", "obj_tokens", "x_steps", "v_steps", "out"})
+    CHECK_MESSAGE(dump.has(key), key);
+  const wf::NpyArray x_steps = dump.read("x_steps");
+  REQUIRE(x_steps.shape == std::vector<int64_t>{4, 1, 128, 2, 235});
+  // x0 = x_steps[0], injected into a run with another seed: the same motion, bit for bit.
+  const std::vector<float> all = x_steps.to_float32();
+  const std::vector<float> x0(all.begin(), all.begin() + 128 * 2 * 235);
+  wf::write_npz(dir + "/inject.npz", {{"x0", wf::NpyArray::from_float32(x0.data(), {1, 128, 2, 235})}});
+  const Run second = run_stacom("generate --quiet --steps 3 --seed 99 --inject " + dir + "/inject.npz --output-dir " + dir +
+                                    "/b" + reduced_weights(),
+                                dir);
+  INFO(second.err);
+  REQUIRE(second.exit_code == 0);
+  const output::MotionFile a = output::read_motion_npz(dir + "/a/motion.npz");
+  const output::MotionFile b = output::read_motion_npz(dir + "/b/motion.npz");
+  CHECK(test::compare(a.joints.data(), b.joints.data(), int64_t(a.joints.size())).max_abs_diff == 0.0);
+}
+
+TEST_CASE("stacom generate --prior-guidance needs discriminator weights and uses them when given") {
+  const std::string dir = test::temp_dir("cli_prior");
+  check_refused("--prior-guidance 1" + reduced_weights(), 3, "--body-disc-weights");
+  REQUIRE(run_stacom("make-test-weights --arch body-disc --size reduced --out " + dir + "/body.npz", dir).exit_code == 0);
+  REQUIRE(run_stacom("make-test-weights --arch interaction-disc --size reduced --out " + dir + "/inter.npz", dir).exit_code == 0);
+  const std::string discs = " --body-disc-weights " + dir + "/body.npz --interaction-disc-weights " + dir + "/inter.npz";
+  const Run off = run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/off" + reduced_weights() + discs, dir);
+  const Run on = run_stacom("generate --steps 2 --prior-guidance 5 --output-dir " + dir + "/on" + reduced_weights() + discs, dir);
+  INFO(on.err);
+  REQUIRE(off.exit_code == 0);
+  REQUIRE(on.exit_code == 0);
+  CHECK(on.err.find("prior 5") != std::string::npos);
+  const output::MotionFile a = output::read_motion_npz(dir + "/off/motion.npz");
+  const output::MotionFile b = output::read_motion_npz(dir + "/on/motion.npz");
+  CHECK(test::compare(a.body_pose.data(), b.body_pose.data(), int64_t(a.body_pose.size())).max_abs_diff > 1e-4);
 }

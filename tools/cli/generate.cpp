@@ -94,6 +94,8 @@ void run_generate(GenerateArgs& a) {
   check_input(a.engine.motion_weights, "--motion-weights", {".npz"}, true);
   check_input(a.engine.contact_weights, "--contact-weights", {".npz"}, true);
   check_input(a.engine.body_model, "--body-model", {".npz"});
+  check_input(a.engine.body_disc_weights, "--body-disc-weights", {".npz"}, true);
+  check_input(a.engine.interaction_disc_weights, "--interaction-disc-weights", {".npz"}, true);
   check_input(a.engine.halpe_regressor, "--halpe-regressor", {".npy"});
   check_input(a.gen.inject, "--inject", {".npz"});
   if (!a.gen.dump.empty() && lower_extension(a.gen.dump) != ".npz") throw InputError("--dump: the file must end in .npz");
@@ -161,6 +163,9 @@ void add_generate_command(CLI::App& app) {
                 "velocity network weights (folder or .npz; default: seeded random weights, not trained)");
   c->add_option("--contact-weights", a->engine.contact_weights,
                 "contact regressor weights (folder or .npz; default: seeded random weights, not trained)");
+  c->add_option("--body-disc-weights", a->engine.body_disc_weights, "body discriminator weights for --prior-guidance");
+  c->add_option("--interaction-disc-weights", a->engine.interaction_disc_weights,
+                "interaction discriminator weights for --prior-guidance");
   c->add_option("--body-model", a->engine.body_model, "SMPL-X .npz (default: the synthetic stand-in body)");
   c->add_option("--halpe-regressor", a->engine.halpe_regressor,
                 "Halpe-26 regressor .npy for --body-model (default: J_regressor_halpe_smplx.npy beside it)");
@@ -176,7 +181,7 @@ void add_generate_command(CLI::App& app) {
   c->add_option("--contact-guidance", a->gen.contact_guidance, "contact guidance weight (default: manifest, release 200; 0 = off)");
   c->add_option("--smooth-guidance", a->gen.smooth_guidance, "smoothness guidance weight (default: manifest, release 400; 0 = off)");
   c->add_option("--prior-guidance", a->gen.prior_guidance,
-                "discriminator guidance weight eta (default 0; > 0 is refused until the discriminators are built in)");
+                "discriminator guidance weight eta (default 0 = off; > 0 needs discriminator weights)");
   c->add_flag("--release-hand-order", a->gen.release_hand_order,
               "guidance pulls the right wrist to contact slot 0, as the release does (default: left)");
   c->add_option("--inject", a->gen.inject, ".npz of inputs to use instead of sampling them (x0, surface points, bps, contacts)");

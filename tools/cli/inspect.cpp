@@ -2,7 +2,7 @@
 // summary; each tensor's name, dtype, shape and min/max/mean), validated on the way; and
 // `stacom make-test-weights --out PATH [--seed N]`: a small seeded "test-mlp" model from the
 // deterministic generator of weights_format/SPEC.md §8, so that a fresh build has a file to inspect;
-// with `--arch velocity|contact --size full|reduced` a release-architecture model (engine/pipeline/release_test_weights.h).
+// with `--arch velocity|contact|body-disc|interaction-disc --size full|reduced` a release-architecture model (engine/pipeline/release_test_weights.h).
 //
 // Bad input throws (FormatError or std::runtime_error); main.cpp prints the one-line message and
 // exits with kExitBadInput (3). Each file kind has its own inspect function, chosen by
@@ -221,9 +221,9 @@ void add_inspect_commands(CLI::App& app) {
   make->add_option("--out", *out, "output: a folder, or a file ending in .npz")->required();
   make->add_option("--seed", *seed, "generator seed (default 1)");
   make->add_flag("--compress", *compress, "deflate the .npz members");
-  make->add_option("--arch", *arch, "test-mlp (default), or a release architecture: velocity, contact "
-                                    "(engine/pipeline/release_test_weights.h)")
-      ->check(CLI::IsMember({"test-mlp", "velocity", "contact"}));
+  make->add_option("--arch", *arch, "test-mlp (default), or a release architecture: velocity, contact, body-disc, "
+                                    "interaction-disc (engine/pipeline/release_test_weights.h)")
+      ->check(CLI::IsMember({"test-mlp", "velocity", "contact", "body-disc", "interaction-disc"}));
   make->add_option("--size", *size, "release architectures: full (the release's sizes) or reduced (default)")
       ->check(CLI::IsMember({"full", "reduced"}));
   make->callback([out, seed, compress, arch, size] {
