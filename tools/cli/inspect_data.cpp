@@ -148,6 +148,7 @@ void inspect_trajectory(const std::string& path) {
   double worst = 0, sum = 0;
   int64_t worst_frame = -1, repaired = 0;
   double length = 0, top_speed = 0, turned = 0;
+  int64_t top_speed_frame = -1;  // the step (t − 1 → t) of the top speed
   geometry::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   int64_t previous = -1, steps = 0;
   const geometry::TrajectoryLimits defaults;
@@ -166,7 +167,7 @@ void inspect_trajectory(const std::string& path) {
       const float* before = tr.poses.data() + previous * 16;
       const double step = geometry::norm(p - translation(before));
       length += step;
-      top_speed = std::max(top_speed, step * kFps);
+      if (step * kFps > top_speed) top_speed = step * kFps, top_speed_frame = t;
       turned += relative_angle_degrees(before, pose);
       ++steps;
     }
@@ -178,7 +179,11 @@ void inspect_trajectory(const std::string& path) {
               defaults.warn_above, defaults.reject_above);
   std::printf("path:     length %.4g m over %lld steps; turned %.4g degrees in total\n", length,
               static_cast<long long>(steps), turned);
-  std::printf("speed:    mean %.4g m/s, max %.4g m/s\n", steps ? length / double(steps) * kFps : 0.0, top_speed);
+  if (steps)
+    std::printf("speed:    mean %.4g m/s, max %.4g m/s (frames %lld-%lld)\n", length / double(steps) * kFps, top_speed,
+                static_cast<long long>(top_speed_frame - 1), static_cast<long long>(top_speed_frame));
+  else
+    std::printf("speed:    none (no two consecutive valid frames)\n");
   std::printf("position: min %s  max %s (world, Y up)\n", vec3_str(lo).c_str(), vec3_str(hi).c_str());
   if (T > 128)
     std::printf("note:     longer than one 128-frame window: the release trims it, stacom.cpp covers it with windows\n");
