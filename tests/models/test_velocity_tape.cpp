@@ -54,6 +54,13 @@ test::DiffReport check_close(const Tensor& got, const Tensor& ref, double tol, c
   return rep;
 }
 
+// The conditioning of the window's first `frames` frames (shorter windows keep the gradient checks cheap).
+VelocityTransformer::Window first_frames_window(const VelocityTransformer& net, const TapeWindow& in, int64_t frames) {
+  auto head = [frames](const Tensor& t) { return t.slice(0, 0, frames).contiguous(); };
+  return net.condition(head(in.obj_pose), in.obj_bps, head(in.contact_points), head(in.contact_valid),
+                       head(in.contact_normals));
+}
+
 // f(x) on a fresh tape; with `half_sq_grad` also ∂(½Σ f²)/∂x (the backward seeded with dy = f).
 Tensor tape_velocity(const VelocityTransformer& net, const VelocityTransformer::Window& w, const Tensor& x, float t,
                      Tensor* half_sq_grad) {
@@ -103,9 +110,7 @@ TEST_CASE("velocity tape: gradient agrees with a directional central difference 
   const TapeWindow in = window_inputs();
   constexpr int64_t T = 32;
   const VelocityTransformer net = make_test_velocity(VelocityConfig::reduced(), kVelocitySeed, in.mean, in.std);
-  const auto w = net.condition(in.obj_pose.slice(0, 0, T).contiguous(), in.obj_bps,
-                               in.contact_points.slice(0, 0, T).contiguous(), in.contact_valid.slice(0, 0, T).contiguous(),
-                               in.contact_normals.slice(0, 0, T).contiguous());
+  const auto w = first_frames_window(net, in, T);
   const Tensor x = in.x.slice(1, 0, T).contiguous();  // x: (1, T, 2, 235)
   const Tensor u = test::random_tensor(x.shape(), 17);
   Tensor dx;
@@ -131,9 +136,7 @@ TEST_CASE("velocity tape: samples are independent; 1 vs 2 threads bit for bit") 
   const TapeWindow in = window_inputs();
   constexpr int64_t T = 32;
   const VelocityTransformer net = make_test_velocity(VelocityConfig::reduced(), kVelocitySeed, in.mean, in.std);
-  const auto w = net.condition(in.obj_pose.slice(0, 0, T).contiguous(), in.obj_bps,
-                               in.contact_points.slice(0, 0, T).contiguous(), in.contact_valid.slice(0, 0, T).contiguous(),
-                               in.contact_normals.slice(0, 0, T).contiguous());
+  const auto w = first_frames_window(net, in, T);
   const int64_t per_sample = T * 2 * kFeatureDim;
   Tensor x2({2, T, 2, kFeatureDim});  // x2: (2, T, 2, 235) the window's x and a perturbed copy
   const Tensor noise = test::random_tensor({per_sample}, 9, -0.5f, 0.5f);
