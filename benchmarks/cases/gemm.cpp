@@ -2,7 +2,9 @@
 // 128 frames, y = x·Wᵀ with W stored (out, in)) and a square 2048³ for reference, each against
 // OpenBLAS sgemm (in a child process without OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, so that it
 // picks its best kernel for this CPU) and Eigen on the same data. Also `tiles_*`: every micro-kernel
-// tile shape of every supported ISA on the model shapes, the measurement behind the default tiles.
+// tile shape of every supported ISA on the model shapes, the measurement behind the default tiles;
+// `prepacked_*`: the same layers with W packed once (the velocity network's path); `micro_*`: the
+// default micro-kernel alone on cache-resident panels.
 #include <memory>
 #include <random>
 #include <string>
@@ -18,6 +20,8 @@
 #include "kernels/cpu.h"
 #include "kernels/gemm.h"
 #include "kernels/gemm/gemm_internal.h"
+#include "kernels/gemm/gemm_prepacked.h"
+#include "kernels/tensor.h"
 
 namespace {
 
@@ -159,4 +163,66 @@ STACOM_BENCH_CASES(gemm_tiles) {
     }
   }
   return cases;
+}
+
+// prepacked_<shape>: the same linear layers with W packed once in setup (gemm_f32_prepacked, as the
+// velocity network runs them), plus the bias in the epilogue; compare with gemm_<shape> for the cost of
+// packing W on every call. Also the 128-row (one person) shapes the network's threads run, and the
+// per-block AdaLN modulation GEMM (128 frames × 6144).
+STACOM_BENCH_CASES(gemm_prepacked) {
+  std::vector<Case> cases;
+  std::vector<GemmShape> shapes;
+  for (const GemmShape& s : kShapes)
+    if (s.tb == Trans::Yes) {
+      shapes.push_back(s);
+      shapes.push_back({128, s.N, s.K, Trans::Yes, "one person's rows"});
+    }
+  shapes.push_back({128, 6144, 512, Trans::Yes, "one block's six AdaLN modulations on 128 frames"});
+  for (const GemmShape& s : shapes) {
+    Case c;
+    c.name = "prepacked_" + shape_name(s);
+    c.description = std::string("W packed once, bias in the epilogue: ") + s.what;
+    c.flops = 2.0 * double(s.M) * double(s.N) * double(s.K);
+    c.setup = [s](const Context&) {
+      auto d = std::make_shared<GemmData>(s);
+      auto w = std::make_shared<PrepackedB>(PrepackedB::linear_weight(d->b.data(), s.N, s.K));
+      auto bias = std::make_shared<std::vector<float>>(size_t(s.N), 0.25f);
+      return Work([d, w, bias] {
+        const GemmShape& g = d->shape;
+        gemm_f32_prepacked(g.M, g.K, d->a.data(), g.K, *w, 0.f, d->c.data(), g.N, bias->data());
+        do_not_optimise(d->c.data());
+      });
+    };
+    c.kernel = [] { return std::string(gemm_f32_kernel_name()); };
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+// micro_<kernel>: the default micro-kernel alone on one packed A panel and one packed B panel that stay
+// in L1/L2 (kc = the kernel's kc), 64 tiles a repetition: the ceiling any driver can reach with it.
+STACOM_BENCH_CASE(gemm_micro) {
+  const gemm_detail::GemmKernel& k = gemm_detail::gemm_kernel_for(active_isa());
+  Case c;
+  c.name = std::string("micro_") + (k.name + std::string("gemm_f32_").size());
+  c.description = std::string(k.name) + " micro-kernel on cache-resident panels (kc = its kc), 64 tiles";
+  c.flops = 64.0 * 2.0 * k.mr * k.nr * k.kc;
+  c.setup = [&k](const Context&) {
+    struct Panels {
+      Tensor ap, bp, c;
+    };
+    auto p = std::make_shared<Panels>();
+    p->ap = Tensor({int64_t(k.kc) * k.mr});  // ap: (kc, MR)
+    p->bp = Tensor({int64_t(k.kc) * k.nr});  // bp: (kc, NR)
+    p->c = Tensor({int64_t(k.mr), int64_t(k.nr)});
+    for (int64_t i = 0; i < p->ap.numel(); ++i) p->ap.data()[i] = 1e-3f * float(i % 97);
+    for (int64_t i = 0; i < p->bp.numel(); ++i) p->bp.data()[i] = 1e-3f * float(i % 89);
+    return Work([p, &k] {
+      for (int r = 0; r < 64; ++r)
+        k.micro(k.kc, p->ap.data(), p->bp.data(), p->c.data(), k.nr, k.mr, k.nr, 1.f, r == 0 ? 0.f : 1.f);
+      do_not_optimise(p->c.data());
+    });
+  };
+  c.kernel = [&k] { return std::string(k.name); };
+  return c;
 }

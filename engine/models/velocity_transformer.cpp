@@ -18,6 +18,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -147,6 +148,29 @@ void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, c
     for (int64_t e = 0; e < d; ++e) out[e] = in[e] * (1.f + scale[e]) + shift[e];
   }
 }
+
+// Progress counters that the threads of one forward publish and wait on: point-to-point waits instead
+// of barriers, so a thread waits only for the threads whose rows it reads and only until they have got
+// far enough (a thread may run up to a block ahead). A waiting thread sleeps in the kernel (C++20
+// atomic wait: a short spin, then a futex), so that on a shared machine its core goes to a thread that
+// has work, possibly the one it waits for, instead of spinning its time slice away.
+class Progress {
+ public:
+  explicit Progress(int threads) : counts_(size_t(threads)) {}
+  void publish(int thread, int value) {
+    counts_[size_t(thread)].store(value, std::memory_order_release);
+    counts_[size_t(thread)].notify_all();
+  }
+  // Returns once thread `thread` has published `value` or more (acquire: its writes before are visible).
+  void wait_for(int thread, int value) {
+    std::atomic<int>& c = counts_[size_t(thread)];
+    for (int v = c.load(std::memory_order_acquire); v < value; v = c.load(std::memory_order_acquire))
+      c.wait(v, std::memory_order_acquire);
+  }
+
+ private:
+  std::vector<std::atomic<int>> counts_;  // value-initialised to 0
+};
 
 // Affine LayerNorm then Linear (the release's nn.Sequential(LayerNorm, Linear) projections).
 void ln_linear(const float* x, int64_t rows, int64_t in, int64_t out, const Tensor& gamma, const Tensor& beta,
@@ -589,14 +613,34 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   const float* mean = global_mean().data();
   const float* std_ = global_std().data();
   const float* pe = p("sequence_pos_encoder.pe").data();
+  // ready[g]: 1 once thread g has done its share of the per-call work (modulations, object K/V) and
+  // its token embedding (block 0's input rows), i + 2 once it has written block i's output rows.
+  // ca[g]: i + 1 once thread g has read block i's inputs of other threads' rows (its CA keys).
+  Progress ready(threads), ca(threads);
   prof.mark("setup");
 
 #pragma omp parallel num_threads(threads)
   {
     const int g = omp_get_thread_num(), G = omp_get_num_threads();
-    // This thread's sequences [sp0, sp1) and token rows [r0, r0 + rows).
+    // Thread t's sequences are [SP·t/G, SP·(t+1)/G); this thread's are [sp0, sp1), its token rows
+    // [r0, r0 + rows). Its partners: the threads owning the other person of one of its samples.
+    const auto owner = [&](int64_t sp) {
+      int t = 0;
+      while (SP * (t + 1) / G <= sp) ++t;
+      return t;
+    };
     const int64_t sp0 = SP * g / G, sp1 = SP * (g + 1) / G;
     const int64_t r0 = sp0 * T, rows = (sp1 - sp0) * T;
+    std::vector<int> partners;
+    for (int64_t sp = sp0; sp < sp1; ++sp) {
+      const int o = owner(sp ^ 1);
+      if (o != g && std::find(partners.begin(), partners.end(), o) == partners.end()) partners.push_back(o);
+    }
+    const auto block_owner = [&](int64_t i) {  // the thread that computes block i's modulations
+      int t = 0;
+      while (L * (t + 1) / G <= i) ++t;
+      return t;
+    };
     float* const scratch = attn_scratch + int64_t(g) * attn_floats;
     // Copies rows [r0, r0 + rows) of src (R, d), person-major, into dst (S, T, P, d).
     const auto to_release_layout = [&](const float* src, Tensor& dst) {
@@ -656,7 +700,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       for (int64_t e = 0; e < d; ++e) h[r * d + e] += pe[(r % T) * d + e];
     if (trace) to_release_layout(h, trace->tokens);
     if (g == 0) prof.mark("embed");
-#pragma omp barrier
+    ready.publish(g, 1);
 
     // The block input and the residual stream swap roles after every block: private pointers (h and h1
     // themselves are shared by the threads), and this thread's slices of the row buffers.
@@ -665,6 +709,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
     float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff, *nm = normed + r0 * d;
     const SeqView ctx_view{ctx, T * d, d};
     for (int64_t i = 0; i < L; ++i) {
+      ready.wait_for(block_owner(i), 1);  // this block's modulations and object K/V
       const Packed::Block& pb = pk.blocks[size_t(i)];
       const float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;
       const auto mod = [&](int j) { return mod_i + j * 2 * d; };
@@ -676,14 +721,18 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
                                 SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp1, scratch);
       if (g == 0) prof.mark("attention");
+      // h_res held block i − 2's output, the CA keys of the partners' block i − 1: wait until they are read.
+      for (int t : partners) ca.wait_for(t, int(i));
       std::memcpy(h1m, hm, sizeof(float) * size_t(rows * d));
       gemm_f32_prepacked(rows, d, ctxm, d, pb.sa_out, 1.f, h1m, d, pb.sa_out_bias.data());
       if (g == 0) prof.mark("out_proj");
       // --- CA: h2 = h1 + CA(AdaLN(h1), AdaLN_xf(h of the other person of the same sample)): sequence
       // (s, p) reads the block input of (s, 1 − p), which the barrier after the previous block made ready.
       adaln_rows(h1m, rows, T, d, eps, mod(1), mod_width, am, am);
+      for (int t : partners) ready.wait_for(t, int(i) + 1);  // the partners' block inputs are written
       for (int64_t sp = sp0; sp < sp1; ++sp)
         adaln_rows(h_in + (sp ^ 1) * T * d, T, T, d, eps, mod(2), mod_width, nm, kv_in + sp * T * d);
+      ca.publish(g, int(i) + 1);
       if (g == 0) prof.mark("adaln");
       gemm_f32_prepacked(rows, d, am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());  // q: qkv[:, 0:d]
       gemm_f32_prepacked(rows, d, kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
@@ -714,9 +763,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       gemm_f32_prepacked(rows, ff, ffm, ff, pb.ffn2, 1.f, h1m, d, pb.ffn2_bias.data());
       if (g == 0) prof.mark("ffn2");
       if (trace) to_release_layout(h_res, trace->blocks[size_t(i)]);
-      // Every thread has read this block's input h (the CA keys) before anyone overwrites it as the
-      // next block's h1.
-#pragma omp barrier
+      ready.publish(g, int(i) + 2);
       std::swap(h_in, h_res);
       std::swap(hm, h1m);
     }
