@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "engine/body/synthetic_body.h"
 #include "engine/geometry/trajectory.h"
 #include "engine/output/motion_npz.h"
 #include "engine/pipeline/default_scene.h"
@@ -276,4 +277,24 @@ TEST_CASE("pipeline: the release demo's real inputs (stacom_test01) with its gro
   engine.write_outputs(g_on, object, dir);
   const auto run = test::run_gltf_validator(dir + "/scene.glb");
   if (run.ran) CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
+}
+
+TEST_CASE("pipeline: a body model file (the stand-in written as SMPL-X .npz + Halpe .npy) = the embedded body") {
+  const std::string dir = test::temp_dir("pipeline_body");
+  body::write_synthetic_body(dir + "/body.npz", dir + "/J_regressor_halpe_smplx.npy");
+  EngineOptions o;
+  const std::string weights = test::temp_dir("pipeline_body_weights");
+  pipeline::write_release_test_weights(weights + "/velocity.npz", "velocity", "reduced", 3);
+  pipeline::write_release_test_weights(weights + "/contact.npz", "contact", "reduced", 3);
+  o.motion_weights = weights + "/velocity.npz";
+  o.contact_weights = weights + "/contact.npz";
+  o.body_model = dir + "/body.npz";  // the regressor is found beside it
+  const Engine from_file = Engine::load(o);
+  const ObjectInput object = box_with_contacts();
+  const Generation a = from_file.generate(object, few_steps());
+  const Generation b = reduced_engine().generate(object, few_steps());
+  CHECK(same_bits(a.motion.joints, b.motion.joints));
+  // without a regressor beside it, the body model is refused with the missing file named
+  fs::remove(dir + "/J_regressor_halpe_smplx.npy");
+  CHECK_THROWS_WITH_AS(Engine::load(o), doctest::Contains("J_regressor_halpe_smplx.npy"), wf::FormatError);
 }
