@@ -36,36 +36,34 @@ Stats run_python_peer(const PythonPeer& spec, const Context& ctx, const Options&
 
   const std::string scratch = ctx.scratch_dir.empty() ? fs::temp_directory_path().string() : ctx.scratch_dir;
   const std::string inputs = fresh_folder(scratch, spec.name);
+  // The inputs folder goes when this run of the peer ends, also when it throws.
+  struct RemoveOnExit {
+    std::string path;
+    ~RemoveOnExit() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } remove_inputs{inputs};
   const std::string cache = (fs::path(scratch) / "cache").string();
   fs::create_directories(cache);
-  Stats s;
-  try {
-    if (spec.write_inputs) spec.write_inputs(inputs);
-    std::vector<std::string> argv = {kPeerPython, script};
-    argv.insert(argv.end(), spec.args.begin(), spec.args.end());
-    const std::vector<std::string> protocol = {"--inputs",   inputs,
-                                               "--cache",    cache,
-                                               "--threads",  std::to_string(ctx.threads),
-                                               "--min-reps", std::to_string(options.min_reps),
-                                               "--max-reps", std::to_string(options.max_reps),
-                                               "--min-time", std::to_string(options.min_time_s),
-                                               "--warmup",   std::to_string(options.warmup_s)};
-    argv.insert(argv.end(), protocol.begin(), protocol.end());
-    const ChildResult child = run_child(argv, {"OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE"},
-                                        {"OPENBLAS_NUM_THREADS=" + std::to_string(ctx.threads)});
-    if (child.exit_code != 0)
-      throw std::runtime_error("peer " + spec.name + ": " + spec.script + " exited with " +
-                               (child.exit_code < 0 ? std::string("a signal") : std::to_string(child.exit_code)) +
-                               " (its messages are above)");
-    s = parse_peer_report(child.out, "peer " + spec.name, kernel);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove_all(inputs, ignored);
-    throw;
-  }
-  std::error_code ignored;
-  fs::remove_all(inputs, ignored);
-  return s;
+  if (spec.write_inputs) spec.write_inputs(inputs);
+  std::vector<std::string> argv = {kPeerPython, script};
+  argv.insert(argv.end(), spec.args.begin(), spec.args.end());
+  const std::vector<std::string> protocol = {"--inputs",   inputs,
+                                             "--cache",    cache,
+                                             "--threads",  std::to_string(ctx.threads),
+                                             "--min-reps", std::to_string(options.min_reps),
+                                             "--max-reps", std::to_string(options.max_reps),
+                                             "--min-time", std::to_string(options.min_time_s),
+                                             "--warmup",   std::to_string(options.warmup_s)};
+  argv.insert(argv.end(), protocol.begin(), protocol.end());
+  const ChildResult child = run_child(argv, {"OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE"},
+                                      {"OPENBLAS_NUM_THREADS=" + std::to_string(ctx.threads)});
+  if (child.exit_code != 0)
+    throw std::runtime_error("peer " + spec.name + ": " + spec.script + " exited with " +
+                             (child.exit_code < 0 ? std::string("a signal") : std::to_string(child.exit_code)) +
+                             " (its messages are above)");
+  return parse_peer_report(child.out, "peer " + spec.name, kernel);
 }
 
 }  // namespace
