@@ -448,7 +448,9 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     }
   nlohmann::json meta = nlohmann::json::parse(output::make_motion_meta({options.seed, steps, "release", e.motion_provenance}));
   meta["samples"] = S;
-  meta["contact_weights_provenance"] = e.contact_provenance;
+  // The provenances are JSON objects (manifest "provenance"): stored as objects, not as strings of JSON.
+  meta["weights_provenance"] = nlohmann::json::parse(e.motion_provenance);
+  meta["contact_weights_provenance"] = nlohmann::json::parse(e.contact_provenance);
   meta["guidance"] = {{"contact", so.contact_weight}, {"smooth", so.smooth_weight}, {"prior", so.prior_weight}};
   meta["physics"] = options.physics ? "asked; stability stage not built yet (identity)" : "off";
   meta["trained_weights"] = !e.untrained;

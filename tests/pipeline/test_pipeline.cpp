@@ -230,6 +230,8 @@ TEST_CASE("pipeline: the three outputs are written, read back and scene.glb vali
   CHECK(meta["seed"] == 1);
   CHECK(meta["steps"] == kSteps);
   CHECK(meta["trained_weights"] == false);
+  CHECK(meta["weights_provenance"]["trained"] == false);  // the manifest's provenance, as an object
+  CHECK(meta["weights_provenance"]["seed"] == 3);
   const auto run = test::run_gltf_validator(dir + "/scene.glb");
   if (run.ran) {
     test::print_validator_issues("generated scene.glb", run.report);
