@@ -150,20 +150,20 @@ void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, c
 }
 
 // Progress counters that the threads of one forward publish and wait on: point-to-point waits instead
-// of barriers, so a thread waits only for the threads whose rows it reads and only until they have got
-// far enough (a thread may run up to a block ahead). A waiting thread sleeps in the kernel (C++20
+// of barriers, so a thread waits only for the work its own needs, and only until it is done. A waiting
+// thread sleeps in the kernel (C++20
 // atomic wait: a short spin, then a futex), so that on a shared machine its core goes to a thread that
 // has work, possibly the one it waits for, instead of spinning its time slice away.
 class Progress {
  public:
-  explicit Progress(int threads) : counts_(size_t(threads)) {}
-  void publish(int thread, int value) {
-    counts_[size_t(thread)].store(value, std::memory_order_release);
-    counts_[size_t(thread)].notify_all();
+  explicit Progress(int counters) : counts_(size_t(counters)) {}
+  void publish(int counter, int value) {
+    counts_[size_t(counter)].store(value, std::memory_order_release);
+    counts_[size_t(counter)].notify_all();
   }
-  // Returns once thread `thread` has published `value` or more (acquire: its writes before are visible).
-  void wait_for(int thread, int value) {
-    std::atomic<int>& c = counts_[size_t(thread)];
+  // Returns once `value` or more has been published on `counter` (acquire: the writes before are visible).
+  void wait_for(int counter, int value) {
+    std::atomic<int>& c = counts_[size_t(counter)];
     for (int v = c.load(std::memory_order_acquire); v < value; v = c.load(std::memory_order_acquire))
       c.wait(v, std::memory_order_acquire);
   }
@@ -548,16 +548,17 @@ Tensor VelocityTransformer::velocity_traced(const Window& w, const Tensor& x, fl
   return out;
 }
 
-// The fused forward. Work is split over threads by whole (sample, person) sequences: thread g owns
-// the token rows of the sequences [sp0, sp1) and runs every step of a block on them alone (its GEMMs,
-// LayerNorms and attention heads serial, no nested parallel regions), so that one forward has only
-// L + 1 barriers: after the per-block shared work (modulations and object keys/values), and after
-// each block (the cross-attention of the next block reads the other person's rows). On a shared
-// machine every barrier can cost a scheduler time slice; the previous split of each GEMM and
-// attention call over the threads made about two hundred of them per forward.
-// Bits: every row (and every attention head) is computed by the same code in the same order whichever
-// thread owns it and however many rows a thread's GEMM has (the micro-kernel sums each element over
-// k in the same order for any tile), so the output does not depend on the thread count.
+// The fused forward, as a queue of units (a block's modulations, one sequence's embedding, one block
+// of one (sample, person) sequence, one sequence's heads) that the threads take in queue order, each
+// unit run start to finish by one thread alone (its GEMMs, LayerNorms and attention heads serial, no
+// nested parallel regions). A thread waits (point to point, sleeping) only when the unit it took needs
+// a unit still running elsewhere: for the other person's previous block, whose output the
+// cross-attention reads. Whichever thread is free takes the next unit, so a thread that the machine
+// deschedules holds up at most the unit it is in: the previous split of each GEMM and attention call
+// over the threads waited at about two hundred barriers a forward, each one a scheduler time slice
+// on a shared machine.
+// Bits: every unit computes the same rows in the same order whichever thread runs it (a GEMM sums each
+// element over k in the same order for any tile), so the output does not depend on the thread count.
 void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tensor& out, Arena& arena,
                               Trace* trace) const {
   const int64_t T = w.frames, d = cfg_.d_model, H = cfg_.num_heads, L = cfg_.num_layers, F = kFeatureDim;
@@ -613,56 +614,49 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   const float* mean = global_mean().data();
   const float* std_ = global_std().data();
   const float* pe = p("sequence_pos_encoder.pe").data();
-  // ready[g]: 1 once thread g has done its share of the per-call work (modulations, object K/V) and
-  // its token embedding (block 0's input rows), i + 2 once it has written block i's output rows.
-  // ca[g]: i + 1 once thread g has read block i's inputs of other threads' rows (its CA keys).
-  Progress ready(threads), ca(threads);
+  // The forward as a queue of units taken in order by whichever thread is free (see the comment
+  // above run()): [0, L) block i's modulations and object K/V; [L, L + SP) sequence sp's token
+  // embedding; then block i of sequence sp for i = 0..L−1, sp = 0..SP−1; then sequence sp's heads.
+  // Every unit depends only on units before it in the queue, so a thread waiting for one always waits
+  // for a unit that some thread is running (no deadlock).
+  //   mods_done[i] = 1: block i's modulations and object K/V are written.
+  //   stage[sp] = 1: sequence sp's embedding (block 0's input) is written; i + 2: block i's output is.
+  // Block i reads its input from buffer i % 2 (h, h1) and writes its output to the other one, which
+  // held block i − 1's input: the partner sequence's block i − 1 read it (its CA keys), which
+  // stage[partner] ≥ i + 1, needed anyway for the partner's block i input, guarantees.
+  Progress mods_done{int(L)}, stage{int(SP)};
+  const int64_t units = L + SP + L * SP + SP;
+  std::atomic<int64_t> next_unit{0};
   prof.mark("setup");
 
 #pragma omp parallel num_threads(threads)
   {
-    const int g = omp_get_thread_num(), G = omp_get_num_threads();
-    // Thread t's sequences are [SP·t/G, SP·(t+1)/G); this thread's are [sp0, sp1), its token rows
-    // [r0, r0 + rows). Its partners: the threads owning the other person of one of its samples.
-    const auto owner = [&](int64_t sp) {
-      int t = 0;
-      while (SP * (t + 1) / G <= sp) ++t;
-      return t;
-    };
-    const int64_t sp0 = SP * g / G, sp1 = SP * (g + 1) / G;
-    const int64_t r0 = sp0 * T, rows = (sp1 - sp0) * T;
-    std::vector<int> partners;
-    for (int64_t sp = sp0; sp < sp1; ++sp) {
-      const int o = owner(sp ^ 1);
-      if (o != g && std::find(partners.begin(), partners.end(), o) == partners.end()) partners.push_back(o);
-    }
-    const auto block_owner = [&](int64_t i) {  // the thread that computes block i's modulations
-      int t = 0;
-      while (L * (t + 1) / G <= i) ++t;
-      return t;
-    };
+    const int g = omp_get_thread_num();
     float* const scratch = attn_scratch + int64_t(g) * attn_floats;
-    // Copies rows [r0, r0 + rows) of src (R, d), person-major, into dst (S, T, P, d).
-    const auto to_release_layout = [&](const float* src, Tensor& dst) {
-      for (int64_t sp = sp0; sp < sp1; ++sp)
-        for (int64_t f = 0; f < T; ++f)
-          std::memcpy(&dst.at(sp / kPersons, f, sp % kPersons, 0), src + (sp * T + f) * d, sizeof(float) * d);
+    const auto mark = [&](const char* stage_name) {
+      if (g == 0) prof.mark(stage_name);
+    };
+    // Copies sequence sp's rows of src (R, d), person-major, into dst (S, T, P, d).
+    const auto to_release_layout = [&](int64_t sp, const float* src, Tensor& dst) {
+      for (int64_t f = 0; f < T; ++f)
+        std::memcpy(&dst.at(sp / kPersons, f, sp % kPersons, 0), src + (sp * T + f) * d, sizeof(float) * d);
     };
 
-    // --- Shared per call, split by blocks: each block's six modulations (one GEMM on the T frame
-    // embeddings, for both persons and all samples) and the object tokens' OCA keys/values.
-    for (int64_t i = L * g / G; i < L * (g + 1) / G; ++i) {
+    // Block i's six modulations (one GEMM on the T frame embeddings, shared by all sequences) and the
+    // object tokens' OCA keys/values.
+    const auto modulation_unit = [&](int64_t i) {
       const Packed::Block& pb = pk.blocks[size_t(i)];
       float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;  // (T, 6·2d) with row stride mod_width
       gemm_f32_prepacked(T, d, silu_emb, d, pb.adaln, 0.f, mod_i, mod_width, pb.adaln_bias.data());
       float* oa = obj_a + i * T * d;
       adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_i + 4 * 2 * d, mod_width, oa, oa);
       gemm_f32_prepacked(T, d, oa, d, pb.oca_kv, 0.f, obj_kv + i * T * 2 * d, 2 * d, pb.oca_in_bias.data() + d);
-    }
-    if (g == 0) prof.mark("modulations");
+      mark("modulations");
+      mods_done.publish(int(i), 1);
+    };
 
-    // --- Token embedding of this thread's rows: rel = R_rootᵀ (obj translation − transl), de-normalised.
-    for (int64_t sp = sp0; sp < sp1; ++sp) {
+    // Sequence sp's token embedding: rel = R_rootᵀ (obj translation − transl), de-normalised.
+    const auto embedding_unit = [&](int64_t sp) {
       const int64_t s = sp / kPersons, pp = sp % kPersons;
       for (int64_t f = 0; f < T; ++f) {
         const float* xp = x.data() + ((s * T + f) * kPersons + pp) * F;  // xp: (235)
@@ -693,89 +687,100 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
         if (trace)
           for (int k = 0; k < 3; ++k) trace->rel.at(s, f, pp, k) = row[F + k];
       }
-    }
-    gemm_f32_prepacked(rows, F + 3, motion_in + r0 * (F + 3), F + 3, pk.motion_embed, 0.f, h + r0 * d, d,
-                       p("motion_embed.bias").data());
-    for (int64_t r = r0; r < r0 + rows; ++r)
-      for (int64_t e = 0; e < d; ++e) h[r * d + e] += pe[(r % T) * d + e];
-    if (trace) to_release_layout(h, trace->tokens);
-    if (g == 0) prof.mark("embed");
-    ready.publish(g, 1);
+      float* hs = h + sp * T * d;  // hs: (T, d)
+      gemm_f32_prepacked(T, F + 3, motion_in + sp * T * (F + 3), F + 3, pk.motion_embed, 0.f, hs, d,
+                         p("motion_embed.bias").data());
+      for (int64_t f = 0; f < T; ++f)
+        for (int64_t e = 0; e < d; ++e) hs[f * d + e] += pe[f * d + e];
+      if (trace) to_release_layout(sp, h, trace->tokens);
+      mark("embed");
+      stage.publish(int(sp), 1);
+    };
 
-    // The block input and the residual stream swap roles after every block: private pointers (h and h1
-    // themselves are shared by the threads), and this thread's slices of the row buffers.
-    float *h_in = h, *h_res = h1;
-    float *hm = h + r0 * d, *h1m = h1 + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;
-    float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff, *nm = normed + r0 * d;
-    const SeqView ctx_view{ctx, T * d, d};
-    for (int64_t i = 0; i < L; ++i) {
-      ready.wait_for(block_owner(i), 1);  // this block's modulations and object K/V
+    // Block i of sequence sp (T token rows; every row buffer sliced at the sequence's rows).
+    const auto block_unit = [&](int64_t i, int64_t sp) {
+      const int64_t other = sp ^ 1, r0 = sp * T;
+      mods_done.wait_for(int(i), 1);
+      stage.wait_for(int(sp), int(i) + 1);
+      stage.wait_for(int(other), int(i) + 1);
       const Packed::Block& pb = pk.blocks[size_t(i)];
       const float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;
       const auto mod = [&](int j) { return mod_i + j * 2 * d; };
-      // --- SA: h1 = h + SA(AdaLN(h)).
-      adaln_rows(hm, rows, T, d, eps, mod(0), mod_width, am, am);
-      if (g == 0) prof.mark("adaln");
-      gemm_f32_prepacked(rows, d, am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
-      if (g == 0) prof.mark("sa_qkv");
+      float* const h_in = i % 2 == 0 ? h : h1;   // (R, d) block input
+      float* const h_out = i % 2 == 0 ? h1 : h;  // (R, d) residual stream, then block output
+      float *hm = h_in + r0 * d, *om = h_out + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;
+      float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff, *nm = normed + r0 * d;
+      const SeqView ctx_view{ctx, T * d, d};
+      // --- SA: om = h + SA(AdaLN(h)).
+      adaln_rows(hm, T, T, d, eps, mod(0), mod_width, am, am);
+      mark("adaln");
+      gemm_f32_prepacked(T, d, am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
+      mark("sa_qkv");
       attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
-                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp1, scratch);
-      if (g == 0) prof.mark("attention");
-      // h_res held block i − 2's output, the CA keys of the partners' block i − 1: wait until they are read.
-      for (int t : partners) ca.wait_for(t, int(i));
-      std::memcpy(h1m, hm, sizeof(float) * size_t(rows * d));
-      gemm_f32_prepacked(rows, d, ctxm, d, pb.sa_out, 1.f, h1m, d, pb.sa_out_bias.data());
-      if (g == 0) prof.mark("out_proj");
-      // --- CA: h2 = h1 + CA(AdaLN(h1), AdaLN_xf(h of the other person of the same sample)): sequence
-      // (s, p) reads the block input of (s, 1 − p), which the barrier after the previous block made ready.
-      adaln_rows(h1m, rows, T, d, eps, mod(1), mod_width, am, am);
-      for (int t : partners) ready.wait_for(t, int(i) + 1);  // the partners' block inputs are written
-      for (int64_t sp = sp0; sp < sp1; ++sp)
-        adaln_rows(h_in + (sp ^ 1) * T * d, T, T, d, eps, mod(2), mod_width, nm, kv_in + sp * T * d);
-      ca.publish(g, int(i) + 1);
-      if (g == 0) prof.mark("adaln");
-      gemm_f32_prepacked(rows, d, am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());  // q: qkv[:, 0:d]
-      gemm_f32_prepacked(rows, d, kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
-      if (g == 0) prof.mark("ca_proj");
+                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp, sp + 1, scratch);
+      mark("attention");
+      std::memcpy(om, hm, sizeof(float) * size_t(T * d));
+      gemm_f32_prepacked(T, d, ctxm, d, pb.sa_out, 1.f, om, d, pb.sa_out_bias.data());
+      mark("out_proj");
+      // --- CA: om += CA(AdaLN(om), AdaLN_xf(block input of the other person of the same sample)).
+      adaln_rows(om, T, T, d, eps, mod(1), mod_width, am, am);
+      adaln_rows(h_in + other * T * d, T, T, d, eps, mod(2), mod_width, nm, kvm);
+      mark("adaln");
+      gemm_f32_prepacked(T, d, am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());             // q: qkv[:, 0:d]
+      gemm_f32_prepacked(T, d, kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
+      mark("ca_proj");
       attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
-                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp1, scratch);
-      if (g == 0) prof.mark("attention");
-      gemm_f32_prepacked(rows, d, ctxm, d, pb.ca_out, 1.f, h1m, d, pb.ca_out_bias.data());  // h1 holds h2
-      if (g == 0) prof.mark("out_proj");
-      // --- OCA: h3 = h2 + OCA(AdaLN(h2), AdaLN_xf(obj_tokens)); the object K/V (shared) from above.
-      adaln_rows(h1m, rows, T, d, eps, mod(3), mod_width, am, am);
-      if (g == 0) prof.mark("adaln");
-      gemm_f32_prepacked(rows, d, am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
-      if (g == 0) prof.mark("oca_proj");
-      const float* kv_i = obj_kv + i * T * 2 * d;
-      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{const_cast<float*>(kv_i), 0, 2 * d},
-                                SeqView{const_cast<float*>(kv_i) + d, 0, 2 * d}, nullptr, nullptr, ctx_view, sp0, sp1,
-                                scratch);
-      if (g == 0) prof.mark("attention");
-      gemm_f32_prepacked(rows, d, ctxm, d, pb.oca_out, 1.f, h1m, d, pb.oca_out_bias.data());  // h1 holds h3
-      if (g == 0) prof.mark("out_proj");
-      // --- FFN: h1 += linear2(GELU(linear1(AdaLN(h3)))): bias and GELU in the GEMM epilogue, the residual
-      // as beta = 1 on h1, which then holds the block output.
-      adaln_rows(h1m, rows, T, d, eps, mod(5), mod_width, am, am);
-      if (g == 0) prof.mark("adaln");
-      gemm_f32_prepacked(rows, d, am, d, pb.ffn1, 0.f, ffm, ff, pb.ffn1_bias.data(), GemmActivation::GeluErf);
-      if (g == 0) prof.mark("ffn1");
-      gemm_f32_prepacked(rows, ff, ffm, ff, pb.ffn2, 1.f, h1m, d, pb.ffn2_bias.data());
-      if (g == 0) prof.mark("ffn2");
-      if (trace) to_release_layout(h_res, trace->blocks[size_t(i)]);
-      ready.publish(g, int(i) + 2);
-      std::swap(h_in, h_res);
-      std::swap(hm, h1m);
-    }
+                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp, sp + 1, scratch);
+      mark("attention");
+      gemm_f32_prepacked(T, d, ctxm, d, pb.ca_out, 1.f, om, d, pb.ca_out_bias.data());
+      mark("out_proj");
+      // --- OCA: om += OCA(AdaLN(om), AdaLN_xf(obj_tokens)), the object K/V from the modulation unit.
+      adaln_rows(om, T, T, d, eps, mod(3), mod_width, am, am);
+      mark("adaln");
+      gemm_f32_prepacked(T, d, am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
+      mark("oca_proj");
+      float* kv_i = obj_kv + i * T * 2 * d;  // (T, 2d), every batch item reads it (batch stride 0)
+      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{kv_i, 0, 2 * d},
+                                SeqView{kv_i + d, 0, 2 * d}, nullptr, nullptr, ctx_view, sp, sp + 1, scratch);
+      mark("attention");
+      gemm_f32_prepacked(T, d, ctxm, d, pb.oca_out, 1.f, om, d, pb.oca_out_bias.data());
+      mark("out_proj");
+      // --- FFN: om += linear2(GELU(linear1(AdaLN(om)))): bias and GELU in the GEMM epilogue, the
+      // residual as beta = 1.
+      adaln_rows(om, T, T, d, eps, mod(5), mod_width, am, am);
+      mark("adaln");
+      gemm_f32_prepacked(T, d, am, d, pb.ffn1, 0.f, ffm, ff, pb.ffn1_bias.data(), GemmActivation::GeluErf);
+      mark("ffn1");
+      gemm_f32_prepacked(T, ff, ffm, ff, pb.ffn2, 1.f, om, d, pb.ffn2_bias.data());
+      mark("ffn2");
+      if (trace) to_release_layout(sp, h_out, trace->blocks[size_t(i)]);
+      stage.publish(int(sp), int(i) + 2);
+    };
 
-    // --- Heads: [head (144), shape_head (10), cam_head (3), joints_head (78)] as one folded Linear on
-    // the non-affine LN of the final tokens (Packed::heads), written straight into out (S, T, P, F):
-    // each sequence (s, p) is one GEMM with output row stride P·F.
-    layer_norm_forward_f32(hm, rows, d, nullptr, nullptr, cfg_.layer_norm_eps, am, nullptr);
-    for (int64_t sp = sp0; sp < sp1; ++sp)
-      gemm_f32_prepacked(T, d, a + sp * T * d, d, pk.heads, 0.f, &out.at(sp / kPersons, 0, sp % kPersons, 0),
-                         kPersons * F, pk.heads_bias.data());
-    if (g == 0) prof.mark("heads");
+    // Sequence sp's heads: [head (144), shape_head (10), cam_head (3), joints_head (78)] as one folded
+    // Linear on the non-affine LN of the final tokens (Packed::heads), written straight into
+    // out (S, T, P, F) with output row stride P·F.
+    const auto heads_unit = [&](int64_t sp) {
+      stage.wait_for(int(sp), int(L) + 1);
+      const float* hf = (L % 2 == 0 ? h : h1) + sp * T * d;  // the last block's output
+      float* am = a + sp * T * d;
+      layer_norm_forward_f32(hf, T, d, nullptr, nullptr, cfg_.layer_norm_eps, am, nullptr);
+      gemm_f32_prepacked(T, d, am, d, pk.heads, 0.f, &out.at(sp / kPersons, 0, sp % kPersons, 0), kPersons * F,
+                         pk.heads_bias.data());
+      mark("heads");
+    };
+
+    for (int64_t u = next_unit.fetch_add(1); u < units; u = next_unit.fetch_add(1)) {
+      if (u < L) {
+        modulation_unit(u);
+      } else if (u < L + SP) {
+        embedding_unit(u - L);
+      } else if (u < L + SP + L * SP) {
+        block_unit((u - L - SP) / SP, (u - L - SP) % SP);
+      } else {
+        heads_unit(u - L - SP - L * SP);
+      }
+    }
   }
 }
 
