@@ -68,6 +68,9 @@ STACOM_BENCH_CASE(velocity_forward) {
   Case c;
   c.name = "velocity_forward";
   c.description = "velocity network forward, full size (512/8/8/1024), T = 128, 2 persons, 1 sample";
+  // The network's nominal work as the reference computes it (DESIGN.md §10: 31.85 GFLOP, including the ≈24 %
+  // we compute once for both persons), so gflops reads as "reference FLOP per second".
+  c.flops = 31.85e9;
   c.setup = [](const Context&) {
     auto b = std::make_shared<VelocityBench>();
     return Work([b] {
