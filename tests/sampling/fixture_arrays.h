@@ -1,5 +1,5 @@
 // tests/sampling/fixture_arrays.h — reads a fixture array of any rank (e.g. the 5-D (1, T, 2, 2, 3) contact
-// points) into a Tensor of a given ≤4-D shape with the same element count.
+// points) into a Tensor of a given ≤4-D shape with the same element count, and checks a result against one.
 #pragma once
 #include <string>
 #include <vector>
@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include "kernels/tensor.h"
+#include "tests/test_support.h"
 #include "weights_format/npy.h"
 
 namespace stacom::test {
@@ -18,6 +19,14 @@ inline Tensor read_as(const wf::NpzReader& z, const std::string& key, const Shap
   Tensor t(shape);
   for (size_t i = 0; i < values.size(); ++i) t.data()[i] = values[i];
   return t;
+}
+
+// CHECKs max|ours − ref| ≤ tolerance·max|ref| (shapes must match) and prints the worst element either way.
+inline void check_close(const Tensor& ours, const Tensor& ref, double tolerance, const std::string& what) {
+  const DiffReport d = compare(ours, ref);
+  const std::string report = what + ": " + d.str();
+  CHECK_MESSAGE(d.max_abs_diff <= tolerance * d.max_abs_ref, report);
+  MESSAGE(report);
 }
 
 }  // namespace stacom::test

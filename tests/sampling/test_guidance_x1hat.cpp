@@ -72,12 +72,7 @@ SamplerOptions x1hat_options(float contact_weight) {
   return o;
 }
 
-void check_close(const Tensor& ours, const Tensor& ref, double tolerance, const std::string& what) {
-  const test::DiffReport d = test::compare(ours, ref);
-  const std::string report = what + ": " + d.str();
-  CHECK_MESSAGE(d.max_abs_diff <= tolerance * d.max_abs_ref, report);
-  MESSAGE(report);
-}
+using test::check_close;
 
 }  // namespace
 
