@@ -22,7 +22,7 @@ inline __m256i column_mask(int n, int v) {
 // ap: (kc, MR), bp: (kc, 8·NV) 32-byte aligned; C: (m, n) with row stride ldc.
 template <int MR, int NV>
 void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                       float alpha, float beta) {
+                       float alpha, float beta, const float* bias, const float* prefetch) {
   constexpr int NR = 8 * NV;
   static_assert(MR * NV + NV + 1 <= 16, "the tile must fit the 16 ymm registers");
   __m256 acc[MR][NV];  // acc: (MR, NV·8), the C tile before alpha/beta
@@ -31,7 +31,7 @@ void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, i
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) acc[i][v] = _mm256_setzero_ps();
 
-  for (int64_t k = 0; k < kc; ++k) {
+  const auto k_step = [&](int64_t k) {
     __m256 b[NV];  // b: (NV·8,), row k of the B panel
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) b[v] = _mm256_load_ps(bp + k * NR + 8 * v);
@@ -41,7 +41,17 @@ void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, i
 #pragma GCC unroll 4
       for (int v = 0; v < NV; ++v) acc[i][v] = _mm256_fmadd_ps(a, b[v], acc[i][v]);
     }
+  };
+  // One prefetched line per 4 k steps, as in the AVX-512 kernel (gemm_internal.h).
+  const char* pf = reinterpret_cast<const char*>(prefetch ? prefetch : bp);
+  const int64_t pf_step = prefetch ? 64 : 0;
+  int64_t k = 0;
+  for (; k + 4 <= kc; k += 4) {
+    _mm_prefetch(pf, _MM_HINT_T1);
+    pf += pf_step;
+    for (int u = 0; u < 4; ++u) k_step(k + u);
   }
+  for (; k < kc; ++k) k_step(k);
 
   const __m256 alpha_v = _mm256_set1_ps(alpha), beta_v = _mm256_set1_ps(beta);
   const bool full = n == NR;
@@ -54,10 +64,12 @@ void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, i
       __m256 r = _mm256_mul_ps(alpha_v, acc[i][v]);
       if (full) {
         if (beta != 0.f) r = _mm256_add_ps(r, _mm256_mul_ps(beta_v, _mm256_loadu_ps(c + 8 * v)));
+        if (bias) r = _mm256_add_ps(r, _mm256_loadu_ps(bias + 8 * v));
         _mm256_storeu_ps(c + 8 * v, r);
       } else {
         const __m256i mask = column_mask(n, v);
         if (beta != 0.f) r = _mm256_add_ps(r, _mm256_mul_ps(beta_v, _mm256_maskload_ps(c + 8 * v, mask)));
+        if (bias) r = _mm256_add_ps(r, _mm256_maskload_ps(bias + 8 * v, mask));
         _mm256_maskstore_ps(c + 8 * v, mask, r);
       }
     }

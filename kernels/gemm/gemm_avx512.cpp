@@ -34,7 +34,7 @@ inline __mmask16 column_mask(int n, int v) {
 // ap: (kc, MR), bp: (kc, 16·NV) 64-byte aligned; C: (m, n) with row stride ldc.
 template <int MR, int NV>
 void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                         float alpha, float beta) {
+                         float alpha, float beta, const float* bias, const float* prefetch) {
   constexpr int NR = 16 * NV;
   static_assert(MR * NV + NV + 1 <= 32, "the tile must fit the 32 zmm registers");
   __m512 acc[MR][NV];  // acc: (MR, NV·16), the C tile before alpha/beta
@@ -51,8 +51,7 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
     _mm_prefetch(reinterpret_cast<const char*>(C + i * ldc + NR - 1), _MM_HINT_T0);
   }
 
-#pragma GCC unroll 2
-  for (int64_t k = 0; k < kc; ++k) {
+  const auto k_step = [&](int64_t k) {
     __m512 b[NV];  // b: (NV·16,), row k of the B panel
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) b[v] = _mm512_load_ps(bp + k * NR + 16 * v);
@@ -62,13 +61,30 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
 #pragma GCC unroll 4
       for (int v = 0; v < NV; ++v) acc[i][v] = _mm512_fmadd_ps(a, b[v], acc[i][v]);
     }
+  };
+  // Groups of 4 k steps with one prefetched line each (gemm_internal.h); without a prefetch target the
+  // line is the current B row (already on its way: a no-op, cheaper than a branch in the loop).
+  static_assert(kPrefetchFloatsPerK * 4 == 16, "one 64-byte line per 4 k steps");
+  const char* pf = reinterpret_cast<const char*>(prefetch ? prefetch : bp);
+  const int64_t pf_step = prefetch ? 64 : 0;
+  int64_t k = 0;
+  for (; k + 4 <= kc; k += 4) {
+    _mm_prefetch(pf, _MM_HINT_T1);
+    pf += pf_step;
+#pragma GCC unroll 4
+    for (int u = 0; u < 4; ++u) k_step(k + u);
   }
+  for (; k < kc; ++k) k_step(k);
 
-  // C = alpha·acc + beta·C (as a product and a sum, like the portable kernel), masked to m × n.
+  // C = alpha·acc + beta·C (as a product and a sum, like the portable kernel) + bias, masked to m × n.
   const __m512 alpha_v = _mm512_set1_ps(alpha), beta_v = _mm512_set1_ps(beta);
   __mmask16 mask[NV];
+  __m512 bias_v[NV];
 #pragma GCC unroll 4
-  for (int v = 0; v < NV; ++v) mask[v] = column_mask(n, v);
+  for (int v = 0; v < NV; ++v) {
+    mask[v] = column_mask(n, v);
+    bias_v[v] = bias ? _mm512_maskz_loadu_ps(mask[v], bias + 16 * v) : _mm512_setzero_ps();
+  }
 #pragma GCC unroll 16
   for (int i = 0; i < MR; ++i) {
     if (i >= m) break;
@@ -77,6 +93,7 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
     for (int v = 0; v < NV; ++v) {
       __m512 r = _mm512_mul_ps(alpha_v, acc[i][v]);
       if (beta != 0.f) r = _mm512_add_ps(r, _mm512_mul_ps(beta_v, _mm512_maskz_loadu_ps(mask[v], c + 16 * v)));
+      if (bias) r = _mm512_add_ps(r, bias_v[v]);
       _mm512_mask_storeu_ps(c + 16 * v, mask[v], r);
     }
   }

@@ -15,7 +15,7 @@
 //       for ic over the rows in blocks of MC:                  (A block: mc × kc floats, L2)
 //         pack op(A)[ic.., pc..] into MR-row panels
 //         micro-kernel on every (B panel, A panel) tile, B panel outer (it stays in L1/L2 while
-//         the A panels stream); after the last k-block, the tile's epilogue (bias, activation)
+//         the A panels stream); the last k-block adds the bias, then the tile's activation runs
 //
 // Determinism: every C element is computed by one micro-kernel call per k-block, the k-blocks are
 // applied in order (the first with the caller's beta, later ones with beta = 1), the k-blocks
@@ -105,13 +105,12 @@ Grid choose_grid(int threads, int64_t m_panels, int64_t n_panels, int64_t MR, in
   return best;
 }
 
-// The epilogue on the C tile (m × n at C, row stride ldc) whose columns start at j0. The activation
-// runs the serial vector kernel of the GEMM kernel's ISA (no nested OpenMP region per tile).
-void apply_epilogue(const GemmKernel& kernel, const TileEpilogue& e, float* C, int64_t ldc, int m, int n, int64_t j0) {
+// The epilogue's activation on the C tile (m × n at C, row stride ldc); the bias was added by the
+// micro-kernel's last k-block. Runs the serial vector kernel of the GEMM kernel's ISA (no nested
+// OpenMP region per tile).
+void apply_activation(const GemmKernel& kernel, const TileEpilogue& e, float* C, int64_t ldc, int m, int n) {
   for (int i = 0; i < m; ++i) {
     float* c = C + i * ldc;  // c: (n)
-    if (e.bias)
-      for (int j = 0; j < n; ++j) c[j] += e.bias[j0 + j];
     if (e.act == GemmActivation::GeluErf) {
       if (kernel.isa == Isa::Avx512)
         activation_forward_f32_avx512(Activation::GeluErf, c, n, c);
@@ -160,17 +159,38 @@ void gemm_block(const GemmKernel& kernel, Trans ta, int64_t m0, int64_t m1, int6
         bp = src.prepacked.data + pc * src.prepacked.n_padded + (jc / NR) * kc * NR;
       else
         kernel.pack_b(src.tb, src.B, src.ldb, pc, jc, kc, nc, bp_own);
+      // A prepacked weight is read once per GEMM, from DRAM (a network's weights do not fit the caches):
+      // while the A panels run on B panel q, the micro-kernels prefetch the panel that comes next in
+      // this loop nest, a 4·kc-float slice per A panel (gemm_internal.h), so it is in cache when its
+      // turn comes. Panels packed here were just written and are in cache already.
+      const auto next_panel = [&](int64_t ic, int64_t q) -> const float* {
+        if (!prepacked) return nullptr;
+        if (q + 1 < b_panels) return bp + (q + 1) * kc * NR;
+        if (ic + MC < m1) return bp;
+        if (pc + kc < K) {
+          const int64_t kc_next = std::min(KC, K - pc - kc);
+          return src.prepacked.data + (pc + kc) * src.prepacked.n_padded + (jc / NR) * kc_next * NR;
+        }
+        if (jc + NC < n1) return src.prepacked.data + ((jc + NC) / NR) * KC * NR;  // its first k-block
+        return nullptr;
+      };
+      const int64_t prefetching_panels = NR / kPrefetchFloatsPerK;  // A panels that together cover a B panel
       for (int64_t ic = m0; ic < m1; ic += MC) {
         const int64_t mc = std::min(MC, m1 - ic);
         const int64_t a_panels = ceil_div(mc, MR);
         kernel.pack_a(ta, A, lda, ic, pc, mc, kc, ap);
-        for (int64_t q = 0; q < b_panels; ++q)
+        for (int64_t q = 0; q < b_panels; ++q) {
+          const float* next = next_panel(ic, q);
           for (int64_t p = 0; p < a_panels; ++p) {
             float* c = C + (ic + p * MR) * ldc + jc + q * NR;
             const int m = int(std::min(MR, mc - p * MR)), n = int(std::min(NR, nc - q * NR));
-            kernel.micro(kc, ap + p * kc * MR, bp + q * kc * NR, c, ldc, m, n, alpha, beta_block);
-            if (last_block && epilogue) apply_epilogue(kernel, *epilogue, c, ldc, m, n, jc + q * NR);
+            const float* pf = next && p < prefetching_panels ? next + p * kPrefetchFloatsPerK * kc : nullptr;
+            const float* bias = last_block && epilogue && epilogue->bias ? epilogue->bias + jc + q * NR : nullptr;
+            kernel.micro(kc, ap + p * kc * MR, bp + q * kc * NR, c, ldc, m, n, alpha, beta_block, bias, pf);
+            if (last_block && epilogue && epilogue->act != GemmActivation::None)
+              apply_activation(kernel, *epilogue, c, ldc, m, n);
           }
+        }
       }
     }
   }

@@ -19,6 +19,9 @@
 
 namespace stacom::gemm_detail {
 
+// How many floats a micro-kernel call prefetches per k step (one 64-byte line every 4 k steps).
+constexpr int64_t kPrefetchFloatsPerK = 4;
+
 struct GemmKernel {
   const char* name;  // e.g. "gemm_f32_avx512_8x48"
   Isa isa;
@@ -30,10 +33,15 @@ struct GemmKernel {
   void (*pack_a)(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0, int64_t mc, int64_t kc, float* ap);
   // Packs op(B)[k0 : k0+kc, j0 : j0+nc] into bp (layout above).
   void (*pack_b)(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0, int64_t kc, int64_t nc, float* bp);
-  // C[0:m, 0:n] = alpha · (ap panel · bp panel) + beta · C, for m ≤ MR, n ≤ NR; C is not read when
-  // beta == 0. k runs 0..kc-1 in order, one fused multiply-add per step where the ISA has FMA.
+  // C[0:m, 0:n] = alpha · (ap panel · bp panel) + beta · C (+ bias[0:n] on every row when bias is not
+  // null, added last), for m ≤ MR, n ≤ NR; C is not read when beta == 0. k runs 0..kc-1 in order, one
+  // fused multiply-add per step where the ISA has FMA.
+  // prefetch: nullptr, or the start of kPrefetchFloatsPerK·kc floats that a later call will read (the
+  // next B panel of a prepacked weight, which otherwise arrives from DRAM line by line while the
+  // FMAs wait): the kernel pulls them toward the caches, one 64-byte line every 4 k steps, between
+  // its FMAs. A hint only: never changes C.
   void (*micro)(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n, float alpha,
-                float beta);
+                float beta, const float* bias, const float* prefetch);
   // The unpacked path for tiny problems (gemm_driver.cpp decides when): same contract as gemm_f32.
   void (*small)(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
                 const float* B, int64_t ldb, float beta, float* C, int64_t ldc);

@@ -83,7 +83,8 @@ void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0
 // ap: (kc, MR), bp: (kc, NR), C: (m, n) with row stride ldc.
 template <int MR, int NR>
 void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                           float alpha, float beta) {
+                           float alpha, float beta, const float* bias,
+                           const float* /*prefetch: no portable prefetch*/) {
   float acc[MR][NR] = {};  // acc: (MR, NR), the C tile before alpha/beta
   for (int64_t k = 0; k < kc; ++k) {
     const float* a = ap + k * MR;
@@ -102,6 +103,8 @@ void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* 
     } else {
       for (int j = 0; j < n; ++j) c[j] = alpha * acc[i][j] + beta * c[j];
     }
+    if (bias)
+      for (int j = 0; j < n; ++j) c[j] += bias[j];
   }
 }
 

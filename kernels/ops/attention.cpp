@@ -122,7 +122,7 @@ void attention_pair_fused(const gemm_detail::GemmKernel& kern, const MhaShape& s
       kern.pack_a(Trans::No, q, ldq, i0, dc, m, kc, qp);
       for (int64_t j = 0; j < S; j += NR)
         kern.micro(kc, qp, kp + dc * S_pad + j * kc, logits + j, Sz, m, int(std::min(NR, S - j)), scale,
-                   dc == 0 ? 0.f : 1.f);
+                   dc == 0 ? 0.f : 1.f, nullptr, nullptr);
     }
     for (int i = 0; i < m; ++i) {
       float* row = logits + i * Sz;
@@ -139,7 +139,7 @@ void attention_pair_fused(const gemm_detail::GemmKernel& kern, const MhaShape& s
       kern.pack_a(Trans::No, logits, Sz, 0, sc, m, kc, pp);
       for (int64_t j = 0; j < D; j += NR)
         kern.micro(kc, pp, vp + sc * D_pad + j * kc, c + j, ldctx, m, int(std::min(NR, D - j)), 1.f,
-                   sc == 0 ? 0.f : 1.f);
+                   sc == 0 ? 0.f : 1.f, nullptr, nullptr);
     }
   }
 }
