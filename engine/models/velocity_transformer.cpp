@@ -6,7 +6,7 @@
 // contiguous attention batch item; the output is written back in the release's (S, T, P, F) order.
 //
 // Work shared per call (DESIGN.md §10): the time embedding and every block's six AdaLN modulations
-// (one stacked GEMM of width 6·2d per block on the T per-frame embeddings, used by both persons and all
+// (six GEMMs of width 2d per block on the T per-frame embeddings, used by both persons and all
 // samples); the object tokens' OCA keys/values per block (one (T, 2d) projection, read by every sample
 // and person through a zero batch stride); CA keys/values are projected once per row, from the other
 // person's tokens written into the row of the person whose queries read them.
@@ -132,21 +132,12 @@ float json_float(const nlohmann::json& c, const char* key, float fallback, const
 }
 
 // y (rows, d) = LN(x)·(1 + scale[t]) + shift[t], the release's AdaLN (non-affine LN). Row r of x
-// belongs to frame r % T (x starts at a sequence boundary). mod: (T, 2d) [scale | shift] with row
-// stride mod_stride. normed: (rows, d) for the LN output; it may be y itself. One LN call over all rows,
-// then one modulation pass, on the calling thread (run() splits the rows over its threads itself:
-// calling the LN per row from inside a parallel loop opened a nested OpenMP region per row, which cost
-// about 1 ms per AdaLN here, a fifth of a forward).
+// belongs to frame r % T (x starts at a sequence boundary). mod: (T, 2d) [1 + scale | shift] with row
+// stride mod_stride (Packed folds the 1 into the modulation bias). One sweep per row, on the calling
+// thread (run() is already inside its parallel region: no nested one opens).
 void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, const float* mod, int64_t mod_stride,
-                float* normed, float* y) {
-  layer_norm_forward_f32(x, rows, d, nullptr, nullptr, eps, normed, nullptr);
-  for (int64_t r = 0; r < rows; ++r) {
-    const float* in = normed + r * d;                 // in: (d)
-    float* out = y + r * d;                           // out: (d)
-    const float* scale = mod + (r % T) * mod_stride;  // scale: (d)
-    const float* shift = scale + d;                   // shift: (d)
-    for (int64_t e = 0; e < d; ++e) out[e] = in[e] * (1.f + scale[e]) + shift[e];
-  }
+                float* y) {
+  layer_norm_modulated_forward_f32(x, rows, d, eps, mod, mod + d, mod_stride, T, y);
 }
 
 // Progress counters that the threads of one forward publish and wait on: point-to-point waits instead
@@ -193,10 +184,13 @@ void require_shape(const Tensor& t, const Shape& s, const char* what) {
 struct VelocityTransformer::Packed {
   PrepackedB motion_embed;  // (238 → d)
   struct Block {
-    // The block's six AdaLN emb_layers.1 stacked (order kAdaLnNames), so that its modulations are one
-    // GEMM: weight (6·2d, d), adaln_bias (6·2d).
-    PrepackedB adaln;
-    Tensor adaln_bias;
+    // The block's six AdaLN emb_layers.1 (order kAdaLnNames), weight (2d, d) each, and their biases
+    // (2d) with 1 added to the scale half, so that the GEMM writes [1 + scale | shift] (the factor the
+    // AdaLN multiplies by; the +1 then costs nothing). Six GEMMs rather than one stacked (6·2d)-wide
+    // one, so that each AdaLN's modulations land contiguous, (T, 2d): the AdaLN reads one frame's row
+    // per token row, and rows 6·2d apart cost a TLB miss and a cold line stream each.
+    PrepackedB adaln[kAdaLnPerBlock];
+    Tensor adaln_bias[kAdaLnPerBlock];
     PrepackedB sa_qkv;           // in_proj (d → 3d)
     PrepackedB ca_q, ca_kv;      // in_proj rows [0, d) and [d, 3d)
     PrepackedB oca_q, oca_kv;
@@ -226,15 +220,11 @@ VelocityTransformer::Packed::Packed(const VelocityConfig& cfg, const VelocityTra
   for (int64_t i = 0; i < L; ++i) {
     const std::string bk = "blocks." + std::to_string(i) + ".";
     Block b;
-    {
-      Tensor stacked({kAdaLnPerBlock * 2 * d, d});  // stacked: (6·2d, d)
-      b.adaln_bias = Tensor({kAdaLnPerBlock * 2 * d});
-      for (int j = 0; j < kAdaLnPerBlock; ++j) {
-        const std::string prefix = bk + kAdaLnNames[j] + ".emb_layers.1";
-        std::memcpy(stacked.data() + j * 2 * d * d, P(prefix + ".weight").data(), sizeof(float) * 2 * d * d);
-        std::memcpy(b.adaln_bias.data() + j * 2 * d, P(prefix + ".bias").data(), sizeof(float) * 2 * d);
-      }
-      b.adaln = PrepackedB::linear_weight(stacked.data(), kAdaLnPerBlock * 2 * d, d);
+    for (int j = 0; j < kAdaLnPerBlock; ++j) {
+      const std::string prefix = bk + kAdaLnNames[j] + ".emb_layers.1";
+      b.adaln[j] = linear(prefix);
+      b.adaln_bias[j] = P(prefix + ".bias").clone();
+      for (int64_t e = 0; e < d; ++e) b.adaln_bias[j].data()[e] += 1.f;
     }
     b.sa_in_bias = P(bk + "sa_block.attention.in_proj_bias");
     b.ca_in_bias = P(bk + "ca_block.attention.in_proj_bias");
@@ -581,8 +571,8 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   activation_forward_f32(Activation::Silu, silu_emb, T * d, silu_emb);
 
   // Buffers (all from the arena, reused by every call once it has grown).
-  const int64_t mod_width = L * kAdaLnPerBlock * 2 * d;
-  float* mods = arena.alloc({T, mod_width}).data();        // mods: (T, L·6·2d) every AdaLN's [scale | shift]
+  const int64_t mod_width = 2 * d;                          // row stride of one AdaLN's modulations
+  float* mods = arena.alloc({L * kAdaLnPerBlock, T, 2 * d}).data();  // mods: (L·6, T, 2d) every AdaLN's [1 + scale | shift]
   float* obj_kv = arena.alloc({L, T, 2 * d}).data();       // obj_kv: (L, T, 2d) each block's object K | V
   float* obj_a = arena.alloc({L, T, d}).data();            // obj_a: (L, T, d) OCA xf_norm(obj_tokens)
   float* motion_in = arena.alloc({R, F + 3}).data();       // motion_in: (R, 238) = [x_p, rel_p]
@@ -590,7 +580,6 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   float* h1 = arena.alloc({R, d}).data();                  // h1: (R, d) residual stream inside a block
   float* a = arena.alloc({R, d}).data();                   // a: (R, d) AdaLN output (queries)
   float* kv_in = arena.alloc({R, d}).data();               // kv_in: (R, d) CA key/value input (other person)
-  float* normed = arena.alloc({R, d}).data();              // normed: (R, d) LN output before modulation
   float* qkv = arena.alloc({R, 3 * d}).data();             // qkv: (R, 3d) projections
   float* ctx = arena.alloc({R, d}).data();                 // ctx: (R, d) attention context
   float* ffh = arena.alloc({R, ff}).data();                // ffh: (R, ff)
@@ -646,10 +635,12 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
     // object tokens' OCA keys/values.
     const auto modulation_unit = [&](int64_t i) {
       const Packed::Block& pb = pk.blocks[size_t(i)];
-      float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;  // (T, 6·2d) with row stride mod_width
-      gemm_f32_prepacked(T, d, silu_emb, d, pb.adaln, 0.f, mod_i, mod_width, pb.adaln_bias.data());
+      float* mod_i = mods + i * kAdaLnPerBlock * T * 2 * d;  // (6, T, 2d)
+      for (int j = 0; j < kAdaLnPerBlock; ++j)
+        gemm_f32_prepacked(T, d, silu_emb, d, pb.adaln[j], 0.f, mod_i + j * T * 2 * d, mod_width,
+                           pb.adaln_bias[j].data());
       float* oa = obj_a + i * T * d;
-      adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_i + 4 * 2 * d, mod_width, oa, oa);
+      adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_i + 4 * T * 2 * d, mod_width, oa);
       gemm_f32_prepacked(T, d, oa, d, pb.oca_kv, 0.f, obj_kv + i * T * 2 * d, 2 * d, pb.oca_in_bias.data() + d);
       mark("modulations");
       mods_done.publish(int(i), 1);
@@ -704,15 +695,15 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       stage.wait_for(int(sp), int(i) + 1);
       stage.wait_for(int(other), int(i) + 1);
       const Packed::Block& pb = pk.blocks[size_t(i)];
-      const float* mod_i = mods + i * kAdaLnPerBlock * 2 * d;
-      const auto mod = [&](int j) { return mod_i + j * 2 * d; };
+      const float* mod_i = mods + i * kAdaLnPerBlock * T * 2 * d;
+      const auto mod = [&](int j) { return mod_i + j * T * 2 * d; };
       float* const h_in = i % 2 == 0 ? h : h1;   // (R, d) block input
       float* const h_out = i % 2 == 0 ? h1 : h;  // (R, d) residual stream, then block output
       float *hm = h_in + r0 * d, *om = h_out + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;
-      float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff, *nm = normed + r0 * d;
+      float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff;
       const SeqView ctx_view{ctx, T * d, d};
       // --- SA: om = h + SA(AdaLN(h)).
-      adaln_rows(hm, T, T, d, eps, mod(0), mod_width, am, am);
+      adaln_rows(hm, T, T, d, eps, mod(0), mod_width, am);
       mark("adaln");
       gemm_f32_prepacked(T, d, am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
       mark("sa_qkv");
@@ -723,8 +714,8 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       gemm_f32_prepacked(T, d, ctxm, d, pb.sa_out, 1.f, om, d, pb.sa_out_bias.data());
       mark("out_proj");
       // --- CA: om += CA(AdaLN(om), AdaLN_xf(block input of the other person of the same sample)).
-      adaln_rows(om, T, T, d, eps, mod(1), mod_width, am, am);
-      adaln_rows(h_in + other * T * d, T, T, d, eps, mod(2), mod_width, nm, kvm);
+      adaln_rows(om, T, T, d, eps, mod(1), mod_width, am);
+      adaln_rows(h_in + other * T * d, T, T, d, eps, mod(2), mod_width, kvm);
       mark("adaln");
       gemm_f32_prepacked(T, d, am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());             // q: qkv[:, 0:d]
       gemm_f32_prepacked(T, d, kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
@@ -735,7 +726,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       gemm_f32_prepacked(T, d, ctxm, d, pb.ca_out, 1.f, om, d, pb.ca_out_bias.data());
       mark("out_proj");
       // --- OCA: om += OCA(AdaLN(om), AdaLN_xf(obj_tokens)), the object K/V from the modulation unit.
-      adaln_rows(om, T, T, d, eps, mod(3), mod_width, am, am);
+      adaln_rows(om, T, T, d, eps, mod(3), mod_width, am);
       mark("adaln");
       gemm_f32_prepacked(T, d, am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
       mark("oca_proj");
@@ -747,7 +738,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       mark("out_proj");
       // --- FFN: om += linear2(GELU(linear1(AdaLN(om)))): bias and GELU in the GEMM epilogue, the
       // residual as beta = 1.
-      adaln_rows(om, T, T, d, eps, mod(5), mod_width, am, am);
+      adaln_rows(om, T, T, d, eps, mod(5), mod_width, am);
       mark("adaln");
       gemm_f32_prepacked(T, d, am, d, pb.ffn1, 0.f, ffm, ff, pb.ffn1_bias.data(), GemmActivation::GeluErf);
       mark("ffn1");

@@ -117,6 +117,20 @@ void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float
   }
 }
 
+void layer_norm_modulated_forward_f32(const float* x, int64_t rows, int64_t d, float eps, const float* gamma,
+                                      const float* beta, int64_t mod_stride, int64_t period, float* y) {
+  if (rows < 0 || d <= 0 || period <= 0 || mod_stride < 0)
+    throw std::invalid_argument("layer_norm_modulated_forward_f32: need rows >= 0, d > 0, period > 0, mod_stride >= 0");
+  if (!(eps >= 0.f)) throw std::invalid_argument("layer_norm_modulated_forward_f32: eps must be >= 0");
+  if (!gamma || !beta) throw std::invalid_argument("layer_norm_modulated_forward_f32: gamma and beta are required");
+  const RowForward forward = row_forward();
+#pragma omp parallel for schedule(static) if (rows * d >= 32768)
+  for (int64_t i = 0; i < rows; ++i) {
+    const int64_t t = i % period;
+    forward(x + i * d, d, gamma + t * mod_stride, beta + t * mod_stride, eps, y + i * d);
+  }
+}
+
 void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows,
                              int64_t d, const float* gamma, float* dx) {
   if (rows < 0 || d <= 0) throw std::invalid_argument("layer_norm_backward_f32: need rows >= 0 and d > 0");

@@ -32,6 +32,14 @@ struct LayerNormRowStats {
 void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float* gamma, const float* beta,
                             float eps, float* y, LayerNormRowStats* stats);
 
+// The release's AdaLN (model/layers.py: LN without affine, then ·(1 + scale) + shift) as one affine
+// LN whose γ and β change with the row: row r uses γ = gamma + (r % period)·mod_stride and
+// β = beta + (r % period)·mod_stride, i.e. y = x̂·γ_t + β_t with per-frame γ_t = 1 + scale_t and
+// β_t = shift_t when the rows of a sequence are its frames. One call, one sweep of the row kernel per
+// row (instead of an LN pass then a modulation pass). x, y: (rows, d); no stats (inference only).
+void layer_norm_modulated_forward_f32(const float* x, int64_t rows, int64_t d, float eps, const float* gamma,
+                                      const float* beta, int64_t mod_stride, int64_t period, float* y);
+
 // Inverts y = x̂·γ + β, x̂ = (x − μ)·r:  g = dy·γ,  dx += r·(g − mean(g) − x̂·mean(g·x̂)). ADDS into dx.
 // x, dy, dx: (rows, d); stats: (rows) from the forward; gamma: (d) or nullptr.
 void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows,

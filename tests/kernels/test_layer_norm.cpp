@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -199,4 +200,42 @@ TEST_CASE("layer_norm gives the same bits with 1 and 2 OpenMP threads") {
   CHECK(std::memcmp(y[0].data(), y[1].data(), size_t(rows * d) * sizeof(float)) == 0);
   CHECK(std::memcmp(dx[0].data(), dx[1].data(), size_t(rows * d) * sizeof(float)) == 0);
   MESSAGE("layer norm variant: " << std::string(layer_norm_variant()));
+}
+
+TEST_CASE("layer_norm_modulated: the release's AdaLN, LN(x)·(1 + scale_t) + shift_t with frame t = row % period") {
+  // Rows of 3 sequences × 5 frames; the modulation table has a row stride wider than 2d (as a slice of
+  // a larger table would), [1 + scale | shift] per frame.
+  for (int64_t d : {17, 512}) {
+    CAPTURE(d);
+    const int64_t period = 5, rows = 3 * period, stride = 2 * d + 7;
+    const Tensor x = test::random_tensor({rows, d}, 11, -4.f, 4.f);
+    const Tensor table = test::random_tensor({period, stride}, 12, -0.5f, 0.5f);  // scale and shift
+    Tensor mod({period, stride});                                                // [1 + scale | shift]
+    for (int64_t t = 0; t < period; ++t)
+      for (int64_t e = 0; e < stride; ++e) mod.at(t, e) = table.at(t, e) + (e < d ? 1.f : 0.f);
+    Tensor y({rows, d});
+    layer_norm_modulated_forward_f32(x.data(), rows, d, 1e-6f, mod.data(), mod.data() + d, stride, period, y.data());
+    // Reference in double: the non-affine LN, then ·(1 + scale) + shift of the row's frame.
+    std::vector<double> xd = to_double(x), xhat(size_t(rows * d)), ref(size_t(rows * d));
+    std::vector<double> m(static_cast<size_t>(rows)), r(static_cast<size_t>(rows));
+    layer_norm_forward_ref<double>(xd.data(), rows, d, nullptr, nullptr, 1e-6, xhat.data(), m.data(), r.data());
+    for (int64_t i = 0; i < rows; ++i)
+      for (int64_t e = 0; e < d; ++e) {
+        const int64_t t = i % period;
+        ref[size_t(i * d + e)] = xhat[size_t(i * d + e)] * (1.0 + double(table.at(t, e))) + double(table.at(t, d + e));
+      }
+    const std::vector<double> yd = to_double(y);
+    const auto rep = test::compare(yd.data(), ref.data(), rows * d);
+    CHECK_MESSAGE(rep.max_abs_diff <= 1e-5 * rep.max_abs_ref, rep.str());
+    // Row 7 is frame 2: moving frame 2's table changes row 7 and leaves row 6 (frame 1) alone.
+    Tensor mod2 = mod.clone();
+    for (int64_t e = 0; e < 2 * d; ++e) mod2.at(2, e) += 0.25f;
+    Tensor y2({rows, d});
+    layer_norm_modulated_forward_f32(x.data(), rows, d, 1e-6f, mod2.data(), mod2.data() + d, stride, period, y2.data());
+    CHECK(std::memcmp(y.data() + 6 * d, y2.data() + 6 * d, sizeof(float) * size_t(d)) == 0);
+    CHECK(std::memcmp(y.data() + 7 * d, y2.data() + 7 * d, sizeof(float) * size_t(d)) != 0);
+  }
+  float v = 0;
+  CHECK_THROWS_AS(layer_norm_modulated_forward_f32(&v, 1, 1, 1e-6f, nullptr, &v, 2, 1, &v), std::invalid_argument);
+  CHECK_THROWS_AS(layer_norm_modulated_forward_f32(&v, 1, 1, 1e-6f, &v, &v, 2, 0, &v), std::invalid_argument);
 }
