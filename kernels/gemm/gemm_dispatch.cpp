@@ -25,6 +25,13 @@ const GemmKernel& gemm_kernel_for(Isa isa) {
   return gemm_kernel_generic();
 }
 
+std::span<const GemmKernel> gemm_kernel_variants_for(Isa isa) {
+  (void)gemm_kernel_for(isa);  // the same error when the CPU lacks isa
+  return isa == Isa::Avx512 ? gemm_kernel_variants_avx512()
+         : isa == Isa::Avx2 ? gemm_kernel_variants_avx2()
+                            : gemm_kernel_variants_generic();
+}
+
 }  // namespace gemm_detail
 
 namespace {

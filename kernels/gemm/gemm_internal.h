@@ -55,8 +55,10 @@ const GemmKernel& gemm_kernel_avx512();
 std::span<const GemmKernel> gemm_kernel_variants_generic();
 std::span<const GemmKernel> gemm_kernel_variants_avx2();
 std::span<const GemmKernel> gemm_kernel_variants_avx512();
-// The default kernel for isa (throws std::invalid_argument when the CPU lacks it).
+// The default kernel for isa, and all of its variants (both throw std::invalid_argument when the CPU
+// lacks it).
 const GemmKernel& gemm_kernel_for(Isa isa);
+std::span<const GemmKernel> gemm_kernel_variants_for(Isa isa);
 
 // The blocked, packed, OpenMP-parallel driver (gemm_driver.cpp).
 void gemm_packed(const GemmKernel& kernel, Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha,

@@ -10,8 +10,27 @@
 
 namespace stacom {
 
+namespace {
+
+// The tile shape for a weight N columns wide: among the ISA's micro-kernels with the default's MR and
+// kc, the one whose NR pads N least (ties: the earlier in the list, the default first). Every such
+// kernel makes the same k-blocks and sums each element over k in the same order, so the choice
+// changes no bit of C (tests/kernels/test_gemm_prepacked.cpp), only the padded columns that are
+// computed and thrown away: N = 512 and 1024, most of the velocity network's weights, waste 1/32
+// of their multiply-adds in the default 48-wide panels and none in 32-wide ones.
+const gemm_detail::GemmKernel& kernel_for_width(Isa isa, int64_t N) {
+  const gemm_detail::GemmKernel& base = gemm_detail::gemm_kernel_for(isa);
+  const gemm_detail::GemmKernel* best = &base;
+  const auto padded = [N](const gemm_detail::GemmKernel& k) { return (N + k.nr - 1) / k.nr * k.nr; };
+  for (const gemm_detail::GemmKernel& k : gemm_detail::gemm_kernel_variants_for(isa))
+    if (k.mr == base.mr && k.kc == base.kc && padded(k) < padded(*best)) best = &k;
+  return *best;
+}
+
+}  // namespace
+
 PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N) {
-  const gemm_detail::GemmKernel& kernel = gemm_detail::gemm_kernel_for(isa);
+  const gemm_detail::GemmKernel& kernel = kernel_for_width(isa, N);
   if (K <= 0 || N <= 0)
     throw std::invalid_argument("PrepackedB::pack: need K > 0 and N > 0, got K=" + std::to_string(K) +
                                 " N=" + std::to_string(N));

@@ -29,13 +29,14 @@ struct GemmKernel;
 // What the epilogue applies after the bias (kernels/ops/activation.h semantics).
 enum class GemmActivation : uint8_t { None, GeluErf };
 
-// op(B) (K × N) in the panel layout of one micro-kernel (the default kernel of an ISA). Immutable
+// op(B) (K × N) in the panel layout of one micro-kernel of an ISA (see pack). Immutable
 // once packed; copies share the panels.
 class PrepackedB {
  public:
   PrepackedB() = default;
-  // op(B) = B (K × N, row stride ldb) or Bᵀ (B stored (N, K)); packed for the default kernel of isa
-  // (throws std::invalid_argument when the CPU lacks it, or on bad sizes).
+  // op(B) = B (K × N, row stride ldb) or Bᵀ (B stored (N, K)); packed for a micro-kernel of isa: the
+  // default one, or a variant with the same rows and k-blocks whose panels fit N better (same bits;
+  // gemm_prepacked.cpp). Throws std::invalid_argument when the CPU lacks isa, or on bad sizes.
   static PrepackedB pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N);
   // A linear layer's weight W (out, in) as PyTorch stores it: op(B) = Wᵀ, K = in, N = out. Packed for
   // active_isa().

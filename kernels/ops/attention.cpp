@@ -70,10 +70,7 @@ int64_t round_up(int64_t n, int64_t m) { return (n + m - 1) / m * m; }
 // (L × D × S). Every micro-kernel of one ISA sums each element over k in the same order with the same
 // operations, so the choice changes the speed, never the bits.
 const gemm_detail::GemmKernel& attention_kernel(int64_t L, int64_t S, int64_t D) {
-  const Isa isa = active_isa();
-  const std::span<const gemm_detail::GemmKernel> variants = isa == Isa::Avx512 ? gemm_detail::gemm_kernel_variants_avx512()
-                                                            : isa == Isa::Avx2 ? gemm_detail::gemm_kernel_variants_avx2()
-                                                                               : gemm_detail::gemm_kernel_variants_generic();
+  const std::span<const gemm_detail::GemmKernel> variants = gemm_detail::gemm_kernel_variants_for(active_isa());
   const gemm_detail::GemmKernel* best = &variants[0];
   double best_cost = -1;
   for (const gemm_detail::GemmKernel& k : variants) {

@@ -157,13 +157,22 @@ TEST_CASE("gemm_prepacked: 1 vs 2 threads give the same bits, every ISA") {
 }
 
 TEST_CASE("gemm_prepacked: linear_weight packs Wᵀ for the active ISA, without bias = gemm_f32 (packed path)") {
-  const Data d({256, 512, 512, Trans::Yes, 0}, 1234);
-  const PrepackedB pb = PrepackedB::linear_weight(d.B.data(), 512, 512);
-  CHECK(std::string(pb.kernel_name()) == gemm_f32_kernel_name());
-  std::vector<float> fused(d.C0.size()), plain(d.C0.size());
-  gemm_f32_prepacked(256, 512, d.A.data(), d.lda, pb, 0.f, fused.data(), d.ldc);
-  gemm_f32(Trans::No, Trans::Yes, 256, 512, 512, 1.f, d.A.data(), d.lda, d.B.data(), d.ldb, 0.f, plain.data(), d.ldc);
-  CHECK(std::memcmp(fused.data(), plain.data(), fused.size() * sizeof(float)) == 0);
+  // Widths the default 48-column panels fit exactly (1536) and do not (512, 235): whichever tile the
+  // packing picks, the bits are those of gemm_f32 with the default kernel.
+  const gemm_detail::GemmKernel& base = gemm_detail::gemm_kernel_for(active_isa());
+  for (int64_t N : {512, 1536, 235}) {
+    const Data d({256, N, 512, Trans::Yes, 0}, 1234 + uint64_t(N));
+    const PrepackedB pb = PrepackedB::linear_weight(d.B.data(), N, 512);
+    INFO("N=" << N << " packed for " << pb.kernel_name());
+    CHECK(pb.kernel()->mr == base.mr);
+    CHECK(pb.kernel()->kc == base.kc);
+    CHECK(pb.n_padded() <= (N + base.nr - 1) / base.nr * base.nr);
+    if (N % base.nr == 0) CHECK(pb.kernel() == &base);
+    std::vector<float> fused(d.C0.size()), plain(d.C0.size());
+    gemm_f32_prepacked(256, 512, d.A.data(), d.lda, pb, 0.f, fused.data(), d.ldc);
+    gemm_f32(Trans::No, Trans::Yes, 256, N, 512, 1.f, d.A.data(), d.lda, d.B.data(), d.ldb, 0.f, plain.data(), d.ldc);
+    CHECK(std::memcmp(fused.data(), plain.data(), fused.size() * sizeof(float)) == 0);
+  }
 }
 
 TEST_CASE("gemm_prepacked: bad arguments are clear errors") {
