@@ -127,8 +127,8 @@ void attention_pair_fused(const gemm_detail::GemmKernel& kern, const MhaShape& s
       if (mask)
         for (int64_t j = 0; j < S; ++j)
           if (mask[j]) row[j] = -std::numeric_limits<float>::infinity();
-      softmax_row_f32(row, Sz, row);
     }
+    softmax_rows_f32(logits, Sz, m, Sz, logits, Sz);
     // ctx_block = P[:, :S]·v (the zero value adds nothing)
     float* c = ctx + i0 * ldctx;
     for (int64_t sc = 0; sc < S; sc += KS) {

@@ -70,6 +70,14 @@ void softmax_row_f32(const float* x, int64_t n, float* y) {
     softmax_row_generic(x, n, y);
 }
 
+void softmax_rows_f32(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy) {
+  if (active_isa() >= Isa::Avx512) {
+    softmax_rows_avx512(x, ldx, rows, n, y, ldy);
+    return;
+  }
+  for (int64_t i = 0; i < rows; ++i) softmax_row_f32(x + i * ldx, n, y + i * ldy);
+}
+
 void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx) {
   const Isa isa = active_isa();
   if (isa >= Isa::Avx512)

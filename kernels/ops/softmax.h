@@ -26,6 +26,12 @@ void softmax_row_f32(const float* x, int64_t n, float* y);  // dispatches
 void softmax_row_generic(const float* x, int64_t n, float* y);
 void softmax_row_avx512(const float* x, int64_t n, float* y);
 void softmax_row_avx2(const float* x, int64_t n, float* y);
+// Several rows at once, row i at x + i·ldx and y + i·ldy (y may be x): the same bits as softmax_row_f32
+// on each row. The AVX-512 kernel interleaves four rows, so that the latency of one row's max and sum
+// reductions overlaps the others' work (attention softmaxes short rows, 129 logits: there the
+// reductions, not the exps, set the pace of a row alone).
+void softmax_rows_f32(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy);  // dispatches
+void softmax_rows_avx512(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy);
 // dx += y·(dy − Σ y·dy) for one row.
 void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx);  // dispatches
 void softmax_backward_row_generic(const float* y, const float* dy, int64_t n, float* dx);

@@ -42,6 +42,62 @@ void softmax_row_avx512(const float* x, int64_t n, float* y) {
   }
 }
 
+namespace {
+
+// softmax_row_avx512 on R rows at once, each row's sweeps and sums in the same order as there (so the
+// same bits), the rows interleaved within each sweep. A row with a NaN or no finite logit sends the
+// whole group through softmax_row_avx512 (which writes its NaN row).
+template <int R>
+void softmax_row_group(const float* x, int64_t ldx, int64_t n, float* y, int64_t ldy) {
+  const __m512 neg_inf = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
+  __m512 vmax[R];
+  __mmask16 nan_seen[R];
+  for (int r = 0; r < R; ++r) vmax[r] = neg_inf, nan_seen[r] = 0;
+  for (int64_t j = 0; j < n; j += 16) {
+    const __mmask16 k = tail_mask(n - j);
+    for (int r = 0; r < R; ++r) {
+      const __m512 v = _mm512_mask_loadu_ps(neg_inf, k, x + r * ldx + j);
+      nan_seen[r] |= _mm512_cmp_ps_mask(v, v, _CMP_UNORD_Q);
+      vmax[r] = _mm512_max_ps(vmax[r], v);
+    }
+  }
+  __m512 vm[R], sum[R];
+  bool special = false;
+  for (int r = 0; r < R; ++r) {
+    const float m = hmax(vmax[r]);
+    special |= nan_seen[r] != 0 || m == -std::numeric_limits<float>::infinity();
+    vm[r] = _mm512_set1_ps(m);
+    sum[r] = _mm512_setzero_ps();
+  }
+  if (special) {
+    for (int r = 0; r < R; ++r) softmax_row_avx512(x + r * ldx, n, y + r * ldy);
+    return;
+  }
+  for (int64_t j = 0; j < n; j += 16) {
+    const __mmask16 k = tail_mask(n - j);
+    for (int r = 0; r < R; ++r) {
+      const __m512 e = _mm512_maskz_mov_ps(k, exp_nonpositive(_mm512_sub_ps(_mm512_maskz_loadu_ps(k, x + r * ldx + j), vm[r])));
+      sum[r] = _mm512_add_ps(sum[r], e);
+      _mm512_mask_storeu_ps(y + r * ldy + j, k, e);
+    }
+  }
+  __m512 inv[R];
+  for (int r = 0; r < R; ++r) inv[r] = _mm512_set1_ps(1.f / hsum(sum[r]));
+  for (int64_t j = 0; j < n; j += 16) {
+    const __mmask16 k = tail_mask(n - j);
+    for (int r = 0; r < R; ++r)
+      _mm512_mask_storeu_ps(y + r * ldy + j, k, _mm512_mul_ps(_mm512_maskz_loadu_ps(k, y + r * ldy + j), inv[r]));
+  }
+}
+
+}  // namespace
+
+void softmax_rows_avx512(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy) {
+  int64_t i = 0;
+  for (; i + 4 <= rows; i += 4) softmax_row_group<4>(x + i * ldx, ldx, n, y + i * ldy, ldy);
+  for (; i < rows; ++i) softmax_row_avx512(x + i * ldx, n, y + i * ldy);
+}
+
 void softmax_backward_row_avx512(const float* y, const float* dy, int64_t n, float* dx) {
   // y, dy, dx: (n). dot = Σ y·dy, then dx += y·(dy − dot).
   __m512 acc = _mm512_setzero_ps();

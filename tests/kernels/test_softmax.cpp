@@ -163,3 +163,30 @@ TEST_CASE("softmax gives the same bits with 1 and 2 OpenMP threads") {
   CHECK(std::memcmp(dx[0].data(), dx[1].data(), size_t(rows * n) * sizeof(float)) == 0);
   MESSAGE("softmax variant: " << std::string(softmax_variant()));
 }
+
+TEST_CASE("softmax_rows: several strided rows at once give each row's softmax_row_f32 bits") {
+  // 11 rows (two groups of four and three left over) of 129 logits (attention's 128 keys + the zero
+  // key) in rows 136 floats apart; row 5 holds a NaN, row 6 is all −inf (both NaN rows out), row 2
+  // has −inf entries (masked keys).
+  const int64_t rows = 11, n = 129, ld = 136;
+  Tensor x = test::random_tensor({rows, ld}, 31, -8.f, 8.f);
+  const float inf = std::numeric_limits<float>::infinity();
+  x.at(2, 3) = x.at(2, 100) = -inf;
+  x.at(5, 17) = std::numeric_limits<float>::quiet_NaN();
+  for (int64_t j = 0; j < n; ++j) x.at(6, j) = -inf;
+  Tensor one = x.clone(), many = x.clone(), out({rows, ld});
+  for (int64_t i = 0; i < rows; ++i) softmax_row_f32(&one.at(i, 0), n, &one.at(i, 0));
+  softmax_rows_f32(x.data(), ld, rows, n, out.data(), ld);  // out of place
+  softmax_rows_f32(many.data(), ld, rows, n, many.data(), ld);  // in place
+  for (int64_t i = 0; i < rows; ++i) {
+    CAPTURE(i);
+    CHECK(std::memcmp(&one.at(i, 0), &out.at(i, 0), sizeof(float) * size_t(n)) == 0);
+    CHECK(std::memcmp(&one.at(i, 0), &many.at(i, 0), sizeof(float) * size_t(n)) == 0);
+  }
+  CHECK(std::isnan(out.at(5, 0)));
+  CHECK(std::isnan(out.at(6, 0)));
+  CHECK(out.at(2, 3) == 0.f);
+  double sum = 0;
+  for (int64_t j = 0; j < n; ++j) sum += out.at(0, j);
+  CHECK(std::fabs(sum - 1.0) <= 1e-5);
+}
