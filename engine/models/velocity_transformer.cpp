@@ -605,7 +605,8 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   const float* pe = p("sequence_pos_encoder.pe").data();
   // The forward as a queue of units taken in order by whichever thread is free (see the comment
   // above run()): [0, L) block i's modulations and object K/V; [L, L + SP) sequence sp's token
-  // embedding; then block i of sequence sp for i = 0..L−1, sp = 0..SP−1; then sequence sp's heads.
+  // embedding; then block i of the sequences for i = 0..L−1 (one unit per sequence, or per sample:
+  // seqs_per_unit below); then sequence sp's heads.
   // Every unit depends only on units before it in the queue, so a thread waiting for one always waits
   // for a unit that some thread is running (no deadlock).
   //   mods_done[i] = 1: block i's modulations and object K/V are written.
@@ -614,7 +615,13 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   // held block i − 1's input: the partner sequence's block i − 1 read it (its CA keys), which
   // stage[partner] ≥ i + 1, needed anyway for the partner's block i input, guarantees.
   Progress mods_done{int(L)}, stage{int(SP)};
-  const int64_t units = L + SP + L * SP + SP;
+  // A block unit covers one sequence when threads can share a block's work, both persons of a sample
+  // on one thread: there each weight and each AdaLN's modulations are read for the two persons back to
+  // back (two T-row GEMMs in a row) while they are in cache, instead of once per person a whole block of
+  // other reads apart (one thread, side by side, velocity_forward median of 8 runs' medians: 137.5 ms
+  // against 141.6). The rows and their order of operations are the same, so are the bits (tests).
+  const int64_t seqs_per_unit = threads == 1 ? kPersons : 1, block_units = SP / seqs_per_unit;
+  const int64_t units = L + SP + L * block_units + SP;
   std::atomic<int64_t> next_unit{0};
   prof.mark("setup");
 
@@ -688,64 +695,77 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       stage.publish(int(sp), 1);
     };
 
-    // Block i of sequence sp (T token rows; every row buffer sliced at the sequence's rows).
-    const auto block_unit = [&](int64_t i, int64_t sp) {
-      const int64_t other = sp ^ 1, r0 = sp * T;
+    // Block i of the n sequences sp0 .. sp0 + n − 1 (n·T token rows, contiguous in every row buffer; n
+    // is 1, or 2 for both persons of one sample, see seqs_per_unit).
+    const auto block_unit = [&](int64_t i, int64_t sp0, int64_t n) {
+      const int64_t r0 = sp0 * T, M = n * T;
       mods_done.wait_for(int(i), 1);
-      stage.wait_for(int(sp), int(i) + 1);
-      stage.wait_for(int(other), int(i) + 1);
+      for (int64_t sp = sp0; sp < sp0 + n; ++sp) {
+        stage.wait_for(int(sp), int(i) + 1);
+        stage.wait_for(int(sp ^ 1), int(i) + 1);
+      }
       const Packed::Block& pb = pk.blocks[size_t(i)];
       const float* mod_i = mods + i * kAdaLnPerBlock * T * 2 * d;
       const auto mod = [&](int j) { return mod_i + j * T * 2 * d; };
       float* const h_in = i % 2 == 0 ? h : h1;   // (R, d) block input
       float* const h_out = i % 2 == 0 ? h1 : h;  // (R, d) residual stream, then block output
-      float *hm = h_in + r0 * d, *om = h_out + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;
+      float *hm = h_in + r0 * d, *om = h_out + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;  // (M, d)
       float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff;
       const SeqView ctx_view{ctx, T * d, d};
+      // A linear layer on the unit's rows: one GEMM per sequence, T rows each (on this CPU two 128-row
+      // products run faster than one of 256 rows; the second finds the weight in cache).
+      const auto linear = [&](const float* A, int64_t lda, const PrepackedB& W, float beta, float* C, int64_t ldc,
+                              const float* bias, GemmActivation act = GemmActivation::None) {
+        for (int64_t q = 0; q < n; ++q)
+          gemm_f32_prepacked(T, lda, A + q * T * lda, lda, W, beta, C + q * T * ldc, ldc, bias, act);
+      };
       // --- SA: om = h + SA(AdaLN(h)).
-      adaln_rows(hm, T, T, d, eps, mod(0), mod_width, am);
+      adaln_rows(hm, M, T, d, eps, mod(0), mod_width, am);
       mark("adaln");
-      gemm_f32_prepacked(T, d, am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
+      linear(am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
       mark("sa_qkv");
       attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
-                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp, sp + 1, scratch);
+                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
       mark("attention");
-      std::memcpy(om, hm, sizeof(float) * size_t(T * d));
-      gemm_f32_prepacked(T, d, ctxm, d, pb.sa_out, 1.f, om, d, pb.sa_out_bias.data());
+      std::memcpy(om, hm, sizeof(float) * size_t(M * d));
+      linear(ctxm, d, pb.sa_out, 1.f, om, d, pb.sa_out_bias.data());
       mark("out_proj");
       // --- CA: om += CA(AdaLN(om), AdaLN_xf(block input of the other person of the same sample)).
-      adaln_rows(om, T, T, d, eps, mod(1), mod_width, am);
-      adaln_rows(h_in + other * T * d, T, T, d, eps, mod(2), mod_width, kvm);
+      adaln_rows(om, M, T, d, eps, mod(1), mod_width, am);
+      for (int64_t sp = sp0; sp < sp0 + n; ++sp)  // each sequence's keys/values: the other person's tokens
+        adaln_rows(h_in + (sp ^ 1) * T * d, T, T, d, eps, mod(2), mod_width, kv_in + sp * T * d);
       mark("adaln");
-      gemm_f32_prepacked(T, d, am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());             // q: qkv[:, 0:d]
-      gemm_f32_prepacked(T, d, kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
+      linear(am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());             // q: qkv[:, 0:d]
+      linear(kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
       mark("ca_proj");
       attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
-                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp, sp + 1, scratch);
+                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
       mark("attention");
-      gemm_f32_prepacked(T, d, ctxm, d, pb.ca_out, 1.f, om, d, pb.ca_out_bias.data());
+      linear(ctxm, d, pb.ca_out, 1.f, om, d, pb.ca_out_bias.data());
       mark("out_proj");
       // --- OCA: om += OCA(AdaLN(om), AdaLN_xf(obj_tokens)), the object K/V from the modulation unit.
-      adaln_rows(om, T, T, d, eps, mod(3), mod_width, am);
+      adaln_rows(om, M, T, d, eps, mod(3), mod_width, am);
       mark("adaln");
-      gemm_f32_prepacked(T, d, am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
+      linear(am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
       mark("oca_proj");
       float* kv_i = obj_kv + i * T * 2 * d;  // (T, 2d), every batch item reads it (batch stride 0)
       attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{kv_i, 0, 2 * d},
-                                SeqView{kv_i + d, 0, 2 * d}, nullptr, nullptr, ctx_view, sp, sp + 1, scratch);
+                                SeqView{kv_i + d, 0, 2 * d}, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
       mark("attention");
-      gemm_f32_prepacked(T, d, ctxm, d, pb.oca_out, 1.f, om, d, pb.oca_out_bias.data());
+      linear(ctxm, d, pb.oca_out, 1.f, om, d, pb.oca_out_bias.data());
       mark("out_proj");
       // --- FFN: om += linear2(GELU(linear1(AdaLN(om)))): bias and GELU in the GEMM epilogue, the
       // residual as beta = 1.
-      adaln_rows(om, T, T, d, eps, mod(5), mod_width, am);
+      adaln_rows(om, M, T, d, eps, mod(5), mod_width, am);
       mark("adaln");
-      gemm_f32_prepacked(T, d, am, d, pb.ffn1, 0.f, ffm, ff, pb.ffn1_bias.data(), GemmActivation::GeluErf);
+      linear(am, d, pb.ffn1, 0.f, ffm, ff, pb.ffn1_bias.data(), GemmActivation::GeluErf);
       mark("ffn1");
-      gemm_f32_prepacked(T, ff, ffm, ff, pb.ffn2, 1.f, om, d, pb.ffn2_bias.data());
+      linear(ffm, ff, pb.ffn2, 1.f, om, d, pb.ffn2_bias.data());
       mark("ffn2");
-      if (trace) to_release_layout(sp, h_out, trace->blocks[size_t(i)]);
-      stage.publish(int(sp), int(i) + 2);
+      for (int64_t sp = sp0; sp < sp0 + n; ++sp) {
+        if (trace) to_release_layout(sp, h_out, trace->blocks[size_t(i)]);
+        stage.publish(int(sp), int(i) + 2);
+      }
     };
 
     // Sequence sp's heads: [head (144), shape_head (10), cam_head (3), joints_head (78)] as one folded
@@ -766,10 +786,11 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
         modulation_unit(u);
       } else if (u < L + SP) {
         embedding_unit(u - L);
-      } else if (u < L + SP + L * SP) {
-        block_unit((u - L - SP) / SP, (u - L - SP) % SP);
+      } else if (u < L + SP + L * block_units) {
+        const int64_t b = u - L - SP;
+        block_unit(b / block_units, (b % block_units) * seqs_per_unit, seqs_per_unit);
       } else {
-        heads_unit(u - L - SP - L * SP);
+        heads_unit(u - L - SP - L * block_units);
       }
     }
   }
