@@ -1,14 +1,16 @@
 // benchmarks/main.cpp — `stacom-bench`: runs the registered cases (benchmarks/cases/*.cpp) and their
 // peers side by side, as a table or as one JSON object per line per (case, peer).
 //
-// JSON fields (other tools read them; keep the names): case, threads, reps, median_s, min_s, max_s,
+// JSON fields (other tools read them; keep the names): case, threads, reps, rounds, median_s, min_s, max_s,
 // gflops, peak_fraction (of the measured per-core FMA peak × threads), peak_gflops (that product),
 // kernel; and on lines with a peer: peer, peer_median_s, peer_min_s, peer_max_s, peer_reps, peer_gflops, peer_kernel,
 // speedup (peer_median_s / median_s), peer_peak_rss_mb, peer_base_rss_mb. A case without peers gives one line
 // without peer fields. peak_rss_mb is the process's resident-set high-water mark over the case's setup, warm-up
 // and repetitions (reset just before setup); base_rss_mb what the process held at that reset (MiB; the peer_
 // ones the same for the peer's process). A peer that cannot run here (no torch) is left out with one line
-// "peer <name> skipped: <why>" on stderr.
+// "peer <name> skipped: <why>" on stderr. rounds: how many times ours and the peers were run in turn
+// (--rounds); with more than one, medians are the median of the rounds' medians, min/max over all rounds.
+#include <algorithm>
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
@@ -95,6 +97,25 @@ PeerResult run_peer(const Case& c, const Peer& p, const Context& ctx, const Opti
   return r;
 }
 
+// Rounds of one side (ours or one peer) as one figure: the median of the rounds' medians, the least
+// minimum and the largest maximum, all repetitions counted; peak RSS the largest, base RSS the first.
+Stats combine_rounds(const std::vector<Stats>& rounds) {
+  Stats s = rounds.front();
+  std::vector<double> medians;
+  for (const Stats& r : rounds) medians.push_back(r.median_s);
+  std::sort(medians.begin(), medians.end());
+  const size_t n = medians.size();
+  s.median_s = n % 2 ? medians[n / 2] : 0.5 * (medians[n / 2 - 1] + medians[n / 2]);
+  s.reps = 0;
+  for (const Stats& r : rounds) {
+    s.min_s = std::min(s.min_s, r.min_s);
+    s.max_s = std::max(s.max_s, r.max_s);
+    s.reps += r.reps;
+    s.peak_rss_mb = std::max(s.peak_rss_mb, r.peak_rss_mb);
+  }
+  return s;
+}
+
 // A measured figure or null when unknown (negative).
 nlohmann::json mb_or_null(double mb) { return mb >= 0 ? nlohmann::json(mb) : nlohmann::json(); }
 
@@ -112,6 +133,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> case_patterns;
   std::vector<int> thread_counts{1};
   bool json = false, list = false, no_peers = false;
+  int rounds = 1;
   Options options;
   std::string peer_run_case, peer_run_name;
   app.add_option("--case", case_patterns, "Case name or prefix (repeatable; default: all)");
@@ -124,6 +146,11 @@ int main(int argc, char** argv) {
   app.add_option("--reps", options.min_reps, "Timed repetitions at least (default 5)")->check(CLI::Range(1, 1000000));
   app.add_option("--min-time", options.min_time_s, "Seconds of timed repetitions at least (default 0.5)")
       ->check(CLI::Range(0.0, 3600.0));
+  app.add_option("--rounds", rounds,
+                 "Alternate ours and the peers this many times and report the median of the rounds' medians "
+                 "(default 1): on a shared machine whose speed drifts over seconds, both sides then see the "
+                 "same mix of fast and slow spells")
+      ->check(CLI::Range(1, 100));
   app.add_option("--peer-run", peer_run_case)->group("");  // hidden: child-process mode for a peer
   app.add_option("--peer", peer_run_name)->group("");
   try {
@@ -177,22 +204,42 @@ int main(int argc, char** argv) {
         ctx.threads = threads;
         ctx.scratch_dir = scratch.path;
         const Options case_options = options_for(c, options);
-        const Stats ours = run_ours(c, ctx, case_options);
+        // ours, then every peer, `rounds` times over; a peer that is skipped once is left out after.
+        std::vector<Stats> our_rounds;
+        std::vector<std::vector<PeerResult>> peer_rounds(c.peers.size());
+        std::vector<bool> skipped(c.peers.size(), no_peers);
+        for (int r = 0; r < rounds; ++r) {
+          omp_set_num_threads(threads);
+          our_rounds.push_back(run_ours(c, ctx, case_options));
+          for (size_t i = 0; i < c.peers.size(); ++i) {
+            if (skipped[i]) continue;
+            try {
+              peer_rounds[i].push_back(run_peer(c, c.peers[i], ctx, case_options));
+            } catch (const PeerSkipped& e) {
+              std::fprintf(stderr, "peer %s skipped: %s\n", c.peers[i].name.c_str(), e.what());
+              skipped[i] = true;
+              peer_rounds[i].clear();
+              omp_set_num_threads(threads);
+            }
+          }
+        }
+        const Stats ours = combine_rounds(our_rounds);
         const std::string kernel = c.kernel ? c.kernel() : std::string();
         const double flops = c.flops_per_thread ? c.flops * threads : c.flops;
         const double gflops = gflops_of(flops, ours.median_s);
         const double peak_fraction = peak.gflops > 0 ? gflops / peak.gflops : 0;
 
         std::vector<PeerResult> peers;
-        if (!no_peers) {
-          for (const Peer& p : c.peers) {
-            try {
-              peers.push_back(run_peer(c, p, ctx, case_options));
-            } catch (const PeerSkipped& e) {
-              std::fprintf(stderr, "peer %s skipped: %s\n", p.name.c_str(), e.what());
-              omp_set_num_threads(threads);
-            }
+        for (const std::vector<PeerResult>& pr : peer_rounds) {
+          if (pr.empty()) continue;
+          PeerResult merged = pr.front();
+          std::vector<Stats> st;
+          for (const PeerResult& r : pr) {
+            if (!r.error.empty()) merged.error = r.error;
+            st.push_back(r.stats);
           }
+          if (merged.error.empty()) merged.stats = combine_rounds(st);
+          peers.push_back(merged);
         }
 
         const auto base_json = [&] {
@@ -200,6 +247,7 @@ int main(int argc, char** argv) {
           j["case"] = c.name;
           j["threads"] = threads;
           j["reps"] = ours.reps;
+          j["rounds"] = rounds;
           j["median_s"] = ours.median_s;
           j["min_s"] = ours.min_s;
           j["max_s"] = ours.max_s;
