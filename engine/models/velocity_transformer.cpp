@@ -332,6 +332,7 @@ VelocityConfig VelocityConfig::from_json(const nlohmann::json& config, const std
     weight("integration_strength", c.sampler.integration_strength, false);
     weight("contact_guidance", c.sampler.contact_guidance, true);
     weight("smooth_guidance", c.sampler.smooth_guidance, true);
+    weight("prior_guidance", c.sampler.prior_guidance, true);
     if (s.contains("guidance_wrt")) {
       const auto& v = s.at("guidance_wrt");
       if (v != "x_k" && v != "x1_hat")

@@ -58,6 +58,7 @@ struct VelocityConfig {
     float contact_guidance = 200.0f;    // "contact_guidance"
     float smooth_guidance = 400.0f;     // "smooth_guidance"
     bool guidance_on_predicted_clean = false;  // "guidance_wrt": "x_k" (release) or "x1_hat"
+    float prior_guidance = 0.0f;        // "prior_guidance": the paper's η (0 = off, as for release weights)
   };
   SamplerDefaults sampler;
 

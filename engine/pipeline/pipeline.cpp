@@ -283,10 +283,13 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   if (steps < 2 || steps > 10000) throw InputError("--steps: expected 2..10000 Euler steps, got " + std::to_string(steps));
   for (float w : {options.contact_guidance, options.smooth_guidance, options.prior_guidance})
     if (!std::isfinite(w)) throw InputError("guidance weights must be finite");
-  const float prior = std::max(options.prior_guidance, 0.f);
+  // The prior's weight: the option, else the motion weights' manifest (config.sampler.prior_guidance).
+  const float prior =
+      options.prior_guidance >= 0 ? options.prior_guidance : e.velocity->config().sampler.prior_guidance;
   if (prior > 0 && !e.body_disc && !e.interaction_disc)
-    throw InputError("--prior-guidance: discriminator guidance needs --body-disc-weights and/or "
-                     "--interaction-disc-weights");
+    throw InputError(std::string(options.prior_guidance >= 0 ? "--prior-guidance"
+                                                             : "the motion weights' config.sampler.prior_guidance") +
+                     ": discriminator guidance needs --body-disc-weights and/or --interaction-disc-weights");
   if (object.poses.ndim() != 3 || object.poses.dim(1) != 4 || object.poses.dim(2) != 4 || object.poses.dim(0) < 1)
     throw InputError("object poses: expected (T, 4, 4), got " + object.poses.shape().str());
   if (object.mesh.faces.empty()) throw InputError("object mesh: no triangles");

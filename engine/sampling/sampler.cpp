@@ -96,6 +96,7 @@ SamplerOptions defaults_for(const models::VelocityConfig& config) {
   o.integration_strength = config.sampler.integration_strength;
   o.contact_weight = config.sampler.contact_guidance;
   o.smooth_weight = config.sampler.smooth_guidance;
+  o.prior_weight = config.sampler.prior_guidance;
   o.guidance_target =
       config.sampler.guidance_on_predicted_clean ? GuidanceTarget::PredictedClean : GuidanceTarget::State;
   return o;

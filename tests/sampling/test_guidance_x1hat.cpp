@@ -193,12 +193,13 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
   // The paper's K = 10, as convert_checkpoint.py's SAMPLER_CONFIG would carry it, with x1_hat guidance.
   const models::VelocityTransformer paper = load_with(
       {{"steps", 10}, {"integration_strength", 1.0}, {"contact_guidance", 150.0}, {"smooth_guidance", 0.0},
-       {"guidance_wrt", "x1_hat"}},
+       {"guidance_wrt", "x1_hat"}, {"prior_guidance", 0.5}},
       "paper");
   const SamplerOptions o = defaults_for(paper.config());
   CHECK(o.steps == 10);
   CHECK(o.contact_weight == 150.f);
   CHECK(o.smooth_weight == 0.f);
+  CHECK(o.prior_weight == 0.5f);
   CHECK(o.guidance_target == GuidanceTarget::PredictedClean);
   // The sampler runs K = 10 steps with these defaults; the stage hook fires at K − 2 = 8.
   const Tensor mean = Tensor::zeros({235}), std = Tensor::full({235}, 1.f);
@@ -221,6 +222,7 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
   CHECK(release.steps == 30);
   CHECK(release.contact_weight == 200.f);
   CHECK(release.smooth_weight == 400.f);
+  CHECK(release.prior_weight == 0.f);
   CHECK(release.guidance_target == GuidanceTarget::State);
   // A bad value names its field.
   try {
@@ -231,4 +233,5 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
     CHECK(std::string(e.what()).find("config.sampler.steps") != std::string::npos);
   }
   CHECK_THROWS_AS((void)load_with({{"guidance_wrt", "x0"}}, "bad_target"), wf::FormatError);
+  CHECK_THROWS_AS((void)load_with({{"prior_guidance", -1.0}}, "bad_prior"), wf::FormatError);
 }

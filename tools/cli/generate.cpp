@@ -181,7 +181,8 @@ void add_generate_command(CLI::App& app) {
   c->add_option("--contact-guidance", a->gen.contact_guidance, "contact guidance weight (default: manifest, release 200; 0 = off)");
   c->add_option("--smooth-guidance", a->gen.smooth_guidance, "smoothness guidance weight (default: manifest, release 400; 0 = off)");
   c->add_option("--prior-guidance", a->gen.prior_guidance,
-                "discriminator guidance weight eta (default 0 = off; > 0 needs discriminator weights)");
+                "discriminator guidance weight eta (default: manifest, 0 = off for release weights; > 0 needs "
+                "discriminator weights)");
   c->add_flag("--release-hand-order", a->gen.release_hand_order,
               "guidance pulls the right wrist to contact slot 0, as the release does (default: left)");
   c->add_option("--inject", a->gen.inject, ".npz of inputs to use instead of sampling them (x0, surface points, bps, contacts)");
