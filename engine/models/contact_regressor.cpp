@@ -202,14 +202,8 @@ ContactRegressor::Output ContactRegressor::forward(const Tensor& obj_bps_in, con
   float* ff = arena.alloc({T, cfg_.ff_size}).data();      // ff: (T, ff)
   for (int i = 0; i < cfg_.num_layers; ++i) {
     const std::string l = "temporal_encoder.layers." + std::to_string(i) + ".";
-    MhaParams mp;
-    mp.in_proj_weight = param(l + "self_attn.in_proj_weight");
-    mp.in_proj_bias = param(l + "self_attn.in_proj_bias");
-    mp.out_proj_weight = param(l + "self_attn.out_proj.weight");
-    mp.out_proj_bias = param(l + "self_attn.out_proj.bias");
-    mp.num_heads = cfg_.num_heads;
-    mp.batch_first = true;
-    mp.add_zero_attn = false;
+    const MhaParams mp = mha_params_from_state_dict([&](const std::string& n) -> const Tensor& { return param(n); },
+                                                    l + "self_attn", cfg_.num_heads, /*add_zero_attn=*/false);
     const Tensor xt = Tensor::wrap(x, {1, T, h});
     Tensor y = Tensor::wrap(sa, {1, T, h});
     mha_inference_f32(mp, xt, xt, xt, nullptr, y, arena);

@@ -81,16 +81,9 @@ Var VelocityTransformer::velocity_tape(Tape& tape, const Window& w, Var x, float
     const Var normed = layer_norm(tape, h, Tensor(), Tensor(), cfg_.adaln_eps);
     return add(tape, mul(tape, normed, m.one_plus_scale), m.shift);
   };
-  auto attention_params = [&](const std::string& prefix) {
-    MhaParams a;
-    a.in_proj_weight = p(prefix + ".in_proj_weight");
-    a.in_proj_bias = p(prefix + ".in_proj_bias");
-    a.out_proj_weight = p(prefix + ".out_proj.weight");
-    a.out_proj_bias = p(prefix + ".out_proj.bias");
-    a.num_heads = cfg_.num_heads;
-    a.batch_first = true;
-    a.add_zero_attn = true;  // §1.4: a zero key/value after the in-projection
-    return a;
+  auto attention_params = [&](const std::string& prefix) {  // §1.4: a zero key/value after the in-projection
+    return mha_params_from_state_dict([&](const std::string& n) -> const Tensor& { return p(n); }, prefix,
+                                      cfg_.num_heads, /*add_zero_attn=*/true);
   };
 
   // --- Token embedding (§1.4.2). xp: (SP, T, F) person-major view of x.

@@ -359,6 +359,20 @@ MhaShape mha_shape_for(const MhaParams& p, const Shape& query, const Shape& key,
   return s;
 }
 
+MhaParams mha_params_from_state_dict(const std::function<const Tensor&(const std::string&)>& tensor,
+                                     const std::string& prefix, int64_t num_heads, bool add_zero_attn,
+                                     bool batch_first) {
+  MhaParams p;
+  p.in_proj_weight = tensor(prefix + ".in_proj_weight");
+  p.in_proj_bias = tensor(prefix + ".in_proj_bias");
+  p.out_proj_weight = tensor(prefix + ".out_proj.weight");
+  p.out_proj_bias = tensor(prefix + ".out_proj.bias");
+  p.num_heads = num_heads;
+  p.batch_first = batch_first;
+  p.add_zero_attn = add_zero_attn;
+  return p;
+}
+
 MhaWeights mha_weights_of(const MhaParams& p, const char* who) {
   for (const Tensor* t : {&p.in_proj_weight, &p.in_proj_bias, &p.out_proj_weight, &p.out_proj_bias})
     if (!t->empty() && !t->is_contiguous())

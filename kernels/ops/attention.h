@@ -19,6 +19,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <string>
 
 #include "kernels/arena.h"
 #include "kernels/tensor.h"
@@ -115,6 +117,13 @@ struct MhaParams {
   bool batch_first = true;
   bool add_zero_attn = false;
 };
+
+// The MhaParams of an nn.MultiheadAttention stored under `prefix` with torch's state_dict names:
+// prefix.in_proj_weight, prefix.in_proj_bias, prefix.out_proj.weight, prefix.out_proj.bias, each looked
+// up with `tensor` (which throws for a missing name).
+MhaParams mha_params_from_state_dict(const std::function<const Tensor&(const std::string&)>& tensor,
+                                     const std::string& prefix, int64_t num_heads, bool add_zero_attn,
+                                     bool batch_first = true);
 
 // Checks every tensor's shape against query (B, L, E) / (L, B, E) and key, value (B, S, E) / (S, B, E)
 // and returns the call's MhaShape; throws std::invalid_argument "<who>: <tensor>: ..." on a mismatch.
