@@ -83,6 +83,11 @@ const Tensor& Tape::grad(Var v) {
   return *g;
 }
 
+void Tape::zero_grads() {
+  for (Node& n : nodes_)
+    if (!n.grad.empty()) n.grad.fill(0.f);
+}
+
 void Tape::clear() { nodes_.clear(); }
 
 }  // namespace stacom

@@ -55,8 +55,14 @@ class Tape {
   bool any_needs_grad(std::initializer_list<Var> vs) const;
 
   // Runs the reverse pass from `output`. dy defaults to ones (a scalar loss gets d/dloss = 1).
-  // Can be called once per recording; call clear() before recording again.
+  // Gradients accumulate: to run it again on the same recording (another seed dy: a second
+  // vector-Jacobian product without recording the forward again), call zero_grads() first. That is
+  // sound because no op's backward closure changes what its forward saved (the closures of
+  // kernels/autodiff read their captures only; tests/models/test_velocity_tape.cpp checks a second pass
+  // over the velocity network's tape, which records most of them, against a fresh recording bit for bit).
   void backward(Var output, const Tensor* dy = nullptr);
+  // Sets every gradient accumulated so far to zero (keeps the buffers).
+  void zero_grads();
 
   // After backward(): the gradient of a Var that needs one (zeros if no path reached it).
   const Tensor& grad(Var v);

@@ -48,11 +48,7 @@ VelocityVjpFn tape_velocity_vjp(TapeVelocityFn record) {
     lin.pullback = [rec](const Tensor& u) {
       if (u.shape() != rec->x.shape())
         throw std::invalid_argument("tape_velocity_vjp: u " + u.shape().str() + " vs x " + rec->x.shape().str());
-      if (rec->backward_done) {  // one backward per recording: record the forward again on a fresh tape
-        rec->tape.reset();
-        rec->arena->reset();
-        rec->run_forward();
-      }
+      if (rec->backward_done) rec->tape->zero_grads();  // a further pullback reuses the recorded forward
       rec->backward_done = true;
       rec->tape->backward(rec->v_var, &u);
       return rec->tape->grad(rec->x_var).clone();

@@ -27,8 +27,8 @@ using TapeVelocityFn = std::function<Var(Tape& tape, Var x, float t)>;
 
 // A VelocityVjpFn over a tape recording. The returned function owns one arena that every call reuses (reset at
 // the start of each call: after the first sampling step no fresh memory is touched), so a linearisation is valid
-// until the next call of the same function. The first pullback runs the backward of the recorded forward; the
-// tape's backward runs once per recording, so each further pullback records the forward again first.
+// until the next call of the same function. Every pullback runs the backward of the one recorded forward (the
+// tape's gradients zeroed between pullbacks: Tape::zero_grads), so a second seed costs a backward, not a forward too.
 VelocityVjpFn tape_velocity_vjp(TapeVelocityFn record);
 
 }  // namespace stacom::sampling

@@ -166,3 +166,28 @@ TEST_CASE("velocity tape: samples are independent; 1 vs 2 threads bit for bit") 
   const test::DiffReport d01 = test::compare(dx1.data(), dx1.data() + per_sample, per_sample);
   CHECK(d01.max_abs_diff > 1e-3 * d01.max_abs_ref);
 }
+
+TEST_CASE("velocity tape: a second backward after zero_grads (another seed) = a fresh recording's, bit for bit") {
+  const TapeWindow in = window_inputs();
+  constexpr int64_t T = 32;
+  const VelocityTransformer net = make_test_velocity(VelocityConfig::reduced(), kVelocitySeed, in.mean, in.std);
+  const auto w = first_frames_window(net, in, T);
+  const Tensor x = in.x.slice(1, 0, T).contiguous();
+  const Tensor u1 = test::random_tensor(x.shape(), 41), u2 = test::random_tensor(x.shape(), 42);
+  const auto pullback = [&](Tape& tape, Var xv, Var v, const Tensor& u) {
+    tape.backward(v, &u);
+    return tape.grad(xv).clone();
+  };
+  Tape reused;
+  const Var xv = reused.input(x, true);
+  const Var v = net.velocity_tape(reused, w, xv, 0.35f);
+  const Tensor g1 = pullback(reused, xv, v, u1);
+  reused.zero_grads();
+  const Tensor g2 = pullback(reused, xv, v, u2);
+  Tape fresh;
+  const Var xf = fresh.input(x, true);
+  const Tensor g2_fresh = pullback(fresh, xf, net.velocity_tape(fresh, w, xf, 0.35f), u2);
+  CHECK(std::memcmp(g2.data(), g2_fresh.data(), sizeof(float) * size_t(g2.numel())) == 0);
+  // Without zero_grads the second pass would have added onto the first: the seeds differ, so do the results.
+  CHECK(std::memcmp(g1.data(), g2.data(), sizeof(float) * size_t(g2.numel())) != 0);
+}
