@@ -167,8 +167,9 @@ STACOM_BENCH_CASES(gemm_tiles) {
 
 // prepacked_<shape>: the same linear layers with W packed once in setup (gemm_f32_prepacked, as the
 // velocity network runs them), plus the bias in the epilogue; compare with gemm_<shape> for the cost of
-// packing W on every call. Also the 128-row (one person) shapes the network's threads run, and the
-// per-block AdaLN modulation GEMM (128 frames × 6144).
+// packing W on every call. Also the 128-row (one person) shapes the network runs (its AdaLN modulations
+// are six of the 128×1024×512 per block), and the six of a block stacked into one 6144-wide weight
+// (the layout the network used before: measured against six separate products, which it runs now).
 STACOM_BENCH_CASES(gemm_prepacked) {
   std::vector<Case> cases;
   std::vector<GemmShape> shapes;
@@ -177,7 +178,7 @@ STACOM_BENCH_CASES(gemm_prepacked) {
       shapes.push_back(s);
       shapes.push_back({128, s.N, s.K, Trans::Yes, "one person's rows"});
     }
-  shapes.push_back({128, 6144, 512, Trans::Yes, "one block's six AdaLN modulations on 128 frames"});
+  shapes.push_back({128, 6144, 512, Trans::Yes, "one block's six AdaLN modulations stacked into one weight"});
   for (const GemmShape& s : shapes) {
     Case c;
     c.name = "prepacked_" + shape_name(s);
