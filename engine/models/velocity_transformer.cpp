@@ -187,8 +187,10 @@ struct VelocityTransformer::Packed {
     // The block's six AdaLN emb_layers.1 (order kAdaLnNames), weight (2d, d) each, and their biases
     // (2d) with 1 added to the scale half, so that the GEMM writes [1 + scale | shift] (the factor the
     // AdaLN multiplies by; the +1 then costs nothing). Six GEMMs rather than one stacked (6·2d)-wide
-    // one, so that each AdaLN's modulations land contiguous, (T, 2d): the AdaLN reads one frame's row
-    // per token row, and rows 6·2d apart cost a TLB miss and a cold line stream each.
+    // one, so that each AdaLN's modulations land contiguous, (T, 2d), and the AdaLN reads one frame's
+    // row per token row in order (with one table of all blocks' modulations, (T, L·6·2d), the rows
+    // were 196 KB apart: the forward took 138.8 ms against 135.0; a per-block stacked table, rows
+    // 24 KB apart, later timed the same as six products once the AdaLN prefetched its rows).
     PrepackedB adaln[kAdaLnPerBlock];
     Tensor adaln_bias[kAdaLnPerBlock];
     PrepackedB sa_qkv;           // in_proj (d → 3d)
