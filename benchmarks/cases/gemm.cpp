@@ -194,7 +194,7 @@ STACOM_BENCH_CASES(gemm_prepacked) {
         do_not_optimise(d->c.data());
       });
     };
-    c.kernel = [] { return std::string(gemm_f32_kernel_name()); };
+    c.kernel = [s] { return std::string(PrepackedB::kernel_name_for(active_isa(), s.N)); };
     cases.push_back(std::move(c));
   }
   return cases;

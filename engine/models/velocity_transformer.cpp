@@ -11,8 +11,8 @@
 // and person through a zero batch stride); CA keys/values are projected once per row, from the other
 // person's tokens written into the row of the person whose queries read them.
 // Speed (measured with the stage profile below): weights packed once at construction, bias/GELU/
-// residual fused into the GEMMs, a fused attention core, and threads split by whole sequences
-// (VelocityTransformer::run).
+// residual fused into the GEMMs, a fused attention core, and the forward as a queue of units that free
+// threads take in turn (VelocityTransformer::run).
 #include "engine/models/velocity_transformer.h"
 
 #include <omp.h>
@@ -142,9 +142,9 @@ void adaln_rows(const float* x, int64_t rows, int64_t T, int64_t d, float eps, c
 
 // Progress counters that the threads of one forward publish and wait on: point-to-point waits instead
 // of barriers, so a thread waits only for the work its own needs, and only until it is done. A waiting
-// thread sleeps in the kernel (C++20
-// atomic wait: a short spin, then a futex), so that on a shared machine its core goes to a thread that
-// has work, possibly the one it waits for, instead of spinning its time slice away.
+// thread sleeps in the kernel (C++20 atomic wait: a short spin, then a futex), so that on a shared
+// machine its core goes to a thread that has work, possibly the one it waits for, instead of spinning
+// its time slice away.
 class Progress {
  public:
   explicit Progress(int counters) : counts_(size_t(counters)) {}
@@ -576,6 +576,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   // Buffers (all from the arena, reused by every call once it has grown).
   const int64_t mod_width = 2 * d;                          // row stride of one AdaLN's modulations
   float* mods = arena.alloc({L * kAdaLnPerBlock, T, 2 * d}).data();  // mods: (L·6, T, 2d) every AdaLN's [1 + scale | shift]
+  const auto modulation = [&](int64_t i, int j) { return mods + (i * kAdaLnPerBlock + j) * T * mod_width; };  // (T, 2d)
   float* obj_kv = arena.alloc({L, T, 2 * d}).data();       // obj_kv: (L, T, 2d) each block's object K | V
   float* obj_a = arena.alloc({L, T, d}).data();            // obj_a: (L, T, d) OCA xf_norm(obj_tokens)
   float* motion_in = arena.alloc({R, F + 3}).data();       // motion_in: (R, 238) = [x_p, rel_p]
@@ -641,16 +642,14 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
         std::memcpy(&dst.at(sp / kPersons, f, sp % kPersons, 0), src + (sp * T + f) * d, sizeof(float) * d);
     };
 
-    // Block i's six modulations (one GEMM on the T frame embeddings, shared by all sequences) and the
+    // Block i's six modulations (six GEMMs on the T frame embeddings, shared by all sequences) and the
     // object tokens' OCA keys/values.
     const auto modulation_unit = [&](int64_t i) {
       const Packed::Block& pb = pk.blocks[size_t(i)];
-      float* mod_i = mods + i * kAdaLnPerBlock * T * 2 * d;  // (6, T, 2d)
       for (int j = 0; j < kAdaLnPerBlock; ++j)
-        gemm_f32_prepacked(T, d, silu_emb, d, pb.adaln[j], 0.f, mod_i + j * T * 2 * d, mod_width,
-                           pb.adaln_bias[j].data());
+        gemm_f32_prepacked(T, d, silu_emb, d, pb.adaln[j], 0.f, modulation(i, j), mod_width, pb.adaln_bias[j].data());
       float* oa = obj_a + i * T * d;
-      adaln_rows(w.obj_tokens.data(), T, T, d, eps, mod_i + 4 * T * 2 * d, mod_width, oa);
+      adaln_rows(w.obj_tokens.data(), T, T, d, eps, modulation(i, 4), mod_width, oa);
       gemm_f32_prepacked(T, d, oa, d, pb.oca_kv, 0.f, obj_kv + i * T * 2 * d, 2 * d, pb.oca_in_bias.data() + d);
       mark("modulations");
       mods_done.publish(int(i), 1);
@@ -708,13 +707,14 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
         stage.wait_for(int(sp ^ 1), int(i) + 1);
       }
       const Packed::Block& pb = pk.blocks[size_t(i)];
-      const float* mod_i = mods + i * kAdaLnPerBlock * T * 2 * d;
-      const auto mod = [&](int j) { return mod_i + j * T * 2 * d; };
+      const auto mod = [&](int j) { return modulation(i, j); };
       float* const h_in = i % 2 == 0 ? h : h1;   // (R, d) block input
       float* const h_out = i % 2 == 0 ? h1 : h;  // (R, d) residual stream, then block output
       float *hm = h_in + r0 * d, *om = h_out + r0 * d, *am = a + r0 * d, *kvm = kv_in + r0 * d;  // (M, d)
       float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff;
       const SeqView ctx_view{ctx, T * d, d};
+      // The projections' views: q | k | v side by side in qkv (SA; CA writes its q and k|v there too).
+      const SeqView q_view{qkv, T * 3 * d, 3 * d}, k_view{qkv + d, T * 3 * d, 3 * d}, v_view{qkv + 2 * d, T * 3 * d, 3 * d};
       // A linear layer on the unit's rows: one GEMM per sequence, T rows each (on this CPU two 128-row
       // products run faster than one of 256 rows; the second finds the weight in cache).
       const auto linear = [&](const float* A, int64_t lda, const PrepackedB& W, float beta, float* C, int64_t ldc,
@@ -727,8 +727,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       mark("adaln");
       linear(am, d, pb.sa_qkv, 0.f, qkvm, 3 * d, pb.sa_in_bias.data());
       mark("sa_qkv");
-      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
-                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
+      attention_core_serial_f32(shape, q_view, k_view, v_view, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
       mark("attention");
       std::memcpy(om, hm, sizeof(float) * size_t(M * d));
       linear(ctxm, d, pb.sa_out, 1.f, om, d, pb.sa_out_bias.data());
@@ -741,8 +740,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       linear(am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());             // q: qkv[:, 0:d]
       linear(kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
       mark("ca_proj");
-      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{qkv + d, T * 3 * d, 3 * d},
-                                SeqView{qkv + 2 * d, T * 3 * d, 3 * d}, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
+      attention_core_serial_f32(shape, q_view, k_view, v_view, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
       mark("attention");
       linear(ctxm, d, pb.ca_out, 1.f, om, d, pb.ca_out_bias.data());
       mark("out_proj");
@@ -752,8 +750,8 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       linear(am, d, pb.oca_q, 0.f, qkvm, 3 * d, pb.oca_in_bias.data());  // q: qkv[:, 0:d]
       mark("oca_proj");
       float* kv_i = obj_kv + i * T * 2 * d;  // (T, 2d), every batch item reads it (batch stride 0)
-      attention_core_serial_f32(shape, SeqView{qkv, T * 3 * d, 3 * d}, SeqView{kv_i, 0, 2 * d},
-                                SeqView{kv_i + d, 0, 2 * d}, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);
+      attention_core_serial_f32(shape, q_view, SeqView{kv_i, 0, 2 * d}, SeqView{kv_i + d, 0, 2 * d}, nullptr, nullptr,
+                                ctx_view, sp0, sp0 + n, scratch);
       mark("attention");
       linear(ctxm, d, pb.oca_out, 1.f, om, d, pb.oca_out_bias.data());
       mark("out_proj");

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace stacom::output {
 
 inline constexpr int64_t kMotionPersons = 2;
@@ -45,7 +47,7 @@ struct MotionMeta {
   uint64_t seed = 0;
   int64_t steps = 0;
   std::string mode;                // "paper" or "release"
-  std::string weights_provenance;  // from the weights' manifest
+  nlohmann::json weights_provenance = nlohmann::json::object();  // the weights' manifest "provenance" object
 };
 std::string make_motion_meta(const MotionMeta& meta);
 

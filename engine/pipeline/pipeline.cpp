@@ -59,8 +59,9 @@ std::optional<Tensor> manifest_bps_basis(const wf::WeightsFile& file) {
   return basis;
 }
 
-std::string provenance_line(const nlohmann::json& provenance) {
-  return provenance.is_object() ? provenance.dump() : "{}";
+// A manifest's "provenance" as recorded in motion.npz: the object, or {} when the manifest has none.
+nlohmann::json provenance_of(const nlohmann::json& provenance) {
+  return provenance.is_object() ? provenance : nlohmann::json::object();
 }
 
 bool trained(const nlohmann::json& provenance) {
@@ -165,7 +166,7 @@ struct Engine::Impl {
   std::unique_ptr<body::KeypointPlan> owned_halpe;
   const body::BodyModel* body = nullptr;
   const body::KeypointPlan* halpe = nullptr;
-  std::string motion_provenance, contact_provenance;
+  nlohmann::json motion_provenance, contact_provenance;  // the manifests' provenance objects
   bool untrained = false;
   std::vector<std::string> description;
 };
@@ -176,12 +177,12 @@ namespace {
 // random full-size default; records the provenance, the BPS basis the file carries and a description line.
 template <class Model, class MakeDefault>
 void load_network(const std::string& path, const char* label, std::optional<Model>& model, Tensor& basis,
-                  std::string& provenance, bool& untrained, std::vector<std::string>& description,
+                  nlohmann::json& provenance, bool& untrained, std::vector<std::string>& description,
                   MakeDefault make_default) {
   if (path.empty()) {
     model.emplace(make_default());
-    provenance = nlohmann::json{{"source", "random test weights"}, {"generator", "stacom test-weight hash (DESIGN.md §4)"},
-                                {"seed", pipeline::kDefaultWeightsSeed}, {"trained", false}}.dump();
+    provenance = {{"source", "random test weights"}, {"generator", "stacom test-weight hash (DESIGN.md §4)"},
+                  {"seed", pipeline::kDefaultWeightsSeed}, {"trained", false}};
     untrained = true;
     description.push_back(std::string(label) + " weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
     return;
@@ -189,7 +190,7 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
   const wf::WeightsFile file = wf::WeightsFile::open(path);
   model.emplace(Model::load(file));
   if (auto b = manifest_bps_basis(file)) basis = *b;
-  provenance = provenance_line(file.manifest().provenance);
+  provenance = provenance_of(file.manifest().provenance);
   const bool is_trained = trained(file.manifest().provenance);
   untrained = untrained || !is_trained;
   description.push_back(std::string(label) + " weights: " + path + " (" + file.manifest().architecture + ")" +
@@ -451,9 +452,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     }
   nlohmann::json meta = nlohmann::json::parse(output::make_motion_meta({options.seed, steps, "release", e.motion_provenance}));
   meta["samples"] = S;
-  // The provenances are JSON objects (manifest "provenance"): stored as objects, not as strings of JSON.
-  meta["weights_provenance"] = nlohmann::json::parse(e.motion_provenance);
-  meta["contact_weights_provenance"] = nlohmann::json::parse(e.contact_provenance);
+  meta["contact_weights_provenance"] = e.contact_provenance;  // an object, as weights_provenance
   meta["guidance"] = {{"contact", so.contact_weight}, {"smooth", so.smooth_weight}, {"prior", so.prior_weight}};
   meta["physics"] = options.physics ? "asked; stability stage not built yet (identity)" : "off";
   meta["trained_weights"] = !e.untrained;

@@ -58,6 +58,8 @@ PrepackedB PrepackedB::linear_weight(const float* W, int64_t out, int64_t in) {
   return pack(active_isa(), Trans::Yes, W, in, in, out);
 }
 
+const char* PrepackedB::kernel_name_for(Isa isa, int64_t N) { return kernel_for_width(isa, N).name; }
+
 const char* PrepackedB::kernel_name() const { return kernel_ ? kernel_->name : "(empty)"; }
 
 void gemm_f32_prepacked(int64_t M, int64_t K, const float* A, int64_t lda, const PrepackedB& B, float beta, float* C,

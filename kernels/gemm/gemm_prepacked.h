@@ -42,6 +42,9 @@ class PrepackedB {
   // active_isa().
   static PrepackedB linear_weight(const float* W, int64_t out, int64_t in);
 
+  // The micro-kernel pack(isa, ·, N) would pick for a weight N columns wide (for reports).
+  static const char* kernel_name_for(Isa isa, int64_t N);
+
   bool empty() const { return kernel_ == nullptr; }
   int64_t k() const { return k_; }
   int64_t n() const { return n_; }

@@ -10,43 +10,13 @@ namespace stacom {
 
 using namespace simd_avx512;
 
-void softmax_row_avx512(const float* x, int64_t n, float* y) {
-  // x, y: (n). Sweep 1: the row max (tail lanes read −inf).
-  const __m512 neg_inf = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
-  __m512 vmax = neg_inf;
-  __mmask16 nan_seen = 0;
-  for (int64_t j = 0; j < n; j += 16) {
-    const __m512 v = _mm512_mask_loadu_ps(neg_inf, tail_mask(n - j), x + j);
-    nan_seen |= _mm512_cmp_ps_mask(v, v, _CMP_UNORD_Q);
-    vmax = _mm512_max_ps(vmax, v);
-  }
-  const float m = hmax(vmax);
-  if (nan_seen || m == -std::numeric_limits<float>::infinity()) {  // as torch: NaN row
-    for (int64_t j = 0; j < n; ++j) y[j] = std::numeric_limits<float>::quiet_NaN();
-    return;
-  }
-  // Sweep 2: e = exp(x − m) into y, and Σe (masked-off lanes add 0).
-  const __m512 vm = _mm512_set1_ps(m);
-  __m512 sum = _mm512_setzero_ps();
-  for (int64_t j = 0; j < n; j += 16) {
-    const __mmask16 k = tail_mask(n - j);
-    const __m512 e = _mm512_maskz_mov_ps(k, exp_nonpositive(_mm512_sub_ps(_mm512_maskz_loadu_ps(k, x + j), vm)));
-    sum = _mm512_add_ps(sum, e);
-    _mm512_mask_storeu_ps(y + j, k, e);
-  }
-  // Sweep 3: normalise.
-  const __m512 inv = _mm512_set1_ps(1.f / hsum(sum));
-  for (int64_t j = 0; j < n; j += 16) {
-    const __mmask16 k = tail_mask(n - j);
-    _mm512_mask_storeu_ps(y + j, k, _mm512_mul_ps(_mm512_maskz_loadu_ps(k, y + j), inv));
-  }
-}
-
 namespace {
 
-// softmax_row_avx512 on R rows at once, each row's sweeps and sums in the same order as there (so the
-// same bits), the rows interleaved within each sweep. A row with a NaN or no finite logit sends the
-// whole group through softmax_row_avx512 (which writes its NaN row).
+// Softmax of R rows (row r at x + r·ldx, y + r·ldy), the rows interleaved within each sweep and each
+// row's sweeps and sums in one fixed order, so every row gets the bits it gets alone (R = 1). Sweep 1:
+// the row max (tail lanes read −inf); sweep 2: e = exp(x − m) into y and Σe (masked-off lanes add 0);
+// sweep 3: normalise. A row with a NaN or no finite logit is a NaN row, as torch gives; a group with
+// such a row is redone row by row.
 template <int R>
 void softmax_row_group(const float* x, int64_t ldx, int64_t n, float* y, int64_t ldy) {
   const __m512 neg_inf = _mm512_set1_ps(-std::numeric_limits<float>::infinity());
@@ -70,7 +40,11 @@ void softmax_row_group(const float* x, int64_t ldx, int64_t n, float* y, int64_t
     sum[r] = _mm512_setzero_ps();
   }
   if (special) {
-    for (int r = 0; r < R; ++r) softmax_row_avx512(x + r * ldx, n, y + r * ldy);
+    if constexpr (R == 1) {
+      for (int64_t j = 0; j < n; ++j) y[j] = std::numeric_limits<float>::quiet_NaN();
+    } else {
+      for (int r = 0; r < R; ++r) softmax_row_group<1>(x + r * ldx, 0, n, y + r * ldy, 0);
+    }
     return;
   }
   for (int64_t j = 0; j < n; j += 16) {
@@ -91,6 +65,8 @@ void softmax_row_group(const float* x, int64_t ldx, int64_t n, float* y, int64_t
 }
 
 }  // namespace
+
+void softmax_row_avx512(const float* x, int64_t n, float* y) { softmax_row_group<1>(x, 0, n, y, 0); }
 
 void softmax_rows_avx512(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy) {
   int64_t i = 0;
