@@ -19,11 +19,21 @@ inline __m256i column_mask(int n, int v) {
   return _mm256_cmpgt_epi32(_mm256_set1_epi32(n - 8 * v), lane);
 }
 
-// ap: (kc, MR), bp: (kc, 8·NV) 32-byte aligned; C: (m, n) with row stride ldc.
-template <int MR, int NV>
-void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                       float alpha, float beta, const float* bias, const float* prefetch) {
+// The value v, opaque to the optimiser, so that the epilogue's products are never contracted into an
+// FMA with the sums that follow (see the AVX-512 file).
+inline __m256 opaque(__m256 v) {
+  asm("" : "+x"(v));
+  return v;
+}
+
+// ap: (kc, MR) with k steps a_step floats apart (MR, a compile-time constant, unless kStridedA),
+// bp: (kc, 8·NV) 32-byte aligned; C: (m, n) with row stride ldc.
+template <int MR, int NV, bool kStridedA>
+[[gnu::always_inline]] inline void micro_tile_avx2(int64_t kc, const float* ap, int64_t a_step, const float* bp,
+                                                   float* C, int64_t ldc, int m, int n, float alpha, float beta,
+                                                   const float* bias, const float* prefetch) {
   constexpr int NR = 8 * NV;
+  const int64_t as = kStridedA ? a_step : MR;
   static_assert(MR * NV + NV + 1 <= 16, "the tile must fit the 16 ymm registers");
   __m256 acc[MR][NV];  // acc: (MR, NV·8), the C tile before alpha/beta
 #pragma GCC unroll 16
@@ -37,7 +47,7 @@ void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, i
     for (int v = 0; v < NV; ++v) b[v] = _mm256_load_ps(bp + k * NR + 8 * v);
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
-      const __m256 a = _mm256_broadcast_ss(ap + k * MR + i);
+      const __m256 a = _mm256_broadcast_ss(ap + k * as + i);
 #pragma GCC unroll 4
       for (int v = 0; v < NV; ++v) acc[i][v] = _mm256_fmadd_ps(a, b[v], acc[i][v]);
     }
@@ -61,19 +71,31 @@ void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, i
     float* c = C + i * ldc;
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) {
-      __m256 r = _mm256_mul_ps(alpha_v, acc[i][v]);
+      __m256 r = opaque(_mm256_mul_ps(alpha_v, acc[i][v]));
       if (full) {
-        if (beta != 0.f) r = _mm256_add_ps(r, _mm256_mul_ps(beta_v, _mm256_loadu_ps(c + 8 * v)));
+        if (beta != 0.f) r = _mm256_add_ps(r, opaque(_mm256_mul_ps(beta_v, _mm256_loadu_ps(c + 8 * v))));
         if (bias) r = _mm256_add_ps(r, _mm256_loadu_ps(bias + 8 * v));
         _mm256_storeu_ps(c + 8 * v, r);
       } else {
         const __m256i mask = column_mask(n, v);
-        if (beta != 0.f) r = _mm256_add_ps(r, _mm256_mul_ps(beta_v, _mm256_maskload_ps(c + 8 * v, mask)));
+        if (beta != 0.f) r = _mm256_add_ps(r, opaque(_mm256_mul_ps(beta_v, _mm256_maskload_ps(c + 8 * v, mask))));
         if (bias) r = _mm256_add_ps(r, _mm256_maskload_ps(bias + 8 * v, mask));
         _mm256_maskstore_ps(c + 8 * v, mask, r);
       }
     }
   }
+}
+
+template <int MR, int NV>
+void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
+                       float alpha, float beta, const float* bias, const float* prefetch) {
+  micro_tile_avx2<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch);
+}
+
+template <int MR, int NV>
+void micro_kernel_avx2_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C,
+                                 int64_t ldc, int m, int n, float alpha, float beta) {
+  micro_tile_avx2<MR, NV, true>(kc, ap, a_step, bp, C, ldc, m, n, alpha, beta, nullptr, nullptr);
 }
 
 template <int MR, int NV>
@@ -92,6 +114,7 @@ constexpr GemmKernel make_avx2_kernel(const char* name, int kc, int mc) {
     k.pack_a = pack_a_panels<MR, panel_from_rows_scalar<MR>>;
   k.pack_b = pack_b_panels<NR, panel_from_rows_avx<NR>>;
   k.micro = micro_kernel_avx2<MR, NV>;
+  k.micro_strided_a = micro_kernel_avx2_strided_a<MR, NV>;
   k.small = gemm_small<8>;
   return k;
 }

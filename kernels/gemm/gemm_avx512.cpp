@@ -31,11 +31,23 @@ inline __mmask16 column_mask(int n, int v) {
   return __mmask16((1u << valid) - 1u);
 }
 
-// ap: (kc, MR), bp: (kc, 16·NV) 64-byte aligned; C: (m, n) with row stride ldc.
-template <int MR, int NV>
-void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                         float alpha, float beta, const float* bias, const float* prefetch) {
+// The value v, opaque to the optimiser: GCC contracts a vector product and a later sum into one FMA
+// where it sees fit (-ffp-contract=fast is its default), and may do so in one instantiation of a
+// micro-kernel and not in another. Around the epilogue's products this keeps them a product and a sum
+// everywhere, so every tile shape (and the strided-A form) gives the same bits.
+inline __m512 opaque(__m512 v) {
+  asm("" : "+v"(v));
+  return v;
+}
+
+// ap: (kc, MR) with k steps a_step floats apart (MR, a compile-time constant, unless kStridedA),
+// bp: (kc, 16·NV) 64-byte aligned; C: (m, n) with row stride ldc.
+template <int MR, int NV, bool kStridedA>
+[[gnu::always_inline]] inline void micro_tile_avx512(int64_t kc, const float* ap, int64_t a_step, const float* bp,
+                                                     float* C, int64_t ldc, int m, int n, float alpha, float beta,
+                                                     const float* bias, const float* prefetch) {
   constexpr int NR = 16 * NV;
+  const int64_t as = kStridedA ? a_step : MR;
   static_assert(MR * NV + NV + 1 <= 32, "the tile must fit the 32 zmm registers");
   __m512 acc[MR][NV];  // acc: (MR, NV·16), the C tile before alpha/beta
 #pragma GCC unroll 16
@@ -59,7 +71,7 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
     for (int v = 0; v < NV; ++v) b[v] = _mm512_load_ps(bp + k * NR + 16 * v);
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
-      const __m512 a = _mm512_set1_ps(ap[k * MR + i]);
+      const __m512 a = _mm512_set1_ps(ap[k * as + i]);
 #pragma GCC unroll 4
       for (int v = 0; v < NV; ++v) acc[i][v] = _mm512_fmadd_ps(a, b[v], acc[i][v]);
     }
@@ -93,12 +105,24 @@ void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C,
     float* c = C + i * ldc;
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) {
-      __m512 r = _mm512_mul_ps(alpha_v, acc[i][v]);
-      if (beta != 0.f) r = _mm512_add_ps(r, _mm512_mul_ps(beta_v, _mm512_maskz_loadu_ps(mask[v], c + 16 * v)));
+      __m512 r = opaque(_mm512_mul_ps(alpha_v, acc[i][v]));
+      if (beta != 0.f) r = _mm512_add_ps(r, opaque(_mm512_mul_ps(beta_v, _mm512_maskz_loadu_ps(mask[v], c + 16 * v))));
       if (bias) r = _mm512_add_ps(r, bias_v[v]);
       _mm512_mask_storeu_ps(c + 16 * v, mask[v], r);
     }
   }
+}
+
+template <int MR, int NV>
+void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
+                         float alpha, float beta, const float* bias, const float* prefetch) {
+  micro_tile_avx512<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch);
+}
+
+template <int MR, int NV>
+void micro_kernel_avx512_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C,
+                                   int64_t ldc, int m, int n, float alpha, float beta) {
+  micro_tile_avx512<MR, NV, true>(kc, ap, a_step, bp, C, ldc, m, n, alpha, beta, nullptr, nullptr);
 }
 
 // Transposes the 16×16 block in r[0..15] (r[i] = row i) in place: afterwards r[j] = column j.
@@ -188,6 +212,7 @@ constexpr GemmKernel make_avx512_kernel(const char* name, int kc, int mc) {
     k.pack_a = pack_a_panels<MR, panel_from_rows_scalar<MR>>;
   k.pack_b = pack_b_panels<NR, panel_from_rows_avx512<NR>>;
   k.micro = micro_kernel_avx512<MR, NV>;
+  k.micro_strided_a = micro_kernel_avx512_strided_a<MR, NV>;
   k.small = gemm_small<16>;
   return k;
 }

@@ -42,6 +42,13 @@ struct GemmKernel {
   // its FMAs. A hint only: never changes C.
   void (*micro)(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n, float alpha,
                 float beta, const float* bias, const float* prefetch);
+  // micro without the bias and prefetch, with op(A)'s k steps a_step floats apart instead of MR:
+  // A[i][k] = ap[k·a_step + i], an A panel read in place from a block that already has that layout
+  // (attention's probabilities in its transposed logits block, attention.cpp). Rows i ≥ m are read
+  // and discarded (their values must be finite numbers or anything harmless). Same sums in the same
+  // order as micro on the packed copy of that panel: the same bits.
+  void (*micro_strided_a)(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc, int m,
+                          int n, float alpha, float beta);
   // The unpacked path for tiny problems (gemm_driver.cpp decides when): same contract as gemm_f32.
   void (*small)(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
                 const float* B, int64_t ldb, float beta, float* C, int64_t ldc);

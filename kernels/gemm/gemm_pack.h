@@ -80,14 +80,15 @@ void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0
 }
 
 // Portable micro-kernel: plain loops over a register tile the compiler vectorises along NR.
-// ap: (kc, MR), bp: (kc, NR), C: (m, n) with row stride ldc.
-template <int MR, int NR>
-void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                           float alpha, float beta, const float* bias,
-                           const float* /*prefetch: no portable prefetch*/) {
+// ap: (kc, MR) with k steps a_step floats apart (MR, a compile-time constant, unless kStridedA),
+// bp: (kc, NR), C: (m, n) with row stride ldc.
+template <int MR, int NR, bool kStridedA>
+inline void micro_tile_portable(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc,
+                                int m, int n, float alpha, float beta, const float* bias) {
+  const int64_t as = kStridedA ? a_step : MR;
   float acc[MR][NR] = {};  // acc: (MR, NR), the C tile before alpha/beta
   for (int64_t k = 0; k < kc; ++k) {
-    const float* a = ap + k * MR;
+    const float* a = ap + k * as;
     const float* b = bp + k * NR;
 #pragma GCC unroll 8
     for (int i = 0; i < MR; ++i) {
@@ -106,6 +107,19 @@ void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* 
     if (bias)
       for (int j = 0; j < n; ++j) c[j] += bias[j];
   }
+}
+
+template <int MR, int NR>
+void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
+                           float alpha, float beta, const float* bias,
+                           const float* /*prefetch: no portable prefetch*/) {
+  micro_tile_portable<MR, NR, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias);
+}
+
+template <int MR, int NR>
+void micro_kernel_portable_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C,
+                                     int64_t ldc, int m, int n, float alpha, float beta) {
+  micro_tile_portable<MR, NR, true>(kc, ap, a_step, bp, C, ldc, m, n, alpha, beta, nullptr);
 }
 
 // The unpacked path for tiny problems (too small to pay for packing or threads). Single-threaded;

@@ -66,15 +66,17 @@ namespace {
 int64_t round_up(int64_t n, int64_t m) { return (n + m - 1) / m * m; }
 
 // The GEMM tile used by the fused core: among the active ISA's micro-kernels, the one that wastes the
-// fewest padded multiply-adds on the two products of one (batch, head), q·kᵀ (L × S × D) and P·v
-// (L × D × S). Every micro-kernel of one ISA sums each element over k in the same order with the same
-// operations, so the choice changes the speed, never the bits.
+// fewest padded multiply-adds on the two products of one (batch, head) as attention_pair computes them,
+// logitsᵀ = k·qᵀ (S × L, over D) and ctx = P·v (L × D, over S) in NR-query blocks. Every micro-kernel
+// of one ISA sums each element over k in the same order with the same operations, so the choice
+// changes the speed, never the bits.
 const gemm_detail::GemmKernel& attention_kernel(int64_t L, int64_t S, int64_t D) {
   const std::span<const gemm_detail::GemmKernel> variants = gemm_detail::gemm_kernel_variants_for(active_isa());
   const gemm_detail::GemmKernel* best = &variants[0];
   double best_cost = -1;
   for (const gemm_detail::GemmKernel& k : variants) {
-    const double cost = double(round_up(L, k.mr)) * double(round_up(S, k.nr) * D + round_up(D, k.nr) * S);
+    const double queries = double(round_up(L, k.nr));
+    const double cost = queries * double(round_up(S, k.mr) * D + S * round_up(D, k.nr));
     if (best_cost < 0 || cost < best_cost) {
       best_cost = cost;
       best = &k;
@@ -83,84 +85,142 @@ const gemm_detail::GemmKernel& attention_kernel(int64_t L, int64_t S, int64_t D)
   return *best;
 }
 
-// The attention core of one (batch, head) pair, fused so that no operand is packed twice and the
-// probabilities of a query block stay in L1: kᵀ and v are packed once into the micro-kernel's B
-// panels; then for every MR-row block of queries the logits (MR, Sz) are computed straight from the
-// packed panels, softmaxed in place, packed (as P·v's A operand) by the kernel's own packing routine,
-// and multiplied into ctx. k-blocks as the GEMM driver makes them (over D for the logits, over S for
-// P·v; the first with beta 0, the rest adding on). probs (L, Sz) keeps the probabilities for the
-// backward (the logits are computed in it), or nullptr: then one MR-row block of scratch is reused.
-// The same code with and without probs, so both give the same bits.
-// Scratch layout (floats) in `work`: kp (D·S_pad), vp (S·D_pad), qp (MR·KD), logits (MR·Sz), pp (MR·KS).
-void attention_pair_fused(const gemm_detail::GemmKernel& kern, const MhaShape& s, const float* q, int64_t ldq,
-                          const float* k, int64_t ldk, const float* v, int64_t ldv, const uint8_t* mask, float* probs,
-                          float* ctx, int64_t ldctx, float* work) {
+// Where attention_pair keeps its operands (floats, in the per-thread scratch; every part starts on a
+// cache line). The keys are the A operand of the logits (MR-key panels over D), the values the B
+// operand of P·v (NR-column panels over S); one NR-query block at a time has its qᵀ panel, its logitsᵀ
+// (S_rows × NR: row j holds key j's logits for the block's queries, then their exps) and per query
+// 1/Σ and the zero key's exp.
+struct CoreScratch {
+  int64_t KD = 0, KS = 0;  // k-blocks over D (logits) and over S (P·v), as the GEMM driver makes them
+  int64_t S_rows = 0, D_pad = 0;
+  int64_t kp = 0, vp = 0, qp = 0, lt = 0, inv = 0, zero_e = 0, floats = 0;  // offsets, then the total
+
+  CoreScratch(const gemm_detail::GemmKernel& kern, const MhaShape& s) {
+    const int64_t S = s.kv_len, D = s.head_dim(), MR = kern.mr, NR = kern.nr;
+    KD = gemm_detail::k_block_length(D, kern.kc);
+    KS = gemm_detail::k_block_length(S, kern.kc);
+    S_rows = round_up(S, MR);
+    D_pad = round_up(D, NR);
+    const auto take = [&](int64_t n) {
+      const int64_t at = floats;
+      floats += round_up(n, 16);
+      return at;
+    };
+    kp = take(S_rows * D);  // k-block dc at kp + dc·S_rows: panels (S_rows / MR, kc, MR)
+    vp = take(S * D_pad);   // k-block sc at vp + sc·D_pad: panels (D_pad / NR, kc, NR)
+    qp = take(D * NR);      // k-block dc at qp + dc·NR: one panel (kc, NR)
+    lt = take(S_rows * NR + MR);  // (S_rows, NR); MR more: P·v's last row block may read past it
+    inv = take(NR);
+    zero_e = take(NR);
+  }
+};
+
+// Packs one (batch, head)'s keys (A panels) and values (B panels) into the scratch.
+void pack_keys_values(const gemm_detail::GemmKernel& kern, const MhaShape& s, const CoreScratch& cs, const float* k,
+                      int64_t ldk, const float* v, int64_t ldv, float* work) {
+  const int64_t S = s.kv_len, D = s.head_dim();
+  for (int64_t dc = 0; dc < D; dc += cs.KD)
+    kern.pack_a(Trans::No, k, ldk, 0, dc, S, std::min(cs.KD, D - dc), work + cs.kp + dc * cs.S_rows);
+  for (int64_t sc = 0; sc < S; sc += cs.KS)
+    kern.pack_b(Trans::No, v, ldv, sc, 0, std::min(cs.KS, S - sc), D, work + cs.vp + sc * cs.D_pad);
+}
+
+// The attention core of one (batch, head) pair on its packed keys and values, fused so that nothing is
+// packed twice and a query block's probabilities stay in L1. Per block of NR queries: qᵀ packed as one
+// B panel; logitsᵀ (S × NR) = (k·qᵀ)/√D by the micro-kernel on the key panels; masked keys' rows set to
+// −inf; the softmax runs down the columns (softmax_columns_f32: e = exp(logit − max), the zero key
+// included, 1/Σ per query), unnormalised; ctx = e·v by the strided-A micro-kernel reading e straight
+// from logitsᵀ (its rows are the A panel's k steps: no packing of P); then each ctx row is scaled by its
+// 1/Σ. probs (L, Sz), when kept for the backward, gets e·(1/Σ) (and the zero key's), written from the
+// same e: the context does not depend on whether probs are kept. k-blocks as the GEMM driver makes
+// them (over D for the logits, over S for P·v; the first with beta 0, the rest adding on).
+void attend_packed(const gemm_detail::GemmKernel& kern, const MhaShape& s, const CoreScratch& cs, const float* q,
+                   int64_t ldq, const uint8_t* mask, float* probs, float* ctx, int64_t ldctx, float* work) {
   const int64_t L = s.q_len, S = s.kv_len, Sz = s.key_count(), D = s.head_dim();
   const int64_t MR = kern.mr, NR = kern.nr;
-  const int64_t S_pad = round_up(S, NR), D_pad = round_up(D, NR);
-  const int64_t KD = gemm_detail::k_block_length(D, kern.kc), KS = gemm_detail::k_block_length(S, kern.kc);
-  float* kp = work;                // kp: op(B) = kᵀ (D × S) in k-blocks over D, block dc at dc·S_pad
-  float* vp = kp + D * S_pad;      // vp: op(B) = v (S × D) in k-blocks over S, block sc at sc·D_pad
-  float* qp = vp + S * D_pad;      // qp: one packed MR-row query block, (KD, MR)
-  float* scratch_logits = qp + MR * KD;  // (MR, Sz) when probs is not kept
-  float* pp = scratch_logits + MR * Sz;  // pp: one packed MR-row block of P, (KS, MR)
+  const float* kp = work + cs.kp;
+  const float* vp = work + cs.vp;
+  float* qp = work + cs.qp;
+  float* lt = work + cs.lt;
+  float* inv = work + cs.inv;
+  float* zero_e = work + cs.zero_e;
   const float scale = 1.f / std::sqrt(float(D));
-  for (int64_t dc = 0; dc < D; dc += KD)
-    kern.pack_b(Trans::Yes, k, ldk, dc, 0, std::min(KD, D - dc), S, kp + dc * S_pad);
-  for (int64_t sc = 0; sc < S; sc += KS)
-    kern.pack_b(Trans::No, v, ldv, sc, 0, std::min(KS, S - sc), D, vp + sc * D_pad);
-
-  for (int64_t i0 = 0; i0 < L; i0 += MR) {
-    const int m = int(std::min(MR, L - i0));
-    float* logits = probs ? probs + i0 * Sz : scratch_logits;  // logits: (m, Sz)
-    // logits[:, :S] = (q_block·kᵀ)/√D
-    for (int64_t dc = 0; dc < D; dc += KD) {
-      const int64_t kc = std::min(KD, D - dc);
-      kern.pack_a(Trans::No, q, ldq, i0, dc, m, kc, qp);
-      for (int64_t j = 0; j < S; j += NR)
-        kern.micro(kc, qp, kp + dc * S_pad + j * kc, logits + j, Sz, m, int(std::min(NR, S - j)), scale,
-                   dc == 0 ? 0.f : 1.f, nullptr, nullptr);
+  for (int64_t i0 = 0; i0 < L; i0 += NR) {
+    const int64_t nq = std::min(NR, L - i0);
+    // lt[:S, :nq] = k·q_blockᵀ/√D
+    for (int64_t dc = 0; dc < D; dc += cs.KD) {
+      const int64_t kc = std::min(cs.KD, D - dc);
+      kern.pack_b(Trans::Yes, q + i0 * ldq, ldq, dc, 0, kc, nq, qp + dc * NR);
+      for (int64_t j = 0; j < S; j += MR)
+        kern.micro(kc, kp + dc * cs.S_rows + j * kc, qp + dc * NR, lt + j * NR, NR, int(std::min(MR, S - j)),
+                   int(nq), scale, dc == 0 ? 0.f : 1.f, nullptr, nullptr);
     }
-    for (int i = 0; i < m; ++i) {
-      float* row = logits + i * Sz;
-      if (s.add_zero_attn) row[S] = 0.f;  // q·(zero key) = 0
-      if (mask)
-        for (int64_t j = 0; j < S; ++j)
-          if (mask[j]) row[j] = -std::numeric_limits<float>::infinity();
+    if (mask)
+      for (int64_t j = 0; j < S; ++j)
+        if (mask[j])
+          for (int64_t c = 0; c < NR; ++c) lt[j * NR + c] = -std::numeric_limits<float>::infinity();
+    softmax_columns_f32(lt, NR, S, nq, s.add_zero_attn, inv, zero_e);
+    // ctx_block = e·v (the zero value adds nothing), MR queries at a time, then rows scaled by 1/Σ.
+    for (int64_t r0 = 0; r0 < nq; r0 += MR) {
+      const int m = int(std::min(MR, nq - r0));
+      float* c = ctx + (i0 + r0) * ldctx;
+      for (int64_t sc = 0; sc < S; sc += cs.KS) {
+        const int64_t kc = std::min(cs.KS, S - sc);
+        for (int64_t j = 0; j < D; j += NR)
+          kern.micro_strided_a(kc, lt + sc * NR + r0, NR, vp + sc * cs.D_pad + j * kc, c + j, ldctx, m,
+                               int(std::min(NR, D - j)), 1.f, sc == 0 ? 0.f : 1.f);
+      }
     }
-    softmax_rows_f32(logits, Sz, m, Sz, logits, Sz);
-    // ctx_block = P[:, :S]·v (the zero value adds nothing)
-    float* c = ctx + i0 * ldctx;
-    for (int64_t sc = 0; sc < S; sc += KS) {
-      const int64_t kc = std::min(KS, S - sc);
-      kern.pack_a(Trans::No, logits, Sz, 0, sc, m, kc, pp);
-      for (int64_t j = 0; j < D; j += NR)
-        kern.micro(kc, pp, vp + sc * D_pad + j * kc, c + j, ldctx, m, int(std::min(NR, D - j)), 1.f,
-                   sc == 0 ? 0.f : 1.f, nullptr, nullptr);
+    for (int64_t i = 0; i < nq; ++i) {
+      float* c = ctx + (i0 + i) * ldctx;
+      const float r = inv[i];
+      for (int64_t e = 0; e < D; ++e) c[e] *= r;
     }
+    if (probs)
+      for (int64_t i = 0; i < nq; ++i) {
+        float* p = probs + (i0 + i) * Sz;  // p: (Sz)
+        const float r = inv[i];
+        for (int64_t j = 0; j < S; ++j) p[j] = lt[j * NR + i] * r;
+        if (s.add_zero_attn) p[S] = zero_e[i] * r;
+      }
   }
 }
 
-// attention_pair_fused on the pair bh = b·H + h of the views.
-void attention_pair(const gemm_detail::GemmKernel& kern, const MhaShape& s, SeqView q, SeqView k, SeqView v,
-                    const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t bh, float* scratch) {
+// The per-head slices of the views for the pair bh = b·H + h.
+struct PairSlices {
+  const float* q;
+  const float* k;
+  const float* v;
+  const uint8_t* mask;
+  float* probs;
+  float* ctx;
+};
+
+PairSlices pair_slices(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
+                       float* probs, SeqView ctx, int64_t bh) {
   const int64_t H = s.num_heads, D = s.head_dim(), b = bh / H, h = bh % H;
-  attention_pair_fused(kern, s, q.at(b, 0) + h * D, q.row_stride, k.at(b, 0) + h * D, k.row_stride, v.at(b, 0) + h * D,
-                       v.row_stride, key_padding_mask ? key_padding_mask + b * s.kv_len : nullptr,
-                       probs ? probs + bh * s.q_len * s.key_count() : nullptr, ctx.at(b, 0) + h * D, ctx.row_stride,
-                       scratch);
+  return {q.at(b, 0) + h * D,
+          k.at(b, 0) + h * D,
+          v.at(b, 0) + h * D,
+          key_padding_mask ? key_padding_mask + b * s.kv_len : nullptr,
+          probs ? probs + bh * s.q_len * s.key_count() : nullptr,
+          ctx.at(b, 0) + h * D};
+}
+
+// The core of pair bh, its keys and values packed first.
+void attention_pair(const gemm_detail::GemmKernel& kern, const MhaShape& s, const CoreScratch& cs, SeqView q,
+                    SeqView k, SeqView v, const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t bh,
+                    float* scratch) {
+  const PairSlices p = pair_slices(s, q, k, v, key_padding_mask, probs, ctx, bh);
+  pack_keys_values(kern, s, cs, p.k, k.row_stride, p.v, v.row_stride, scratch);
+  attend_packed(kern, s, cs, p.q, q.row_stride, p.mask, p.probs, p.ctx, ctx.row_stride, scratch);
 }
 
 }  // namespace
 
 int64_t attention_core_scratch_floats(const MhaShape& s) {
   s.validate("attention_core_scratch_floats");
-  const int64_t D = s.head_dim(), L = s.q_len, S = s.kv_len, Sz = s.key_count();
-  const gemm_detail::GemmKernel& kern = attention_kernel(L, S, D);
-  const int64_t MR = kern.mr, NR = kern.nr;
-  const int64_t KD = gemm_detail::k_block_length(D, kern.kc), KS = gemm_detail::k_block_length(S, kern.kc);
-  // attention_pair_fused's buffers, rounded to whole cache lines so that slots stay 64-byte aligned.
-  return round_up(D * round_up(S, NR) + S * round_up(D, NR) + MR * KD + MR * Sz + MR * KS, 16);
+  return CoreScratch(attention_kernel(s.q_len, s.kv_len, s.head_dim()), s).floats;
 }
 
 void attention_core_serial_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
@@ -171,8 +231,20 @@ void attention_core_serial_f32(const MhaShape& s, SeqView q, SeqView k, SeqView 
                                 std::to_string(b1) + ") outside [0, " + std::to_string(s.batch) + ")");
   const int64_t H = s.num_heads;
   const gemm_detail::GemmKernel& kern = attention_kernel(s.q_len, s.kv_len, s.head_dim());
+  const CoreScratch cs(kern, s);
+  if (k.batch_stride == 0 && v.batch_stride == 0 && b1 - b0 > 1) {
+    // Every batch item reads the same keys and values (the object tokens' K/V): each head's are packed
+    // once for all of them. The same packed operands as per pair, so the same bits.
+    for (int64_t h = 0; h < H; ++h)
+      for (int64_t b = b0; b < b1; ++b) {
+        const PairSlices p = pair_slices(s, q, k, v, key_padding_mask, probs, ctx, b * H + h);
+        if (b == b0) pack_keys_values(kern, s, cs, p.k, k.row_stride, p.v, v.row_stride, scratch);
+        attend_packed(kern, s, cs, p.q, q.row_stride, p.mask, p.probs, p.ctx, ctx.row_stride, scratch);
+      }
+    return;
+  }
   for (int64_t bh = b0 * H; bh < b1 * H; ++bh)
-    attention_pair(kern, s, q, k, v, key_padding_mask, probs, ctx, bh, scratch);
+    attention_pair(kern, s, cs, q, k, v, key_padding_mask, probs, ctx, bh, scratch);
 }
 
 void attention_core_forward_f32(const MhaShape& s, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
@@ -181,11 +253,13 @@ void attention_core_forward_f32(const MhaShape& s, SeqView q, SeqView k, SeqView
   const int threads = omp_in_parallel() ? 1 : omp_get_max_threads();
   float* work = static_cast<float*>(arena.alloc_bytes(size_t(threads * per_thread) * sizeof(float)));
   const gemm_detail::GemmKernel& kern = attention_kernel(s.q_len, s.kv_len, s.head_dim());
+  const CoreScratch cs(kern, s);
   const int64_t pairs = s.batch * s.num_heads;
   // One (b, h) pair per iteration: each pair is computed by one thread, whatever the thread count.
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int64_t bh = 0; bh < pairs; ++bh)
-    attention_pair(kern, s, q, k, v, key_padding_mask, probs, ctx, bh, work + int64_t(omp_get_thread_num()) * per_thread);
+    attention_pair(kern, s, cs, q, k, v, key_padding_mask, probs, ctx, bh,
+                   work + int64_t(omp_get_thread_num()) * per_thread);
 }
 
 void mha_forward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, const float* query, const float* key,

@@ -78,6 +78,45 @@ void softmax_rows_f32(const float* x, int64_t ldx, int64_t rows, int64_t n, floa
   for (int64_t i = 0; i < rows; ++i) softmax_row_f32(x + i * ldx, n, y + i * ldy);
 }
 
+void softmax_columns_generic(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                             float* zero_e) {
+  // x: (rows, ld). Row by row (the rows are contiguous), the running max in inv_sum and the sum in zero_e
+  // until the end. A NaN never wins the comparison, but its exp below is NaN, and so is the sum.
+  const float start = zero_logit ? 0.f : -std::numeric_limits<float>::infinity();
+  for (int64_t c = 0; c < ld; ++c) inv_sum[c] = start;
+  for (int64_t r = 0; r < rows; ++r)
+    for (int64_t c = 0; c < cols; ++c) inv_sum[c] = x[r * ld + c] > inv_sum[c] ? x[r * ld + c] : inv_sum[c];
+  for (int64_t c = 0; c < ld; ++c) zero_e[c] = 0.f;
+  for (int64_t r = 0; r < rows; ++r) {
+    float* row = x + r * ld;
+    for (int64_t c = 0; c < cols; ++c) {
+      row[c] = std::exp(row[c] - inv_sum[c]);
+      zero_e[c] += row[c];
+    }
+    for (int64_t c = cols; c < ld; ++c) row[c] = 0.f;
+  }
+  for (int64_t c = 0; c < ld; ++c) {
+    if (c >= cols) {
+      inv_sum[c] = zero_e[c] = 0.f;
+      continue;
+    }
+    const float e0 = zero_logit ? std::exp(-inv_sum[c]) : 0.f;
+    inv_sum[c] = 1.f / (zero_e[c] + e0);
+    zero_e[c] = e0;
+  }
+}
+
+void softmax_columns_f32(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                         float* zero_e) {
+  const Isa isa = active_isa();
+  if (isa >= Isa::Avx512)
+    softmax_columns_avx512(x, ld, rows, cols, zero_logit, inv_sum, zero_e);
+  else if (isa >= Isa::Avx2)
+    softmax_columns_avx2(x, ld, rows, cols, zero_logit, inv_sum, zero_e);
+  else
+    softmax_columns_generic(x, ld, rows, cols, zero_logit, inv_sum, zero_e);
+}
+
 void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx) {
   const Isa isa = active_isa();
   if (isa >= Isa::Avx512)

@@ -32,6 +32,22 @@ void softmax_row_avx2(const float* x, int64_t n, float* y);
 // reductions, not the exps, set the pace of a row alone).
 void softmax_rows_f32(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy);  // dispatches
 void softmax_rows_avx512(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy);
+// Softmax down the columns of a block, unnormalised: attention's transposed logits (one row per key,
+// one column per query, attention.cpp). x: (rows, ld), 64-byte aligned, ld a multiple of the ISA's
+// vector width (16 floats with AVX-512, 8 with AVX2: the GEMM kernels' NR are); in place, for columns c < cols, x[r][c] becomes e = exp(x[r][c] − m_c) with m_c the column's max (and at
+// least 0 when zero_logit: one more logit 0, add_zero_attn's zero key, not stored), zero_e[c] =
+// exp(0 − m_c) (0 without zero_logit) and inv_sum[c] = 1/(Σ_r e + zero_e[c]). Columns [cols, ld) become
+// 0 with inv_sum = zero_e = 0. inv_sum, zero_e: (ld). A column with a NaN, a +inf, or only −inf logits
+// (and no zero logit) gets NaN e's or sum: its softmax is NaN, as torch's. Each column's sums run over
+// the rows in one fixed order.
+void softmax_columns_f32(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                         float* zero_e);  // dispatches
+void softmax_columns_generic(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                             float* zero_e);
+void softmax_columns_avx512(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                            float* zero_e);
+void softmax_columns_avx2(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                          float* zero_e);
 // dx += y·(dy − Σ y·dy) for one row.
 void softmax_backward_row_f32(const float* y, const float* dy, int64_t n, float* dx);  // dispatches
 void softmax_backward_row_generic(const float* y, const float* dy, int64_t n, float* dx);

@@ -74,6 +74,39 @@ void softmax_rows_avx512(const float* x, int64_t ldx, int64_t rows, int64_t n, f
   for (; i < rows; ++i) softmax_row_avx512(x + i * ldx, n, y + i * ldy);
 }
 
+void softmax_columns_avx512(float* x, int64_t ld, int64_t rows, int64_t cols, bool zero_logit, float* inv_sum,
+                            float* zero_e) {
+  // x: (rows, ld), one 16-column strip at a time. Sweep 1: the strip's max over the rows (four partial
+  // maxima, rows r % 4: max is exact, so their order does not matter); a NaN may lose here, but its exp
+  // in sweep 2 is NaN and so is the sum. Sweep 2: e = exp(x − m) in place and Σe in four partial sums
+  // (rows r % 4), folded in one fixed order. Lanes ≥ cols become 0.
+  const __m512 start = _mm512_set1_ps(zero_logit ? 0.f : -std::numeric_limits<float>::infinity());
+  for (int64_t c0 = 0; c0 < ld; c0 += 16) {
+    const __mmask16 live = cols > c0 ? tail_mask(cols - c0) : __mmask16(0);
+    float* strip = x + c0;
+    __m512 m[4] = {start, start, start, start};
+    int64_t r = 0;
+    for (; r + 4 <= rows; r += 4)
+      for (int u = 0; u < 4; ++u) m[u] = _mm512_max_ps(m[u], _mm512_load_ps(strip + (r + u) * ld));
+    for (; r < rows; ++r) m[0] = _mm512_max_ps(m[0], _mm512_load_ps(strip + r * ld));
+    const __m512 vm = _mm512_max_ps(_mm512_max_ps(m[0], m[1]), _mm512_max_ps(m[2], m[3]));
+    __m512 sum[4] = {_mm512_setzero_ps(), _mm512_setzero_ps(), _mm512_setzero_ps(), _mm512_setzero_ps()};
+    const auto step = [&](int64_t row, int u) {
+      float* p = strip + row * ld;
+      const __m512 e = _mm512_maskz_mov_ps(live, exp_nonpositive(_mm512_sub_ps(_mm512_load_ps(p), vm)));
+      sum[u] = _mm512_add_ps(sum[u], e);
+      _mm512_store_ps(p, e);
+    };
+    for (r = 0; r + 4 <= rows; r += 4)
+      for (int u = 0; u < 4; ++u) step(r + u, u);
+    for (; r < rows; ++r) step(r, 0);
+    const __m512 e0 = zero_logit ? exp_nonpositive(_mm512_sub_ps(_mm512_setzero_ps(), vm)) : _mm512_setzero_ps();
+    const __m512 total = _mm512_add_ps(_mm512_add_ps(_mm512_add_ps(sum[0], sum[1]), _mm512_add_ps(sum[2], sum[3])), e0);
+    _mm512_store_ps(inv_sum + c0, _mm512_maskz_div_ps(live, _mm512_set1_ps(1.f), total));
+    _mm512_store_ps(zero_e + c0, _mm512_maskz_mov_ps(live, e0));
+  }
+}
+
 void softmax_backward_row_avx512(const float* y, const float* dy, int64_t n, float* dx) {
   // y, dy, dx: (n). dot = Σ y·dy, then dx += y·(dy − dot).
   __m512 acc = _mm512_setzero_ps();

@@ -172,6 +172,10 @@ TEST_CASE("attention core: serial batch ranges, kept probabilities and 1 vs 2 th
                               aligned);
     attention_core_serial_f32(d.shape, d.qv(), d.kv(), d.vv(), d.mask_ptr(), nullptr, d.cv(serial), 0, split, aligned);
     CHECK(same_bits(one, serial));
+    // The whole batch in one serial call (keys/values shared by every item are then packed once per head).
+    std::vector<float> whole = d.ctx;
+    attention_core_serial_f32(d.shape, d.qv(), d.kv(), d.vv(), d.mask_ptr(), nullptr, d.cv(whole), 0, c.batch, aligned);
+    CHECK(same_bits(one, whole));
   }
   omp_set_num_threads(saved_threads);
 }

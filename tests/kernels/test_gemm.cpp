@@ -329,3 +329,35 @@ TEST_CASE("gemm: bad arguments are clear errors, not crashes") {
       CHECK_THROWS_AS(gemm_f32_isa(isa, Trans::No, Trans::No, 1, 1, 1, 1.f, A.data(), 1, B.data(), 1, 0.f, C.data(), 1),
                       std::invalid_argument);
 }
+
+TEST_CASE("gemm: micro_strided_a (A read in place with its k steps a_step apart) = micro on the packed copy, bit for bit") {
+  // The attention core's P·v reads its A panel straight out of a wider block (attention.cpp): every
+  // tile shape, a_step of MR and wider, partial rows and columns, beta 0 and 1.
+  uint64_t seed = 9100;
+  for (const gemm_detail::GemmKernel* k : supported_kernel_variants()) {
+    CAPTURE(std::string(k->name));
+    const int MR = k->mr, NR = k->nr;
+    for (int64_t kc : {1, 7, 64, 129})
+      for (int64_t a_step : {int64_t(MR), int64_t(MR) + 3, int64_t(2 * NR)}) {
+        CAPTURE(kc);
+        CAPTURE(a_step);
+        // block: (kc, a_step) with the panel's MR lanes at column offset 0 of every k step.
+        const Tensor block = test::random_tensor({kc * a_step + MR}, ++seed);
+        std::vector<float> packed(size_t(kc * MR));
+        for (int64_t s = 0; s < kc; ++s)
+          for (int i = 0; i < MR; ++i) packed[size_t(s * MR + i)] = block.data()[s * a_step + i];
+        const Tensor bp = test::random_tensor({kc * NR}, ++seed);  // a B panel (kc, NR), 64-byte aligned
+        for (int m : {MR, std::max(1, MR - 3)})
+          for (int n : {NR, std::max(1, NR - 5)})
+            for (float beta : {0.f, 1.f}) {
+              CAPTURE(beta); CAPTURE(m); CAPTURE(n);
+              const int64_t ldc = NR + 2;
+              const Tensor c0 = test::random_tensor({MR * ldc}, ++seed);
+              std::vector<float> want(c0.data(), c0.data() + c0.numel()), got = want;
+              k->micro(kc, packed.data(), bp.data(), want.data(), ldc, m, n, 0.75f, beta, nullptr, nullptr);
+              k->micro_strided_a(kc, block.data(), a_step, bp.data(), got.data(), ldc, m, n, 0.75f, beta);
+              CHECK(std::memcmp(want.data(), got.data(), sizeof(float) * want.size()) == 0);
+            }
+      }
+  }
+}

@@ -190,3 +190,99 @@ TEST_CASE("softmax_rows: several strided rows at once give each row's softmax_ro
   for (int64_t j = 0; j < n; ++j) sum += out.at(0, j);
   CHECK(std::fabs(sum - 1.0) <= 1e-5);
 }
+
+namespace {
+
+struct ColumnVariant {
+  const char* name;
+  void (*columns)(float*, int64_t, int64_t, int64_t, bool, float*, float*);
+  bool available;
+};
+
+std::vector<ColumnVariant> column_variants() {
+  return {{"generic", softmax_columns_generic, true},
+          {"avx512", softmax_columns_avx512, isa_supported(Isa::Avx512)},
+          {"avx2", softmax_columns_avx2, isa_supported(Isa::Avx2)}};
+}
+
+}  // namespace
+
+TEST_CASE("softmax columns (attention's transposed logits): e·(1/Σ) = the double reference's softmax of each column") {
+  // Column c of x is one query's logits over `rows` keys; with zero_logit one more logit 0 (add_zero_attn).
+  const float neg_inf = -std::numeric_limits<float>::infinity();
+  uint64_t seed = 700;
+  for (const ColumnVariant& var : column_variants()) {
+    if (!var.available) {
+      MESSAGE("SKIP: softmax columns variant " << var.name << " not supported on this CPU");
+      continue;
+    }
+    for (int64_t rows : {1, 3, 17, 128, 129})
+      for (int64_t cols : {1, 5, 16, 29, 32})
+        for (bool zero_logit : {false, true})
+          for (float scale : {1.f, 30.f, 1e4f}) {
+            CAPTURE(std::string(var.name));
+            CAPTURE(rows);
+            CAPTURE(cols);
+            CAPTURE(zero_logit);
+            CAPTURE(scale);
+            const int64_t ld = 32;
+            Tensor x = test::random_tensor({rows, ld}, ++seed, -scale, scale);
+            for (int64_t r = 0; r < rows; r += 4)  // masked keys; every column keeps a finite logit unless rows = 1
+              for (int64_t c = 0; c < cols; ++c)
+                if (rows > 1 && (r + c) % 3 == 0) x.at(r, c) = neg_inf;
+            // The reference: each column as a row (plus the zero logit), softmaxed in double.
+            const int64_t n = rows + (zero_logit ? 1 : 0);
+            std::vector<double> rows_d(size_t(cols * n)), ref(size_t(cols * n));
+            for (int64_t c = 0; c < cols; ++c) {
+              for (int64_t r = 0; r < rows; ++r) rows_d[size_t(c * n + r)] = x.at(r, c);
+              if (zero_logit) rows_d[size_t(c * n + rows)] = 0.0;
+            }
+            softmax_forward_ref<double>(rows_d.data(), cols, n, ref.data());
+            Tensor inv({ld}), ze({ld});
+            var.columns(x.data(), ld, rows, cols, zero_logit, inv.data(), ze.data());
+            std::vector<double> got(size_t(cols * n));
+            bool dead_zero = true;
+            for (int64_t c = 0; c < ld; ++c) {
+              if (c >= cols) {
+                for (int64_t r = 0; r < rows; ++r) dead_zero = dead_zero && x.at(r, c) == 0.f;
+                dead_zero = dead_zero && inv.at(c) == 0.f && ze.at(c) == 0.f;
+                continue;
+              }
+              for (int64_t r = 0; r < rows; ++r) got[size_t(c * n + r)] = double(x.at(r, c)) * double(inv.at(c));
+              if (zero_logit) got[size_t(c * n + rows)] = double(ze.at(c)) * double(inv.at(c));
+              else CHECK(ze.at(c) == 0.f);
+            }
+            CHECK(dead_zero);
+            const auto cmp = test::compare(got.data(), ref.data(), cols * n);
+            CHECK_MESSAGE(cmp.max_abs_diff <= 1e-5 * cmp.max_abs_ref, cmp.str());
+          }
+  }
+}
+
+TEST_CASE("softmax columns: a column with a NaN, a +inf or only -inf logits is NaN, as torch's softmax row") {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  for (const ColumnVariant& var : column_variants()) {
+    if (!var.available) continue;
+    CAPTURE(std::string(var.name));
+    const int64_t rows = 9, ld = 16;
+    Tensor x = test::random_tensor({rows, ld}, 31);
+    x.at(4, 0) = nan;                                  // column 0: one NaN
+    x.at(2, 1) = inf;                                  // column 1: +inf
+    for (int64_t r = 0; r < rows; ++r) x.at(r, 2) = -inf;  // column 2: every key masked
+    Tensor inv({ld}), ze({ld});
+    var.columns(x.data(), ld, rows, 4, false, inv.data(), ze.data());
+    for (int64_t c = 0; c < 3; ++c) {
+      CAPTURE(c);
+      bool any_nan = std::isnan(inv.at(c));
+      for (int64_t r = 0; r < rows; ++r) any_nan = any_nan || std::isnan(x.at(r, c) * inv.at(c));
+      CHECK(any_nan);
+    }
+    CHECK(std::isfinite(inv.at(3)));
+    // With the zero logit, a column of masked keys is the zero key's alone: every e is 0, Σ = 1.
+    Tensor y = Tensor::full({rows, ld}, -inf);
+    var.columns(y.data(), ld, rows, 1, true, inv.data(), ze.data());
+    CHECK(inv.at(0) == 1.f);
+    CHECK(ze.at(0) == 1.f);
+    for (int64_t r = 0; r < rows; ++r) CHECK(y.at(r, 0) == 0.f);
+  }
+}
