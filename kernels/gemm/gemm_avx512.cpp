@@ -78,12 +78,16 @@ template <int MR, int NV, bool kStridedA>
   };
   // Groups of 4 k steps with one prefetched line each (gemm_internal.h); without a prefetch target the
   // line is the current B row (already on its way: a no-op, cheaper than a branch in the loop).
+  // The non-temporal hint: on the development machine (AMD Zen 5) the cold-weight 128-row products ran
+  // about 2 % faster with it than with T1 (12 interleaved runs each, 128x1024x512 median 195.2 against
+  // 191.3 GFLOP/s), and the one-thread velocity forward 131.0 against 133.4 ms (median of 10 round
+  // medians). Not measured on other AVX-512 CPUs; the AVX2 kernels keep T1.
   static_assert(kPrefetchFloatsPerK * 4 == 16, "one 64-byte line per 4 k steps");
   const char* pf = reinterpret_cast<const char*>(prefetch ? prefetch : bp);
   const int64_t pf_step = prefetch ? 64 : 0;
   int64_t k = 0;
   for (; k + 4 <= kc; k += 4) {
-    _mm_prefetch(pf, _MM_HINT_T1);
+    _mm_prefetch(pf, _MM_HINT_NTA);
     pf += pf_step;
 #pragma GCC unroll 4
     for (int u = 0; u < 4; ++u) k_step(k + u);
