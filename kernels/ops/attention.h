@@ -11,9 +11,10 @@
 //
 // All projections are gemm_f32 calls on whole activations (self-attention projects q, k, v with one
 // GEMM of width 3E, a shared key/value tensor with one of width 2E). In the forward, the per-head
-// core runs the GEMM micro-kernels directly: kᵀ and v packed once per (b, h), then per block of
-// query rows logits → softmax in place → P·v while the block is in L1 (attention.cpp,
-// attention_pair_fused). The backward's per-head products are gemm_f32 calls on strided head slices.
+// core runs the GEMM micro-kernels directly: k and v packed once per (b, h) (once per head when every
+// batch item shares them), then per block of queries the transposed logits k·qᵀ → a softmax down their
+// columns → P·v read in place from that block, while it is in L1 (attention.cpp, attend_packed). The
+// backward's per-head products are gemm_f32 calls on strided head slices.
 // (b, h) pairs are spread over OpenMP threads, each computed by one thread: results do not depend on
 // the thread count.
 #pragma once

@@ -2,6 +2,7 @@
 // kernels. The AVX-512 and AVX2 row kernels are in softmax_avx512.cpp and softmax_avx2.cpp.
 #include "kernels/ops/softmax.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -134,8 +135,11 @@ const char* softmax_variant() {
 
 void softmax_forward_f32(const float* x, int64_t rows, int64_t n, float* y) {
   if (rows < 0 || n <= 0) throw std::invalid_argument("softmax_forward_f32: need rows >= 0 and n > 0");
+  // Groups of four rows (softmax_rows_f32 interleaves them; the same bits as row by row).
+  const int64_t groups = (rows + 3) / 4;
 #pragma omp parallel for schedule(static) if (rows * n >= 32768)
-  for (int64_t i = 0; i < rows; ++i) softmax_row_f32(x + i * n, n, y + i * n);
+  for (int64_t g = 0; g < groups; ++g)
+    softmax_rows_f32(x + 4 * g * n, n, std::min<int64_t>(4, rows - 4 * g), n, y + 4 * g * n, n);
 }
 
 void softmax_backward_f32(const float* y, const float* dy, int64_t rows, int64_t n, float* dx) {

@@ -28,8 +28,8 @@ void softmax_row_avx512(const float* x, int64_t n, float* y);
 void softmax_row_avx2(const float* x, int64_t n, float* y);
 // Several rows at once, row i at x + i·ldx and y + i·ldy (y may be x): the same bits as softmax_row_f32
 // on each row. The AVX-512 kernel interleaves four rows, so that the latency of one row's max and sum
-// reductions overlaps the others' work (attention softmaxes short rows, 129 logits: there the
-// reductions, not the exps, set the pace of a row alone).
+// reductions overlaps the others' work (on short rows, e.g. attention's 129 logits, the reductions, not
+// the exps, set the pace of a row alone). softmax_forward_f32 runs it on groups of four rows.
 void softmax_rows_f32(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy);  // dispatches
 void softmax_rows_avx512(const float* x, int64_t ldx, int64_t rows, int64_t n, float* y, int64_t ldy);
 // Softmax down the columns of a block, unnormalised: attention's transposed logits (one row per key,
