@@ -44,9 +44,10 @@ struct GemmKernel {
                 float beta, const float* bias, const float* prefetch);
   // micro without the bias and prefetch, with op(A)'s k steps a_step floats apart instead of MR:
   // A[i][k] = ap[k·a_step + i], an A panel read in place from a block that already has that layout
-  // (attention's probabilities in its transposed logits block, attention.cpp). Rows i ≥ m are read
-  // and discarded (their values must be finite numbers or anything harmless). Same sums in the same
-  // order as micro on the packed copy of that panel: the same bits.
+  // (attention's probabilities in its transposed logits block, attention.cpp). Rows i ≥ m are still
+  // read (the caller keeps ap[k·a_step + i] inside its buffer for i < MR) and their products thrown
+  // away, whatever the values. Same sums in the same order as micro on the packed copy of that panel:
+  // the same bits.
   void (*micro_strided_a)(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc, int m,
                           int n, float alpha, float beta);
   // The unpacked path for tiny problems (gemm_driver.cpp decides when): same contract as gemm_f32.

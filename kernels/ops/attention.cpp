@@ -232,7 +232,7 @@ void attention_core_serial_f32(const MhaShape& s, SeqView q, SeqView k, SeqView 
   const int64_t H = s.num_heads;
   const gemm_detail::GemmKernel& kern = attention_kernel(s.q_len, s.kv_len, s.head_dim());
   const CoreScratch cs(kern, s);
-  if (k.batch_stride == 0 && v.batch_stride == 0 && b1 - b0 > 1) {
+  if (k.batch_stride == 0 && v.batch_stride == 0) {
     // Every batch item reads the same keys and values (the object tokens' K/V): each head's are packed
     // once for all of them. The same packed operands as per pair, so the same bits.
     for (int64_t h = 0; h < H; ++h)
