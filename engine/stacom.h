@@ -51,6 +51,9 @@ struct ObjectInput {
   std::string name = "object";
   geometry::TriMesh mesh;              // object frame, metres
   Tensor poses;                        // poses: (T, 4, 4) world-from-object, validated (geometry/trajectory.h)
+  // given_poses: (T, 4, 4) the matrices as the file gave them, before any re-orthonormalisation: what the
+  // networks read (the release feeds its networks the raw matrices); empty: the networks read `poses`.
+  Tensor given_poses;
   std::vector<uint8_t> frame_valid;    // frame_valid: (T,) 0 on the release's all-zero padding frames
   Tensor affordance;                   // affordance: (N,) scores per surface sample, or empty: the heuristic
   Tensor contact_points;               // contact_points: (T, 2, 2, 3) world [person][left, right], or empty
@@ -88,6 +91,9 @@ struct GenerateOptions {
   float smooth_guidance = -1.f;
   float prior_guidance = -1.f;
   bool release_hand_order = false;  // guidance pulls Halpe 10 (right wrist) to slot 0, as the release does
+  // Padded (all-zero, invalid) frames get zero contact validity in the conditioning and the contact loss and are
+  // left out of the smoothness term. Off: they are conditioned and guided like real frames, as the release does.
+  bool mask_padded_frames = false;
   bool physics = false;             // the stability stage: not built yet; the identity hook runs and says so
   std::string inject;               // .npz of inputs to use instead of sampling them (sampling/inject_dump.h)
   std::string dump;                 // .npz to write intermediates to
@@ -111,7 +117,8 @@ class Engine {
   ~Engine();
 
   // One 128-frame window of the object's motion (longer trajectories are trimmed to their first 128 frames, as
-  // the release does, and the log says so; shorter ones are padded and their padding marked invalid).
+  // the release does, and the log says so; shorter ones are padded with all-zero poses, as the release does, and
+  // the padding is marked invalid in the outputs).
   Generation generate(const ObjectInput& object, const GenerateOptions& options) const;
 
   // Writes motion.npz, scene.glb and preview.png into `folder` (created if needed): every file is completed

@@ -43,6 +43,8 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
   if (frames < 1) throw FormatError(source, "shape", "the trajectory has no frames");
   Trajectory out;
   out.poses = Tensor({frames, 4, 4});
+  out.given_poses = Tensor({frames, 4, 4});
+  for (int64_t i = 0; i < frames * 16; ++i) out.given_poses.data()[i] = float(data[i]);
   out.valid.assign(frames, 1);
   int64_t repaired = 0, first_repaired = -1;
   double worst_repaired = 0;
@@ -98,7 +100,8 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
     out.warnings.push_back(source + ": re-orthonormalised the rotation of " + std::to_string(repaired) + " of " +
                            std::to_string(frames) + " frames (first: frame " + std::to_string(first_repaired) +
                            "; worst max |RᵀR − I| = " + format_number(worst_repaired) + " > " +
-                           format_number(limits.warn_above) + ")");
+                           format_number(limits.warn_above) + "; the networks read the matrices as given, as the "
+                           "release's do)");
   return out;
 }
 
@@ -141,12 +144,17 @@ Trajectory trajectory_window(const Trajectory& trajectory, int64_t begin, int64_
                                 std::to_string(frames) + ")");
   Trajectory out;
   out.poses = Tensor({length, 4, 4});  // zeros: the release's padding
+  out.given_poses = Tensor({length, 4, 4});
   out.valid.assign(length, 0);
   out.warnings = trajectory.warnings;
+  const Tensor& given = trajectory.given_poses.empty() ? trajectory.poses : trajectory.given_poses;
   const int64_t copied = std::min(length, frames - begin);
   for (int64_t t = 0; t < copied; ++t) {
     for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) out.poses.at(t, i, j) = trajectory.poses.at(begin + t, i, j);
+      for (int j = 0; j < 4; ++j) {
+        out.poses.at(t, i, j) = trajectory.poses.at(begin + t, i, j);
+        out.given_poses.at(t, i, j) = given.at(begin + t, i, j);
+      }
     out.valid[t] = trajectory.valid[begin + t];
   }
   return out;

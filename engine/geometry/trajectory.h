@@ -5,7 +5,8 @@
 // orthonormality error e = max |RᵀR − I| and det R > 0. e > 0.1, or det ≤ 0: rejected (a clear error
 // naming the frame). 1e-4 < e ≤ 0.1: replaced by the nearest rotation (polar factor of the SVD) with
 // one warning for the whole file. A frame of sixteen zeros is the release's padding: it is marked
-// invalid, kept as zeros and exempt from the checks.
+// invalid, kept as zeros and exempt from the checks. The matrices as given are kept beside the repaired
+// ones: the networks read those, as the release's do (it never repairs a pose).
 #pragma once
 
 #include <cstdint>
@@ -17,7 +18,8 @@
 namespace stacom::geometry {
 
 struct Trajectory {
-  Tensor poses;                       // (T, 4, 4) float32, row-major world-from-object
+  Tensor poses;                       // (T, 4, 4) float32, row-major world-from-object, validated and repaired
+  Tensor given_poses;                 // (T, 4, 4) float32, the matrices exactly as given (before any repair)
   std::vector<uint8_t> valid;         // (T,) 1 for a real frame, 0 for an all-zero padding frame
   std::vector<std::string> warnings;  // one line each, naming the file
   int64_t frames() const { return poses.empty() ? 0 : poses.dim(0); }

@@ -115,6 +115,7 @@ ObjectInput load_object(const ObjectFiles& files) {
 
   geometry::Trajectory traj = geometry::load_trajectory(files.trajectory);
   o.poses = std::move(traj.poses);
+  o.given_poses = std::move(traj.given_poses);
   o.frame_valid = std::move(traj.valid);
   o.notes.push_back("trajectory: " + files.trajectory + " (" + std::to_string(o.poses.dim(0)) + " frames)");
   for (auto& w : traj.warnings) o.notes.push_back("warning: " + w);
@@ -306,12 +307,19 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   // --- window ---------------------------------------------------------------------------------------------
   progress("geometry", 0, 0);
   const features::ObjectWindow window = features::object_window(object.poses, object.frame_valid, 0, T);
+  // What the networks read: the matrices as given (the release never repairs a pose), padded like the window.
+  if (!object.given_poses.empty() && object.given_poses.shape() != object.poses.shape())
+    throw InputError("object given_poses: expected " + object.poses.shape().str() + " like poses, got " +
+                     object.given_poses.shape().str());
+  const Tensor net_pose = window_frames(object.given_poses.empty() ? object.poses : object.given_poses, T);  // (T, 4, 4)
   g.real_frames = std::min(source_frames, T);
   if (source_frames > T)
     log("trajectory: " + std::to_string(source_frames) + " frames, trimmed to the first 128 (one window, as the release; "
         "overlapping windows come later)");
   else if (source_frames < T)
-    log("trajectory: " + std::to_string(source_frames) + " frames, padded to 128 with all-zero poses marked invalid");
+    log("trajectory: " + std::to_string(source_frames) + " frames, padded to 128 with all-zero poses marked invalid" +
+        std::string(options.mask_padded_frames ? "; padded frames masked out of the contacts and the smoothness term"
+                                               : "; conditioned and guided like real frames, as the release"));
 
   // --- geometry: the contact model's N surface points, affordance, the two BPS vectors ---------------------
   int64_t n_points = object.affordance.empty() ? pipeline::kDefaultAffordanceSamples : object.affordance.dim(0);
@@ -371,21 +379,22 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     contact_valid = window_frames(object.contact_valid, T);
     log("contacts: from the contacts file");
   } else {
-    const Tensor obj_points = features::contact_object_points(window.obj_pose, points, normals, affordance);
-    const models::ContactRegressor::Output c = e.contact->forward(bps_contact, window.obj_pose, obj_points);
+    const Tensor obj_points = features::contact_object_points(net_pose, points, normals, affordance);
+    const models::ContactRegressor::Output c = e.contact->forward(bps_contact, net_pose, obj_points);
     contact_points = c.points;
     contact_valid = Tensor(c.logits.shape());
     for (int64_t i = 0; i < c.logits.numel(); ++i) contact_valid.data()[i] = 1.f / (1.f + std::exp(-c.logits.data()[i]));
     dump.contact_logits = c.logits;
     log("contacts: the contact regressor (validity = sigmoid probabilities, not thresholded, as the release)");
   }
-  const features::ContactInputs contacts = features::make_contact_inputs(contact_points, contact_valid, window.valid);
+  const features::ContactInputs contacts = features::make_contact_inputs(
+      contact_points, contact_valid, options.mask_padded_frames ? window.valid : std::vector<uint8_t>{});
   dump.contact_points = contacts.points;
 
   // --- sampling ----------------------------------------------------------------------------------------------
   const models::VelocityTransformer& net = *e.velocity;
   const models::VelocityTransformer::Window cond =
-      net.condition(window.obj_pose, bps_motion, contacts.points, contacts.valid, contacts.normals);
+      net.condition(net_pose, bps_motion, contacts.points, contacts.valid, contacts.normals);
   dump.cond = cond.cond;
   dump.obj_tokens = cond.obj_tokens;
   Tensor x0 = inject.x0.empty() ? sampling::make_noise(options.seed, S, T) : inject.x0;
@@ -399,6 +408,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   if (options.smooth_guidance >= 0) so.smooth_weight = options.smooth_guidance;
   so.prior_weight = prior;
   so.hand_order = options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;
+  so.mask_invalid_frames = options.mask_padded_frames;
   so.record_steps = !options.dump.empty();
   sampling::GuidanceContext context;
   context.body = e.body;
@@ -448,7 +458,9 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     for (int64_t i = 0; i < per_sample; ++i) {
       for (int c = 0; c < 3; ++c)
         g.motion.contact_points[size_t((s * per_sample + i) * 3 + c)] = contacts.points.data()[i * 3 + c];
-      g.motion.contact_valid[size_t(s * per_sample + i)] = contacts.valid.data()[i] > 0.5f ? 1.f : 0.f;
+      // a padded frame carries no contacts in the outputs, whatever the guidance pulled towards there
+      const bool real = window.valid[size_t(i / 4)] != 0;
+      g.motion.contact_valid[size_t(s * per_sample + i)] = real && contacts.valid.data()[i] > 0.5f ? 1.f : 0.f;
     }
   nlohmann::json meta = nlohmann::json::parse(output::make_motion_meta({options.seed, steps, "release", e.motion_provenance}));
   meta["samples"] = S;

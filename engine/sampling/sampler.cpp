@@ -71,7 +71,8 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
   if (w_s > 0) {
     const Tensor xc = at.contiguous();
     Tensor g(x.shape());  // g: (S, T, 2, F)
-    smooth_loss_grad<float>(xc.data(), S, T, context.frame_valid, g.data());
+    const std::vector<uint8_t> every_pair;  // an empty mask: all frame pairs
+    smooth_loss_grad<float>(xc.data(), S, T, options.mask_invalid_frames ? context.frame_valid : every_pair, g.data());
     to_state_gradient(g);
     const float w = static_cast<float>(w_s);
     for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - w * g.data()[i];

@@ -78,6 +78,10 @@ TEST_CASE("trajectory: the demo trajectory.npy loads with the re-orthonormalisat
     for (int i = 0; i < 3; ++i) CHECK(t.poses.at(f, i, 3) == original[f * 16 + i * 4 + 3]);  // translation kept
     CHECK(t.poses.at(f, 3, 3) == 1.f);
   }
+  // the networks' copy is the file's, bit for bit (frames 49, 50 included)
+  bool given_is_file = true;
+  for (int64_t i = 0; i < 156 * 16; ++i) given_is_file &= t.given_poses.data()[i] == original[size_t(i)];
+  CHECK(given_is_file);
   CHECK(worst_after < 1e-6);   // orthonormal up to float32 rounding
   CHECK(worst_change < 0.02);  // the nearest rotation is a small correction (input error 0.017)
 }
@@ -180,4 +184,23 @@ TEST_CASE("trajectory: every error names the source and the field") {
   CHECK(!error_of([&] { load_trajectory(dir + "/absent.npy"); }).empty());
   wf::write_npz(dir + "/empty.npz", {});
   CHECK(contains(error_of([&] { load_trajectory(dir + "/empty.npz"); }), "keys: the archive is empty"));
+}
+
+TEST_CASE("trajectory: the matrices as given are kept beside the repaired ones (the networks read those)") {
+  std::vector<double> frames = rigid_frames(5);
+  frames[2 * 16 + 0] += 0.01;  // frame 2: R[0][0] off by 0.01 (error about 0.02: repaired, with the warning)
+  frames[3 * 16 + 3] = 0.123456789012345;  // a translation with more digits than a float holds
+  const Trajectory t = validate_trajectory(frames.data(), 5, "given");
+  REQUIRE(t.warnings.size() == 1);
+  CHECK(contains(t.warnings[0], "the networks read the matrices as given"));
+  REQUIRE(t.given_poses.shape() == t.poses.shape());
+  for (int64_t i = 0; i < 5 * 16; ++i) CHECK(t.given_poses.data()[i] == float(frames[size_t(i)]));
+  CHECK(t.poses.at(2, 0, 0) != t.given_poses.at(2, 0, 0));   // repaired
+  CHECK(t.poses.at(1, 0, 0) == t.given_poses.at(1, 0, 0));   // untouched frames agree bit for bit
+  CHECK(t.poses.at(3, 0, 3) == t.given_poses.at(3, 0, 3));
+
+  const Trajectory w = pad_trajectory(t, 8);  // windows carry both, the padding all zeros in both
+  CHECK(w.given_poses.at(2, 0, 0) == t.given_poses.at(2, 0, 0));
+  CHECK(w.poses.at(2, 0, 0) == t.poses.at(2, 0, 0));
+  for (int k = 0; k < 16; ++k) CHECK(w.given_poses.data()[6 * 16 + k] == 0.f);
 }

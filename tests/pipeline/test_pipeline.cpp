@@ -6,7 +6,9 @@
 #include <doctest/doctest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -18,6 +20,7 @@
 #include "engine/stacom.h"
 #include "tests/output/gltf_validator.h"
 #include "tests/test_support.h"
+#include "weights_format/npy.h"
 
 using namespace stacom;
 namespace fs = std::filesystem;
@@ -194,6 +197,82 @@ TEST_CASE("pipeline: a padded trajectory's frames are marked invalid and carry n
   // the padding is the release's all-zero pose
   CHECK(g.motion.object_poses[size_t(kFrames * 16 + 15)] == 0.f);
   CHECK(g.motion.object_poses[size_t((kFrames - 1) * 16 + 15)] == 1.f);
+}
+
+// cond (T, 256) and obj_tokens (T, 512) of a generation with a --dump.
+struct Conditioning {
+  Tensor cond, obj_tokens;
+};
+Conditioning conditioning_of(const Engine& engine, const ObjectInput& object, GenerateOptions o, const std::string& tag,
+                             Generation* g = nullptr) {
+  o.dump = test::temp_dir("pipeline_" + tag) + "/dump.npz";
+  Generation r = engine.generate(object, o);
+  if (g) *g = std::move(r);
+  const wf::NpzReader dump(o.dump);
+  return {dump.read("cond").to_tensor(), dump.read("obj_tokens").to_tensor()};
+}
+
+bool same_rows(const Tensor& a, const Tensor& b, int64_t t0, int64_t t1) {
+  const int64_t w = a.dim(1);
+  return std::memcmp(a.data() + t0 * w, b.data() + t0 * w, sizeof(float) * size_t((t1 - t0) * w)) == 0;
+}
+
+TEST_CASE("pipeline: the networks read the trajectory's matrices as given (the release), the outputs the repaired ones") {
+  const Engine& engine = reduced_engine();
+  const ObjectInput box = default_object();
+  Tensor raw = box.poses.clone();
+  raw.at(40, 0, 0) += 0.01f;  // frame 40 off orthonormal by about 0.02: the loader repairs it, with a warning
+  const std::vector<double> values(raw.data(), raw.data() + raw.numel());
+  const geometry::Trajectory loaded = geometry::validate_trajectory(values.data(), raw.dim(0), "perturbed");
+  REQUIRE(loaded.warnings.size() == 1);
+  ObjectInput as_loaded = box, unrepaired = box, repaired = box;
+  as_loaded.poses = loaded.poses;  // what load_object fills in
+  as_loaded.given_poses = loaded.given_poses;
+  unrepaired.poses = raw;          // every stage reads the raw matrices
+  repaired.poses = loaded.poses;   // every stage reads the repaired ones
+  Generation g;
+  const Conditioning a = conditioning_of(engine, as_loaded, few_steps(), "given_a", &g);
+  const Conditioning u = conditioning_of(engine, unrepaired, few_steps(), "given_u");
+  const Conditioning r = conditioning_of(engine, repaired, few_steps(), "given_r");
+  // Conditioning and object tokens (and the contact regressor before them) see the raw matrices ...
+  CHECK(same_rows(a.cond, u.cond, 0, 128));
+  CHECK(same_rows(a.obj_tokens, u.obj_tokens, 0, 128));
+  // ... which differ from the repaired ones (at frame 40, and through the contact regressor's attention elsewhere).
+  CHECK_FALSE(same_rows(a.cond, r.cond, 40, 41));
+  CHECK_FALSE(same_rows(a.obj_tokens, r.obj_tokens, 40, 41));
+  // The outputs carry the repaired poses.
+  CHECK(g.motion.object_poses[size_t(40 * 16)] == loaded.poses.at(40, 0, 0));
+  CHECK(g.motion.object_poses[size_t(40 * 16)] != raw.at(40, 0, 0));
+}
+
+TEST_CASE("pipeline: padded frames are conditioned and guided like real ones (the release) unless masked") {
+  const Engine& engine = reduced_engine();
+  ObjectInput object = default_object();  // contacts from the contact regressor (sigmoid validity everywhere)
+  constexpr int64_t kFrames = 100;
+  object.poses = object.poses.slice(0, 0, kFrames).clone();
+  object.frame_valid.resize(kFrames);
+  GenerateOptions masked = few_steps();
+  masked.mask_padded_frames = true;
+  Generation g_release, g_masked;
+  const Conditioning release = conditioning_of(engine, object, few_steps(), "pad_release", &g_release);
+  const Conditioning mask = conditioning_of(engine, object, masked, "pad_masked", &g_masked);
+  // The real frames' conditioning is the same; on the padding the regressor's validity reaches it by default only.
+  CHECK(same_rows(release.cond, mask.cond, 0, kFrames));
+  CHECK_FALSE(same_rows(release.cond, mask.cond, kFrames, 128));
+  CHECK_FALSE(same_rows(release.obj_tokens, mask.obj_tokens, kFrames, 128));
+  // Through attention (and the guidance) the real frames' motion differs too.
+  CHECK_FALSE(same_bits(g_release.motion.transl, g_masked.motion.transl));
+  const auto said = [](const Generation& g, const std::string& part) {
+    return std::any_of(g.log.begin(), g.log.end(), [&](const std::string& l) { return l.find(part) != std::string::npos; });
+  };
+  CHECK(said(g_release, "conditioned and guided like real frames, as the release"));
+  CHECK(said(g_masked, "padded frames masked out"));
+  // Either way the outputs mark the padding invalid and give it no contacts.
+  for (const Generation* g : {&g_release, &g_masked})
+    for (int64_t t = kFrames; t < 128; ++t) {
+      CHECK(g->motion.valid[size_t(t)] == 0);
+      for (int k = 0; k < 4; ++k) CHECK(g->motion.contact_valid[size_t(t * 4 + k)] == 0.f);
+    }
 }
 
 TEST_CASE("pipeline: sample 0 of a batch equals the same seed run alone") {

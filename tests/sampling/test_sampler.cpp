@@ -152,3 +152,37 @@ TEST_CASE("sampler: seeded noise per sample and identical bits with 1 and 2 thre
   omp_set_num_threads(threads);
   CHECK(test::compare(r1.out, r2.out).max_abs_diff == 0.0);
 }
+
+TEST_CASE("sampler: smoothness covers every frame pair (the release), invalid frames only with mask_invalid_frames") {
+  const Inputs in = load_inputs();  // 32 frames
+  GuidanceContext ctx;
+  ctx.mean = &in.mean;
+  ctx.std = &in.std;
+  ctx.frame_valid.assign(32, 1);
+  for (int64_t t = 24; t < 32; ++t) ctx.frame_valid[size_t(t)] = 0;  // frames 24..31: padding
+  SamplerOptions o;
+  o.steps = 6;
+  o.contact_weight = 0.f;
+  o.record_steps = true;
+  const SampleResult release = guided_sample(linear_velocity(), in.x0, ctx, o);
+  o.mask_invalid_frames = true;
+  const SampleResult masked = guided_sample(linear_velocity(), in.x0, ctx, o);
+  REQUIRE_FALSE(release.smooth_grads[1].empty());
+  REQUIRE_FALSE(masked.smooth_grads[1].empty());
+  // max |g| over the frames [t0, t1) of the step-1 smoothness gradient (S = 1, layout (T, 2, 235))
+  const auto peak = [](const Tensor& g, int64_t t0, int64_t t1) {
+    double m = 0;
+    for (int64_t i = t0 * 2 * kFeatureDim; i < t1 * 2 * kFeatureDim; ++i) m = std::max(m, double(std::fabs(g.data()[i])));
+    return m;
+  };
+  CHECK(peak(release.smooth_grads[1], 25, 32) > 0.0);   // the padding is smoothed, as the release does
+  CHECK(peak(masked.smooth_grads[1], 24, 32) == 0.0);   // pairs touching frames ≥ 24 are left out
+  CHECK(peak(masked.smooth_grads[1], 0, 23) > 0.0);
+  // Masking changes the denominator too (31 pairs against 23), so the real frames' gradient differs.
+  CHECK(release.smooth_grads[1].data()[10 * 2 * kFeatureDim] != masked.smooth_grads[1].data()[10 * 2 * kFeatureDim]);
+  // The empty frame mask is every pair: the same bits as the release run.
+  ctx.frame_valid.clear();
+  o.mask_invalid_frames = true;
+  const SampleResult all = guided_sample(linear_velocity(), in.x0, ctx, o);
+  CHECK(test::compare(all.out, release.out).max_abs_diff == 0.0);
+}

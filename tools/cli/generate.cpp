@@ -185,6 +185,9 @@ void add_generate_command(CLI::App& app) {
                 "discriminator weights)");
   c->add_flag("--release-hand-order", a->gen.release_hand_order,
               "guidance pulls the right wrist to contact slot 0, as the release does (default: left)");
+  c->add_flag("--mask-padded-frames", a->gen.mask_padded_frames,
+              "a trajectory shorter than 128 frames: its padded frames get no contacts and no smoothing (default: "
+              "conditioned and guided like real frames, as the release)");
   c->add_option("--inject", a->gen.inject, ".npz of inputs to use instead of sampling them (x0, surface points, bps, contacts)");
   c->add_option("--dump", a->gen.dump, ".npz to write intermediates to (contacts, cond, every Euler state, out)");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
