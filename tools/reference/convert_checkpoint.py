@@ -292,10 +292,15 @@ def validate(path, sd: Dict[str, torch.Tensor], module: torch.nn.Module, allowed
             raise ConversionError(f"{path}: tensor {name} has dtype {sd[name].dtype}, expected a float type")
         if not torch.isfinite(sd[name]).all():
             raise ConversionError(f"{path}: tensor {name} holds non-finite values")
+    # Entries the architecture does not have are left out with a warning, as the release's
+    # ModelLoader.load_checkpoint (modules.py) keeps only the keys its model has; a missing one is an error
+    # (the release would silently keep a random initialisation there).
     unexpected = [k for k in sd if k not in expected and not (allowed_extra_prefix and k.startswith(allowed_extra_prefix))]
     if unexpected:
-        raise ConversionError(f"{path}: unexpected tensor(s) {', '.join(unexpected[:5])}"
-                              f"{' ...' if len(unexpected) > 5 else ''} (not in the release architecture)")
+        print(f"warning: {path}: ignored {len(unexpected)} tensor(s) not in the release architecture, as the "
+              f"release's load_checkpoint does: {', '.join(unexpected[:5])}{' ...' if len(unexpected) > 5 else ''}",
+              file=sys.stderr)
+    return unexpected
 
 
 def convert_motion(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: int, allow_pickle: bool) -> pathlib.Path:
@@ -308,7 +313,8 @@ def convert_motion(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: i
     if cfg.d_model % heads:
         raise ConversionError(f"{path}: d_model {cfg.d_model} is not divisible by --motion-heads {heads}")
     module = rm.VelocityTransformer(cfg)
-    validate(path, sd, module, SMPL_PREFIX)
+    ignored = validate(path, sd, module, SMPL_PREFIX)
+    sd = {k: v for k, v in sd.items() if k not in ignored}
     module.load_state_dict({k: v for k, v in sd.items() if not k.startswith(SMPL_PREFIX)}, strict=True)
     std = module.global_std
     if not bool((std > 0).all()):
@@ -320,7 +326,7 @@ def convert_motion(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: i
     provenance = {"source": "converted release checkpoint", "checkpoint": path.name,
                   "checkpoint_bytes": path.stat().st_size, "script": "tools/reference/convert_checkpoint.py",
                   "release": "boycehbz/StaCOM", "is_release_size": cfg == rm.FULL_VELOCITY,
-                  "smpl_entries": len(smpl), "trained": True}
+                  "smpl_entries": len(smpl), "ignored_tensors": ignored, "trained": True}
     return write_model(out, "velocity", module, provenance, as_npz, smpl)
 
 
@@ -333,12 +339,12 @@ def convert_contact(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: 
     if cfg.hidden_dim % heads:
         raise ConversionError(f"{path}: hidden size {cfg.hidden_dim} is not divisible by --contact-heads {heads}")
     module = rm.ContactPointGenerator(cfg)
-    validate(path, sd, module, None)
-    module.load_state_dict(sd, strict=True)
+    ignored = validate(path, sd, module, None)
+    module.load_state_dict({k: v for k, v in sd.items() if k not in ignored}, strict=True)
     provenance = {"source": "converted release checkpoint", "checkpoint": path.name,
                   "checkpoint_bytes": path.stat().st_size, "script": "tools/reference/convert_checkpoint.py",
                   "release": "boycehbz/StaCOM", "is_release_size": cfg == rm.FULL_CONTACT,
-                  "trained": True}
+                  "ignored_tensors": ignored, "trained": True}
     return write_model(out, "contact", module, provenance, as_npz)
 
 
@@ -372,11 +378,12 @@ def convert_discriminator(kind: str, path: pathlib.Path, out: pathlib.Path, as_n
         cfg = infer_interaction_disc_config(sd)
         module = rm.InteractionAMPDiscriminator(cfg)
         full = rm.FULL_INTERACTION_DISC
-    validate(path, sd, module, None)
-    module.load_state_dict(sd, strict=True)
+    ignored = validate(path, sd, module, None)
+    module.load_state_dict({k: v for k, v in sd.items() if k not in ignored}, strict=True)
     provenance = {"source": "converted release checkpoint", "checkpoint": path.name,
                   "checkpoint_bytes": path.stat().st_size, "script": "tools/reference/convert_checkpoint.py",
-                  "release": "boycehbz/StaCOM", "is_release_size": cfg == full, "trained": True}
+                  "release": "boycehbz/StaCOM", "is_release_size": cfg == full, "ignored_tensors": ignored,
+                  "trained": True}
     return write_model(out, kind, module, provenance, as_npz)
 
 
@@ -450,7 +457,6 @@ def self_test() -> int:
         for name, needle in [("missing.pkl", "missing tensor blocks.3.ffn.linear2.bias"),
                              ("shape.pkl", "head.1.weight has shape (143, 512), expected (144, 512)"),
                              ("nan.pkl", "cam_head.1.bias holds non-finite"),
-                             ("extra.pkl", "unexpected tensor(s) extra.weight"),
                              ("nomodel.pkl", "expected a dict with a 'model' state_dict entry"),
                              ("garbage.pkl", "cannot be read as a torch checkpoint"),
                              ("absent.pkl", "no such file")]:
@@ -460,6 +466,12 @@ def self_test() -> int:
             except ConversionError as err:
                 check(needle in str(err) and name in str(err), f"{name} rejected: {err}")
             check(not (tmp / "never").exists(), f"{name}: no output written")
+        # A tensor the architecture lacks is left out (with a warning), as the release's load_checkpoint does.
+        extra_out = convert_motion(tmp / "extra.pkl", tmp / "extra_out", False, 8, False)
+        extra_manifest, extra_tensors = read_weights(extra_out)
+        check(extra_manifest["provenance"]["ignored_tensors"] == ["extra.weight"] and "extra.weight" not in extra_tensors
+              and len(extra_tensors) == len(full.state_dict()) + 1,
+              "extra.pkl: the unknown tensor left out and named in the provenance")
         # Discriminator checkpoints as the release's trainers save them (state dict + Adam state, feature_dim).
         for size, bcfg, icfg in [("full", rm.FULL_BODY_DISC, rm.FULL_INTERACTION_DISC),
                                  ("reduced", rm.REDUCED_BODY_DISC, rm.REDUCED_INTERACTION_DISC)]:
