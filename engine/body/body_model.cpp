@@ -97,6 +97,31 @@ std::vector<int64_t> integers(const NpyArray& a, const std::string& file, const 
 
 }  // namespace
 
+namespace {
+
+// Derived: joint regression of the template and of the shape directions (j_template, j_shapedirs).
+void regress_joint_templates(BodyModel& m) {
+  const int J = m.num_joints, B = m.num_betas;
+  m.j_template.assign(static_cast<size_t>(J) * 3, 0.0f);
+  m.j_shapedirs.assign(static_cast<size_t>(J) * 3 * B, 0.0f);
+  for (int j = 0; j < J; ++j)
+    for (int k = 0; k < 3; ++k) {
+      double acc = 0;  // double: a one-off precomputation, kept as exact as float storage allows
+      for (int32_t e = m.j_regressor.row_begin[j]; e < m.j_regressor.row_begin[j + 1]; ++e)
+        acc += double(m.j_regressor.val[e]) * m.v_template[static_cast<size_t>(m.j_regressor.col[e]) * 3 + k];
+      m.j_template[static_cast<size_t>(j) * 3 + k] = static_cast<float>(acc);
+      for (int b = 0; b < B; ++b) {
+        double s = 0;
+        for (int32_t e = m.j_regressor.row_begin[j]; e < m.j_regressor.row_begin[j + 1]; ++e)
+          s += double(m.j_regressor.val[e]) *
+               m.shapedirs[(static_cast<size_t>(m.j_regressor.col[e]) * 3 + k) * B + b];
+        m.j_shapedirs[(static_cast<size_t>(j) * 3 + k) * B + b] = static_cast<float>(s);
+      }
+    }
+}
+
+}  // namespace
+
 BodyModel body_model_from_arrays(const std::map<std::string, NpyArray>& arrays, const std::string& file,
                                  const BodyModelOptions& options) {
   BodyModel m;
@@ -201,24 +226,7 @@ BodyModel body_model_from_arrays(const std::map<std::string, NpyArray>& arrays, 
         finite_floats(it->second, file, key);
   }
 
-  // Derived: joint regression of the template and of the shape directions.
-  const int B = m.num_betas;
-  m.j_template.assign(static_cast<size_t>(J) * 3, 0.0f);
-  m.j_shapedirs.assign(static_cast<size_t>(J) * 3 * B, 0.0f);
-  for (int j = 0; j < J; ++j)
-    for (int k = 0; k < 3; ++k) {
-      double acc = 0;  // double: a one-off precomputation, kept as exact as float storage allows
-      for (int32_t e = m.j_regressor.row_begin[j]; e < m.j_regressor.row_begin[j + 1]; ++e)
-        acc += double(m.j_regressor.val[e]) * m.v_template[static_cast<size_t>(m.j_regressor.col[e]) * 3 + k];
-      m.j_template[static_cast<size_t>(j) * 3 + k] = static_cast<float>(acc);
-      for (int b = 0; b < B; ++b) {
-        double s = 0;
-        for (int32_t e = m.j_regressor.row_begin[j]; e < m.j_regressor.row_begin[j + 1]; ++e)
-          s += double(m.j_regressor.val[e]) *
-               m.shapedirs[(static_cast<size_t>(m.j_regressor.col[e]) * 3 + k) * B + b];
-        m.j_shapedirs[(static_cast<size_t>(j) * 3 + k) * B + b] = static_cast<float>(s);
-      }
-    }
+  regress_joint_templates(m);
 
   // Default rotations: identity; with hand means, joints 25..54 take batch_rodrigues(hands_mean) as smplx does
   // with flat_hand_mean=False and zero PCA coefficients.
@@ -227,6 +235,91 @@ BodyModel body_model_from_arrays(const std::map<std::string, NpyArray>& arrays, 
   if (!m.hands_mean.empty())
     for (int h = 0; h < 30; ++h) axis_angle_to_matrix(&m.hands_mean[h * 3], &m.default_rotations[(25 + h) * 9]);
   return m;
+}
+
+bool SmplxModuleState::empty() const {
+  for (const std::vector<float>* v : {&left_hand_pose, &right_hand_pose, &left_hand_components, &right_hand_components,
+                                      &pose_mean, &jaw_pose, &leye_pose, &reye_pose, &expression, &expr_dirs})
+    if (!v->empty()) return false;
+  return true;
+}
+
+std::string apply_smplx_module_state(BodyModel& m, const SmplxModuleState& st) {
+  const auto fail = [](const std::string& what) { throw std::invalid_argument("SMPL-X module state: " + what); };
+  if (m.num_joints != kSmplxJoints)
+    fail("needs the 55-joint SMPL-X tree, the body has " + std::to_string(m.num_joints) + " joints");
+  // full (55·3): the axis-angles of the joints a caller does not give, before pose_mean is added.
+  std::vector<double> full(static_cast<size_t>(kSmplxJoints) * 3, 0.0);
+  std::string applied;
+  const auto note = [&](const std::string& what) { applied += (applied.empty() ? "" : ", ") + what; };
+  const auto take3 = [&](const std::vector<float>& v, int joint, const char* name) {
+    if (v.empty()) return;
+    if (v.size() != 3) fail(std::string(name) + " has " + std::to_string(v.size()) + " values, expected 3");
+    for (int k = 0; k < 3; ++k) full[static_cast<size_t>(joint) * 3 + k] = v[static_cast<size_t>(k)];
+    note(name);
+  };
+  take3(st.jaw_pose, 22, "jaw_pose");
+  take3(st.leye_pose, 23, "leye_pose");
+  take3(st.reye_pose, 24, "reye_pose");
+  // A hand: n PCA coefficients times the first n rows of its components (45 per row), into joints first..first+14.
+  const auto hand = [&](const std::vector<float>& coeffs, const std::vector<float>& given_components,
+                        const std::vector<float>& file_components, int first, const char* name) {
+    if (coeffs.empty()) return;
+    const size_t n = coeffs.size();
+    if (n > 45) fail(std::string(name) + " has " + std::to_string(n) + " coefficients, at most 45");
+    const std::vector<float>* comps = &given_components;
+    if (comps->empty()) comps = &file_components;
+    if (comps->empty() && n == 45) {  // use_pca=False: the coefficients are the 15 joints' axis-angles
+      for (size_t i = 0; i < 45; ++i) full[static_cast<size_t>(first) * 3 + i] = coeffs[i];
+    } else {
+      if (comps->size() < n * 45)
+        fail(std::string(name) + ": " + std::to_string(n) + " PCA coefficients need " + std::to_string(n) +
+             " x 45 components, there are " + std::to_string(comps->size() / 45) + " rows");
+      if (&given_components == comps && comps->size() != n * 45)
+        fail(std::string(name) + ": the components have " + std::to_string(comps->size()) + " values, expected " +
+             std::to_string(n * 45));
+      for (size_t i = 0; i < 45; ++i) {
+        double a = 0;
+        for (size_t c = 0; c < n; ++c) a += double(coeffs[c]) * (*comps)[c * 45 + i];  // einsum('bi,ij->bj')
+        full[static_cast<size_t>(first) * 3 + i] = a;
+      }
+    }
+    note(std::string(name) + " (" + std::to_string(n) + (comps->empty() ? " axis-angles)" : " PCA coefficients)"));
+  };
+  hand(st.left_hand_pose, st.left_hand_components, m.hands_components_left, 25, "left_hand_pose");
+  hand(st.right_hand_pose, st.right_hand_components, m.hands_components_right, 40, "right_hand_pose");
+  if (!st.pose_mean.empty()) {
+    if (st.pose_mean.size() != full.size())
+      fail("pose_mean has " + std::to_string(st.pose_mean.size()) + " values, expected 165");
+    for (size_t i = 0; i < 66; ++i)
+      if (st.pose_mean[i] != 0.f) fail("pose_mean is not zero on joints 0..21 (those are the networks' prediction)");
+    for (size_t i = 66; i < full.size(); ++i) full[i] += st.pose_mean[i];
+    note("pose_mean");
+  } else if (!m.hands_mean.empty()) {
+    for (size_t i = 0; i < 90; ++i) full[75 + i] += m.hands_mean[i];  // flat_hand_mean=False
+  }
+  for (int j = kSmplxBodyJoints; j < kSmplxJoints; ++j) {
+    float aa[3];
+    for (int k = 0; k < 3; ++k) aa[k] = static_cast<float>(full[static_cast<size_t>(j) * 3 + k]);
+    axis_angle_to_matrix(aa, &m.default_rotations[static_cast<size_t>(j) * 9]);  // smplx batch_rodrigues, float32
+  }
+  if (!st.expression.empty()) {
+    const size_t E = st.expression.size(), V = static_cast<size_t>(m.num_vertices);
+    const bool zero = std::all_of(st.expression.begin(), st.expression.end(), [](float x) { return x == 0.f; });
+    if (!zero) {
+      if (st.expr_dirs.size() != V * 3 * E)
+        fail("a non-zero expression needs expr_dirs (V, 3, " + std::to_string(E) + ") for the body's " +
+             std::to_string(V) + " vertices, got " + std::to_string(st.expr_dirs.size()) + " values");
+      for (size_t r = 0; r < V * 3; ++r) {
+        double d = 0;
+        for (size_t e = 0; e < E; ++e) d += double(st.expr_dirs[r * E + e]) * st.expression[e];
+        m.v_template[r] = static_cast<float>(double(m.v_template[r]) + d);
+      }
+      regress_joint_templates(m);
+    }
+    note("expression (" + std::to_string(E) + (zero ? ", all zero)" : ")"));
+  }
+  return applied.empty() ? "nothing" : applied;
 }
 
 BodyModel load_body_model(const std::string& npz_path, const BodyModelOptions& options) {

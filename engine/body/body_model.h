@@ -77,6 +77,27 @@ BodyModel body_model_from_arrays(const std::map<std::string, wf::NpyArray>& arra
 // Loads an SMPL-X .npz, reading only the keys above (the official file's pickled entries are never touched).
 BodyModel load_body_model(const std::string& npz_path, const BodyModelOptions& options = {});
 
+// The state an SMPL-X nn.Module holds besides its buffers, which the release's checkpoints carry under
+// smpl.model.* and its ModelLoader.load_checkpoint copies into the body that its guidance evaluates (the
+// release's utils/smplx/body_models.py SMPLX: use_pca=True, num_pca_comps=6, flat_hand_mean=False; its forward
+// takes every pose the caller does not give from these parameters: full_pose = [given | jaw, leye, reye,
+// left_hand_pose·left_hand_components, right_hand_pose·right_hand_components] + pose_mean, and the shape blend
+// adds expr_dirs·expression). Every field may be empty: then the model keeps its own value.
+struct SmplxModuleState {
+  std::vector<float> left_hand_pose, right_hand_pose;              // (n) PCA coefficients (or 45 axis-angles without components)
+  std::vector<float> left_hand_components, right_hand_components;  // (n, 45); empty: the body file's first n rows
+  std::vector<float> pose_mean;                                    // (55·3); empty: the body file's hands_mean
+  std::vector<float> jaw_pose, leye_pose, reye_pose;               // (3) each; empty: zero
+  std::vector<float> expression;                                   // (E); empty: zero
+  std::vector<float> expr_dirs;                                    // (V, 3, E), needed for a non-zero expression
+  bool empty() const;
+};
+// Makes the state the defaults of what a forward's caller does not give: joints 22..54 take
+// batch_rodrigues(pose + pose_mean), and a non-zero expression moves the template (v_template += expr_dirs·ψ, its
+// joint regression recomputed). Throws std::invalid_argument when the state does not fit the model (not the
+// 55-joint tree, sizes that disagree, a pose_mean that is not zero on joints 0..21). Returns what it applied.
+std::string apply_smplx_module_state(BodyModel& model, const SmplxModuleState& state);
+
 // A keypoint regressor over the vertices (e.g. the release's Halpe-26, (26, V)) and the vertex subset it
 // touches, so that keypoints can be computed by skinning only those vertices.
 struct KeypointPlan {

@@ -198,6 +198,33 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
                           (is_trained ? "" : ": seeded RANDOM test weights, not a trained model"));
 }
 
+// The SMPL-X module state a converted release checkpoint carries under smpl.model.* (its SMPLX parameters
+// and the buffers they need; body/body_model.h SmplxModuleState); empty for weights without them.
+body::SmplxModuleState smplx_state_of(const std::string& motion_weights) {
+  body::SmplxModuleState st;
+  if (motion_weights.empty()) return st;
+  const wf::WeightsFile file = wf::WeightsFile::open(motion_weights);
+  const auto read = [&](const char* name, std::vector<float>& out) {
+    const std::string key = std::string("smpl.model.") + name;
+    if (!file.has(key)) return;
+    const Tensor t = file.load(key).contiguous();
+    for (int64_t i = 0; i < t.numel(); ++i)
+      if (!std::isfinite(t.data()[i])) throw wf::FormatError(motion_weights, key, "holds a NaN or an infinity");
+    out.assign(t.data(), t.data() + t.numel());
+  };
+  read("left_hand_pose", st.left_hand_pose);
+  read("right_hand_pose", st.right_hand_pose);
+  read("left_hand_components", st.left_hand_components);
+  read("right_hand_components", st.right_hand_components);
+  read("pose_mean", st.pose_mean);
+  read("jaw_pose", st.jaw_pose);
+  read("leye_pose", st.leye_pose);
+  read("reye_pose", st.reye_pose);
+  read("expression", st.expression);
+  read("expr_dirs", st.expr_dirs);
+  return st;
+}
+
 }  // namespace
 
 Engine::Engine(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -263,6 +290,29 @@ Engine Engine::load(const EngineOptions& options) {
   }
   if (e.body->num_joints < body::kSmplxBodyJoints)
     throw wf::FormatError(options.body_model, "kintree_table", "the body needs at least 22 joints");
+  // The release's checkpoint loader copies the checkpoint's smpl.model.* into the body its guidance evaluates
+  // (hand PCA coefficients, jaw and eye poses, expression): ours takes them as the body's defaults.
+  body::SmplxModuleState smplx_state = smplx_state_of(options.motion_weights);
+  if (!smplx_state.empty()) {
+    std::string skipped;
+    const size_t per_vertex = 3 * smplx_state.expression.size();
+    if (!smplx_state.expression.empty() && smplx_state.expr_dirs.size() != size_t(e.body->num_vertices) * per_vertex) {
+      skipped = "; expression not applied: smpl.model.expr_dirs is not for this body's " +
+                std::to_string(e.body->num_vertices) + " vertices";
+      smplx_state.expression.clear();
+      smplx_state.expr_dirs.clear();
+    }
+    if (!e.owned_body) e.owned_body = std::make_unique<body::BodyModel>(*e.body);
+    std::string applied;
+    try {
+      applied = body::apply_smplx_module_state(*e.owned_body, smplx_state);
+    } catch (const std::invalid_argument& ex) {
+      throw wf::FormatError(options.motion_weights, "smpl.model", ex.what());
+    }
+    e.body = e.owned_body.get();
+    e.description.push_back("body state from the motion weights' smpl.model.* (as the release's checkpoint loader): " +
+                            applied + skipped);
+  }
   return Engine(std::move(impl));
 }
 

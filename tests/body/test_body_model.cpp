@@ -520,3 +520,118 @@ TEST_CASE("body tape op: only the outputs reached are differentiated; constant i
   tape2.backward(out2.joints, &dy);
   CHECK(same_bits(tape.grad(r), tape2.grad(r2)));
 }
+
+namespace {
+
+// Rodrigues in double from an axis-angle, written out independently of rotations.h.
+void rodrigues_double(const double* aa, double* R) {
+  const double th = std::sqrt(aa[0] * aa[0] + aa[1] * aa[1] + aa[2] * aa[2]);
+  const double K[9] = {0, -aa[2], aa[1], aa[2], 0, -aa[0], -aa[1], aa[0], 0};
+  double K2[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) K2[r * 3 + c] = K[r * 3] * K[c] + K[r * 3 + 1] * K[3 + c] + K[r * 3 + 2] * K[6 + c];
+  const double a = th > 1e-12 ? std::sin(th) / th : 1.0, b = th > 1e-12 ? (1 - std::cos(th)) / (th * th) : 0.5;
+  for (int i = 0; i < 9; ++i) R[i] = (i % 4 == 0 ? 1.0 : 0.0) + a * K[i] + b * K2[i];
+}
+
+std::vector<float> random_floats(size_t n, uint64_t seed, double lo, double hi) {
+  const std::vector<double> d = test::random_doubles(n, seed, lo, hi);
+  return std::vector<float>(d.begin(), d.end());
+}
+
+}  // namespace
+
+TEST_CASE("SMPL-X module state: hand PCA, jaw/eye poses and expression become the defaults, as smplx's forward") {
+  const BodyModel m = model_with_posedirs();
+  const int V = m.num_vertices;
+  SmplxModuleState st;
+  st.left_hand_pose = random_floats(6, 11, -1, 1);
+  st.right_hand_pose = random_floats(6, 12, -1, 1);
+  st.left_hand_components = random_floats(6 * 45, 13, -0.3, 0.3);
+  st.right_hand_components = random_floats(6 * 45, 14, -0.3, 0.3);
+  st.pose_mean.assign(165, 0.f);
+  const std::vector<float> mean_tail = random_floats(99, 15, -0.2, 0.2);
+  std::copy(mean_tail.begin(), mean_tail.end(), st.pose_mean.begin() + 66);
+  st.jaw_pose = random_floats(3, 16, -0.3, 0.3);
+  st.leye_pose = random_floats(3, 17, -0.3, 0.3);
+  st.reye_pose = random_floats(3, 18, -0.3, 0.3);
+  st.expression = random_floats(10, 19, -1, 1);
+  st.expr_dirs = random_floats(size_t(V) * 30, 20, -0.002, 0.002);
+  BodyModel applied = m;
+  const std::string what = apply_smplx_module_state(applied, st);
+  CHECK(contains(what, "left_hand_pose (6 PCA coefficients)"));
+  CHECK(contains(what, "jaw_pose"));
+  CHECK(contains(what, "expression (10)"));
+
+  // The expectation, independently: every joint's rotation given (22..54 from the full pose in double) to the
+  // naive reference on a template moved by the expression.
+  std::vector<double> full(165, 0.0);
+  for (int k = 0; k < 3; ++k) full[66 + k] = st.jaw_pose[k], full[69 + k] = st.leye_pose[k], full[72 + k] = st.reye_pose[k];
+  for (int i = 0; i < 45; ++i)
+    for (int c = 0; c < 6; ++c) {
+      full[75 + i] += double(st.left_hand_pose[c]) * st.left_hand_components[c * 45 + i];
+      full[120 + i] += double(st.right_hand_pose[c]) * st.right_hand_components[c * 45 + i];
+    }
+  for (int i = 66; i < 165; ++i) full[i] += st.pose_mean[i];
+  BodyModel moved = m;
+  for (size_t r = 0; r < size_t(V) * 3; ++r) {
+    double d = m.v_template[r];
+    for (int e = 0; e < 10; ++e) d += double(st.expr_dirs[r * 10 + e]) * st.expression[e];
+    moved.v_template[r] = float(d);
+  }
+  const Tensor R22 = random_rotations(1, 22, 21);
+  const Tensor betas = test::random_tensor({1, 10}, 22, -1, 1);
+  const Tensor transl = test::random_tensor({1, 3}, 23);
+  std::vector<double> Rd(55 * 9), bd(10), td(3), vd(size_t(V) * 3), jd(165);
+  for (int i = 0; i < 22 * 9; ++i) Rd[i] = R22.data()[i];
+  for (int j = 22; j < 55; ++j) rodrigues_double(&full[size_t(j) * 3], &Rd[size_t(j) * 9]);
+  for (int i = 0; i < 10; ++i) bd[i] = betas.data()[i];
+  for (int i = 0; i < 3; ++i) td[i] = transl.data()[i];
+  lbs_reference<double>(moved, Rd.data(), bd.data(), 10, td.data(), vd.data(), jd.data());
+  const BodyOutputs out = body_forward(applied, R22, betas, transl, {true, nullptr});
+  const test::DiffReport rv = test::compare(std::vector<double>(out.vertices.data(), out.vertices.data() + V * 3).data(),
+                                            vd.data(), V * 3);
+  const test::DiffReport rj = test::compare(std::vector<double>(out.joints.data(), out.joints.data() + 165).data(), jd.data(), 165);
+  CHECK_MESSAGE(rv.relative() < 1e-5, rv.str());
+  CHECK_MESSAGE(rj.relative() < 1e-5, rj.str());
+  // ... and the state did move the hands and the face: the model without it is far from that.
+  const BodyOutputs plain = body_forward(m, R22, betas, transl, {true, nullptr});
+  const test::DiffReport moved_by = test::compare(plain.joints, out.joints);
+  CHECK(moved_by.max_abs_diff > 1e-3);
+
+  // A zero state (the model's own hand means, zero poses and expression) changes no bit.
+  SmplxModuleState zero;
+  zero.left_hand_pose.assign(6, 0.f);
+  zero.right_hand_pose.assign(6, 0.f);
+  zero.left_hand_components = st.left_hand_components;
+  zero.right_hand_components = st.right_hand_components;
+  zero.jaw_pose.assign(3, 0.f);
+  zero.expression.assign(10, 0.f);
+  BodyModel same = m;
+  apply_smplx_module_state(same, zero);
+  const BodyOutputs z = body_forward(same, R22, betas, transl, {true, nullptr});
+  CHECK(std::memcmp(z.vertices.data(), plain.vertices.data(), sizeof(float) * size_t(z.vertices.numel())) == 0);
+
+  // States that do not fit are errors.
+  const auto rejects = [&](SmplxModuleState bad, const std::string& part) {
+    BodyModel copy = m;
+    try {
+      apply_smplx_module_state(copy, bad);
+    } catch (const std::invalid_argument& e) {
+      return contains(e.what(), part);
+    }
+    return false;
+  };
+  SmplxModuleState bad = st;
+  bad.jaw_pose.resize(2);
+  CHECK(rejects(bad, "jaw_pose has 2 values"));
+  bad = st;
+  bad.left_hand_components.resize(5 * 45);
+  CHECK(rejects(bad, "left_hand_pose"));
+  bad = st;
+  bad.pose_mean[4] = 0.1f;
+  CHECK(rejects(bad, "not zero on joints 0..21"));
+  bad = st;
+  bad.expr_dirs.clear();
+  CHECK(rejects(bad, "needs expr_dirs"));
+}

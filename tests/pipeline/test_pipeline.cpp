@@ -275,6 +275,69 @@ TEST_CASE("pipeline: padded frames are conditioned and guided like real ones (th
     }
 }
 
+TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expression) becomes the body's defaults") {
+  const std::string dir = test::temp_dir("pipeline_smplx_state");
+  const int64_t V = body::default_body_model().num_vertices;
+  // The reduced test weights plus the entries a converted release checkpoint carries; `fits`: expr_dirs for
+  // this body's vertices, or for another body's.
+  const auto weights_with_state = [&](const std::string& name, bool fits) {
+    wf::Manifest manifest;
+    wf::NamedArrays tensors = pipeline::release_test_tensors("velocity", "reduced", 3, manifest);
+    const auto add = [&](const std::string& key, std::vector<int64_t> shape, uint64_t seed, double scale) {
+      int64_t n = 1;
+      for (int64_t d : shape) n *= d;
+      const std::vector<double> r = test::random_doubles(size_t(n), seed, -scale, scale);
+      const std::vector<float> f(r.begin(), r.end());
+      tensors.emplace_back("smpl.model." + key, wf::NpyArray::from_float32(f.data(), std::move(shape)));
+    };
+    add("left_hand_pose", {1, 6}, 31, 1.0);
+    add("right_hand_pose", {1, 6}, 32, 1.0);
+    add("left_hand_components", {6, 45}, 33, 0.3);
+    add("right_hand_components", {6, 45}, 34, 0.3);
+    add("jaw_pose", {1, 3}, 35, 0.3);
+    add("expression", {1, 10}, 36, 1.0);
+    add("expr_dirs", {fits ? V : V + 1, 3, 10}, 37, 0.002);
+    const std::string path = dir + "/" + name + ".npz";
+    wf::write_weights(path, manifest, tensors, true);
+    return path;
+  };
+  EngineOptions o;
+  o.contact_weights = dir + "/contact.npz";
+  pipeline::write_release_test_weights(o.contact_weights, "contact", "reduced", 3);
+  o.motion_weights = dir + "/plain.npz";
+  pipeline::write_release_test_weights(o.motion_weights, "velocity", "reduced", 3);
+  const Engine plain = Engine::load(o);
+  o.motion_weights = weights_with_state("state", true);
+  const Engine with_state = Engine::load(o);
+  o.motion_weights = weights_with_state("other_body", false);
+  const Engine other_body = Engine::load(o);
+  const auto described = [](const Engine& e, const std::string& part) {
+    return std::any_of(e.description().begin(), e.description().end(),
+                       [&](const std::string& l) { return l.find(part) != std::string::npos; });
+  };
+  CHECK_FALSE(described(plain, "smpl.model"));
+  CHECK(described(with_state, "left_hand_pose (6 PCA coefficients), right_hand_pose (6 PCA coefficients)"));
+  CHECK(described(with_state, "expression (10)"));
+  CHECK(described(other_body, "expression not applied"));
+  const ObjectInput object = box_with_contacts();
+  const Generation a = plain.generate(object, few_steps());
+  const Generation b = with_state.generate(object, few_steps());
+  const Generation c = other_body.generate(object, few_steps());
+  // joints (S, P, T, 55, 3): the hands (joints 25..54) and the face (22..24) take the state.
+  const auto joint_moved = [&](const Generation& x, const Generation& y, int joint) {
+    double m = 0;
+    for (int64_t pt = 0; pt < 2 * 128; ++pt)
+      for (int k = 0; k < 3; ++k) {
+        const size_t i = size_t((pt * 55 + joint) * 3 + k);
+        m = std::max(m, double(std::fabs(x.motion.joints[i] - y.motion.joints[i])));
+      }
+    return m;
+  };
+  CHECK(joint_moved(a, b, 30) > 1e-3);  // a left-hand finger joint
+  CHECK(joint_moved(a, b, 22) > 0.0);   // the jaw moves with the expression (the template changed)
+  CHECK(joint_moved(a, c, 30) > 1e-3);  // the hands still apply without the expression
+}
+
 TEST_CASE("pipeline: sample 0 of a batch equals the same seed run alone") {
   const Engine& engine = reduced_engine();
   const ObjectInput object = default_object();

@@ -174,7 +174,7 @@ void inspect_trajectory(const std::string& path) {
     previous = t;
   }
   std::printf("rotation: orthonormality error max %.3g (frame %lld), mean %.3g; %lld frames above %.0e are "
-              "re-orthonormalised on load (rejected above %.1g)\n",
+              "re-orthonormalised on load for the outputs, the networks read them as given (rejected above %.1g)\n",
               worst, static_cast<long long>(worst_frame), sum / double(valid), static_cast<long long>(repaired),
               defaults.warn_above, defaults.reject_above);
   std::printf("path:     length %.4g m over %lld steps; turned %.4g degrees in total\n", length,
