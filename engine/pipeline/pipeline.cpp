@@ -519,6 +519,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   meta["physics"] = options.physics ? "asked; stability stage not built yet (identity)" : "off";
   meta["trained_weights"] = !e.untrained;
   meta["source_frames"] = source_frames;
+  meta["mask_padded_frames"] = options.mask_padded_frames;
   meta["contact_valid_threshold"] = 0.5;
   g.motion.meta_json = meta.dump();
 
