@@ -4,6 +4,7 @@
 // and decode the result into SMPL-X parameters and joints.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 
@@ -225,6 +226,29 @@ body::SmplxModuleState smplx_state_of(const std::string& motion_weights) {
   return st;
 }
 
+// A converted release checkpoint also carries the SMPL-X body its guidance evaluates (smpl.model.v_template and
+// the other buffers): a warning line when the body in use is another one, empty otherwise.
+std::string body_mismatch_warning(const std::string& motion_weights, const body::BodyModel& body) {
+  if (motion_weights.empty()) return "";
+  const wf::WeightsFile file = wf::WeightsFile::open(motion_weights);
+  if (!file.has("smpl.model.v_template")) return "";
+  const Tensor v = file.load("smpl.model.v_template").contiguous();  // (V, 3)
+  const int64_t V = v.ndim() == 2 && v.dim(1) == 3 ? v.dim(0) : -1;
+  if (V != body.num_vertices)
+    return "warning: the motion weights were trained with an SMPL-X body of " + std::to_string(V) +
+           " vertices (smpl.model.v_template), the body in use has " + std::to_string(body.num_vertices) +
+           ": guidance and outputs are not the release's (--body-model the same SMPL-X file)";
+  double worst = 0;
+  for (int64_t i = 0; i < v.numel(); ++i) worst = std::max(worst, double(std::fabs(v.data()[i] - body.v_template[size_t(i)])));
+  if (worst <= 1e-5) return "";
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "warning: the body in use differs from the SMPL-X body the motion weights carry (max |v_template - "
+                "smpl.model.v_template| = %.3g m): the release's guidance evaluates the latter",
+                worst);
+  return line;
+}
+
 }  // namespace
 
 Engine::Engine(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -292,6 +316,7 @@ Engine Engine::load(const EngineOptions& options) {
     throw wf::FormatError(options.body_model, "kintree_table", "the body needs at least 22 joints");
   // The release's checkpoint loader copies the checkpoint's smpl.model.* into the body its guidance evaluates
   // (hand PCA coefficients, jaw and eye poses, expression): ours takes them as the body's defaults.
+  const std::string body_warning = body_mismatch_warning(options.motion_weights, *e.body);  // before the state moves it
   body::SmplxModuleState smplx_state = smplx_state_of(options.motion_weights);
   if (!smplx_state.empty()) {
     std::string skipped;
@@ -313,6 +338,7 @@ Engine Engine::load(const EngineOptions& options) {
     e.description.push_back("body state from the motion weights' smpl.model.* (as the release's checkpoint loader): " +
                             applied + skipped);
   }
+  if (!body_warning.empty()) e.description.push_back(body_warning);
   return Engine(std::move(impl));
 }
 

@@ -280,7 +280,7 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
   const int64_t V = body::default_body_model().num_vertices;
   // The reduced test weights plus the entries a converted release checkpoint carries; `fits`: expr_dirs for
   // this body's vertices, or for another body's.
-  const auto weights_with_state = [&](const std::string& name, bool fits) {
+  const auto weights_with_state = [&](const std::string& name, bool fits, float template_shift = 0.f) {
     wf::Manifest manifest;
     wf::NamedArrays tensors = pipeline::release_test_tensors("velocity", "reduced", 3, manifest);
     const auto add = [&](const std::string& key, std::vector<int64_t> shape, uint64_t seed, double scale) {
@@ -297,6 +297,11 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
     add("jaw_pose", {1, 3}, 35, 0.3);
     add("expression", {1, 10}, 36, 1.0);
     add("expr_dirs", {fits ? V : V + 1, 3, 10}, 37, 0.002);
+    // The body the checkpoint was trained with: this one (moved by template_shift), or another one.
+    std::vector<float> vt = body::default_body_model().v_template;
+    for (float& x : vt) x += template_shift;
+    if (!fits) vt.resize(vt.size() + 3, 0.f);
+    tensors.emplace_back("smpl.model.v_template", wf::NpyArray::from_float32(vt.data(), {fits ? V : V + 1, 3}));
     const std::string path = dir + "/" + name + ".npz";
     wf::write_weights(path, manifest, tensors, true);
     return path;
@@ -311,6 +316,8 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
   const Engine with_state = Engine::load(o);
   o.motion_weights = weights_with_state("other_body", false);
   const Engine other_body = Engine::load(o);
+  o.motion_weights = weights_with_state("moved_body", true, 1e-3f);
+  const Engine moved_body = Engine::load(o);
   const auto described = [](const Engine& e, const std::string& part) {
     return std::any_of(e.description().begin(), e.description().end(),
                        [&](const std::string& l) { return l.find(part) != std::string::npos; });
@@ -319,6 +326,10 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
   CHECK(described(with_state, "left_hand_pose (6 PCA coefficients), right_hand_pose (6 PCA coefficients)"));
   CHECK(described(with_state, "expression (10)"));
   CHECK(described(other_body, "expression not applied"));
+  // The body in use against the one the checkpoint carries (smpl.model.v_template).
+  CHECK_FALSE(described(with_state, "warning"));
+  CHECK(described(other_body, "trained with an SMPL-X body of " + std::to_string(V + 1) + " vertices"));
+  CHECK(described(moved_body, "differs from the SMPL-X body the motion weights carry"));
   const ObjectInput object = box_with_contacts();
   const Generation a = plain.generate(object, few_steps());
   const Generation b = with_state.generate(object, few_steps());
