@@ -52,7 +52,8 @@ struct ObjectInput {
   geometry::TriMesh mesh;              // object frame, metres
   Tensor poses;                        // poses: (T, 4, 4) world-from-object, validated (geometry/trajectory.h)
   // given_poses: (T, 4, 4) the matrices as the file gave them, before any re-orthonormalisation: what the
-  // networks read (the release feeds its networks the raw matrices); empty: the networks read `poses`.
+  // networks read (the release feeds its networks the raw matrices); empty: the networks read `poses`. Code that
+  // changes `poses` after load_object must change or clear this too (only the shapes are checked).
   Tensor given_poses;
   std::vector<uint8_t> frame_valid;    // frame_valid: (T,) 0 on the release's all-zero padding frames
   Tensor affordance;                   // affordance: (N,) scores per surface sample, or empty: the heuristic
@@ -92,7 +93,8 @@ struct GenerateOptions {
   float prior_guidance = -1.f;
   bool release_hand_order = false;  // guidance pulls Halpe 10 (right wrist) to slot 0, as the release does
   // Padded (all-zero, invalid) frames get zero contact validity in the conditioning and the contact loss and are
-  // left out of the smoothness term. Off: they are conditioned and guided like real frames, as the release does.
+  // left out of the smoothness term. Off: they are conditioned and guided by those terms like real frames, as the
+  // release does. (The discriminator prior, the paper's term, weights padded frames 0 either way.)
   bool mask_padded_frames = false;
   bool physics = false;             // the stability stage: not built yet; the identity hook runs and says so
   std::string inject;               // .npz of inputs to use instead of sampling them (sampling/inject_dump.h)

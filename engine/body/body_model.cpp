@@ -244,14 +244,15 @@ bool SmplxModuleState::empty() const {
   return true;
 }
 
-std::string apply_smplx_module_state(BodyModel& m, const SmplxModuleState& st) {
+AppliedModuleState apply_smplx_module_state(BodyModel& m, const SmplxModuleState& st) {
   const auto fail = [](const std::string& what) { throw std::invalid_argument("SMPL-X module state: " + what); };
   if (m.num_joints != kSmplxJoints)
     fail("needs the 55-joint SMPL-X tree, the body has " + std::to_string(m.num_joints) + " joints");
-  // full (55·3): the axis-angles of the joints a caller does not give, before pose_mean is added.
+  // Everything is computed first and written to the model at the end, so that an error leaves it as it was.
+  // full (55·3): smplx's full_pose of the joints a caller does not give, pose_mean added below.
   std::vector<double> full(static_cast<size_t>(kSmplxJoints) * 3, 0.0);
-  std::string applied;
-  const auto note = [&](const std::string& what) { applied += (applied.empty() ? "" : ", ") + what; };
+  AppliedModuleState out;
+  const auto note = [&](const std::string& what) { out.summary += (out.summary.empty() ? "" : ", ") + what; };
   const auto take3 = [&](const std::vector<float>& v, int joint, const char* name) {
     if (v.empty()) return;
     if (v.size() != 3) fail(std::string(name) + " has " + std::to_string(v.size()) + " values, expected 3");
@@ -261,33 +262,30 @@ std::string apply_smplx_module_state(BodyModel& m, const SmplxModuleState& st) {
   take3(st.jaw_pose, 22, "jaw_pose");
   take3(st.leye_pose, 23, "leye_pose");
   take3(st.reye_pose, 24, "reye_pose");
-  // A hand: n PCA coefficients times the first n rows of its components (45 per row), into joints first..first+14.
-  const auto hand = [&](const std::vector<float>& coeffs, const std::vector<float>& given_components,
-                        const std::vector<float>& file_components, int first, const char* name) {
+  // A hand into joints first..first+14: coefficients · components (smplx einsum 'bi,ij->bj'), or the 45
+  // axis-angles themselves when there are no components (use_pca=False).
+  const auto hand = [&](const std::vector<float>& coeffs, const std::vector<float>& comps, int first, const char* name) {
     if (coeffs.empty()) return;
     const size_t n = coeffs.size();
-    if (n > 45) fail(std::string(name) + " has " + std::to_string(n) + " coefficients, at most 45");
-    const std::vector<float>* comps = &given_components;
-    if (comps->empty()) comps = &file_components;
-    if (comps->empty() && n == 45) {  // use_pca=False: the coefficients are the 15 joints' axis-angles
-      for (size_t i = 0; i < 45; ++i) full[static_cast<size_t>(first) * 3 + i] = coeffs[i];
-    } else {
-      if (comps->size() < n * 45)
-        fail(std::string(name) + ": " + std::to_string(n) + " PCA coefficients need " + std::to_string(n) +
-             " x 45 components, there are " + std::to_string(comps->size() / 45) + " rows");
-      if (&given_components == comps && comps->size() != n * 45)
-        fail(std::string(name) + ": the components have " + std::to_string(comps->size()) + " values, expected " +
-             std::to_string(n * 45));
-      for (size_t i = 0; i < 45; ++i) {
-        double a = 0;
-        for (size_t c = 0; c < n; ++c) a += double(coeffs[c]) * (*comps)[c * 45 + i];  // einsum('bi,ij->bj')
-        full[static_cast<size_t>(first) * 3 + i] = a;
-      }
+    double* dst = &full[static_cast<size_t>(first) * 3];
+    if (comps.empty()) {
+      if (n != 45) fail(std::string(name) + " has " + std::to_string(n) + " values without components: expected 45 axis-angles");
+      for (size_t i = 0; i < 45; ++i) dst[i] = coeffs[i];
+      note(std::string(name) + " (45 axis-angles)");
+      return;
     }
-    note(std::string(name) + " (" + std::to_string(n) + (comps->empty() ? " axis-angles)" : " PCA coefficients)"));
+    if (comps.size() != n * 45)
+      fail(std::string(name) + ": " + std::to_string(n) + " PCA coefficients need (" + std::to_string(n) +
+           ", 45) components, got " + std::to_string(comps.size()) + " values");
+    for (size_t i = 0; i < 45; ++i) {
+      double a = 0;
+      for (size_t c = 0; c < n; ++c) a += double(coeffs[c]) * comps[c * 45 + i];
+      dst[i] = a;
+    }
+    note(std::string(name) + " (" + std::to_string(n) + " PCA coefficients)");
   };
-  hand(st.left_hand_pose, st.left_hand_components, m.hands_components_left, 25, "left_hand_pose");
-  hand(st.right_hand_pose, st.right_hand_components, m.hands_components_right, 40, "right_hand_pose");
+  hand(st.left_hand_pose, st.left_hand_components, 25, "left_hand_pose");
+  hand(st.right_hand_pose, st.right_hand_components, 40, "right_hand_pose");
   if (!st.pose_mean.empty()) {
     if (st.pose_mean.size() != full.size())
       fail("pose_mean has " + std::to_string(st.pose_mean.size()) + " values, expected 165");
@@ -298,11 +296,17 @@ std::string apply_smplx_module_state(BodyModel& m, const SmplxModuleState& st) {
   } else if (!m.hands_mean.empty()) {
     for (size_t i = 0; i < 90; ++i) full[75 + i] += m.hands_mean[i];  // flat_hand_mean=False
   }
+  std::vector<float> rotations = m.default_rotations;  // (J, 9)
+  out.default_pose.resize(static_cast<size_t>(kSmplxJoints - kSmplxBodyJoints) * 3);
   for (int j = kSmplxBodyJoints; j < kSmplxJoints; ++j) {
     float aa[3];
-    for (int k = 0; k < 3; ++k) aa[k] = static_cast<float>(full[static_cast<size_t>(j) * 3 + k]);
-    axis_angle_to_matrix(aa, &m.default_rotations[static_cast<size_t>(j) * 9]);  // smplx batch_rodrigues, float32
+    for (int k = 0; k < 3; ++k) {
+      aa[k] = static_cast<float>(full[static_cast<size_t>(j) * 3 + k]);
+      out.default_pose[static_cast<size_t>(j - kSmplxBodyJoints) * 3 + k] = aa[k];
+    }
+    axis_angle_to_matrix(aa, &rotations[static_cast<size_t>(j) * 9]);  // smplx batch_rodrigues, float32
   }
+  std::vector<float> v_template;  // the moved template, when the expression is not zero
   if (!st.expression.empty()) {
     const size_t E = st.expression.size(), V = static_cast<size_t>(m.num_vertices);
     const bool zero = std::all_of(st.expression.begin(), st.expression.end(), [](float x) { return x == 0.f; });
@@ -310,16 +314,23 @@ std::string apply_smplx_module_state(BodyModel& m, const SmplxModuleState& st) {
       if (st.expr_dirs.size() != V * 3 * E)
         fail("a non-zero expression needs expr_dirs (V, 3, " + std::to_string(E) + ") for the body's " +
              std::to_string(V) + " vertices, got " + std::to_string(st.expr_dirs.size()) + " values");
+      v_template = m.v_template;
       for (size_t r = 0; r < V * 3; ++r) {
         double d = 0;
         for (size_t e = 0; e < E; ++e) d += double(st.expr_dirs[r * E + e]) * st.expression[e];
-        m.v_template[r] = static_cast<float>(double(m.v_template[r]) + d);
+        v_template[r] = static_cast<float>(double(m.v_template[r]) + d);
       }
-      regress_joint_templates(m);
+      out.expression = st.expression;
     }
     note("expression (" + std::to_string(E) + (zero ? ", all zero)" : ")"));
   }
-  return applied.empty() ? "nothing" : applied;
+  m.default_rotations = std::move(rotations);
+  if (!v_template.empty()) {
+    m.v_template = std::move(v_template);
+    regress_joint_templates(m);
+  }
+  if (out.summary.empty()) out.summary = "nothing";
+  return out;
 }
 
 BodyModel load_body_model(const std::string& npz_path, const BodyModelOptions& options) {

@@ -6,9 +6,10 @@
 // The algorithm is the published SMPL/SMPL-X one (Loper et al. 2015, Pavlakos et al. 2019); the facts of its
 // layout (posedirs reshaped to (P, V·3), pose feature = (R_j − I) for j ≥ 1 flattened row-major, the
 // rel-joint transform chain, A_j = [G_j | t_j − G_j·J_j], translation added last) were read from vchoutas/smplx
-// lbs.py and body_models.py. The release calls SMPL-X with use_pca=True and zero PCA coefficients,
-// flat_hand_mean=False (so the hands take hands_mean), zero jaw/eye pose and zero expression
-// (RELEASE_ARCHITECTURE.md §6): joints a caller does not give take those defaults here.
+// lbs.py and body_models.py. The release calls SMPL-X with use_pca=True, flat_hand_mean=False (so the hands
+// take hands_mean) and, as loaded, zero PCA coefficients, jaw/eye poses and expression (RELEASE_ARCHITECTURE.md
+// §6): joints a caller does not give take those defaults here, or the state a release checkpoint carries once
+// apply_smplx_module_state has made it the defaults.
 //
 // Batching: a batch is N bodies (frames × persons flattened). Every body is computed by one thread in a fixed
 // order, so results do not depend on the OpenMP thread count.
@@ -45,7 +46,8 @@ struct BodyModelOptions {
   int num_betas = 10;  // shape coefficients used (capped by the file's count)
 };
 
-// Immutable after loading. Arrays are float32 whatever the file held.
+// Immutable after loading (and after apply_smplx_module_state, which the engine calls once before any forward).
+// Arrays are float32 whatever the file held.
 struct BodyModel {
   std::string source;  // file path, or "synthetic"
   int num_vertices = 0, num_joints = 0, num_betas = 0;
@@ -63,8 +65,9 @@ struct BodyModel {
   SparseRows j_regressor;           // (J, V)
   std::vector<float> j_template;    // (J, 3) = J_regressor · v_template
   std::vector<float> j_shapedirs;   // (J, 3, B) = J_regressor · shapedirs
-  std::vector<float> default_rotations;  // (J, 9) identity; hand joints from hands_mean (flat_hand_mean=False)
-  std::vector<float> hands_mean;    // (90) [left 45, right 45], empty if the file has none
+  std::vector<float> default_rotations;  // (J, 9) of the joints a caller does not give: identity, the hand joints
+                                         // from hands_mean (flat_hand_mean=False), or an applied module state
+  std::vector<float> hands_mean;    // (90) [left 45, right 45] as the file has it (empty if none)
   std::vector<float> hands_components_left, hands_components_right;  // (45, 45) each, may be empty
 
   int64_t num_faces() const { return static_cast<int64_t>(faces.size() / 3); }
@@ -84,19 +87,27 @@ BodyModel load_body_model(const std::string& npz_path, const BodyModelOptions& o
 // left_hand_pose·left_hand_components, right_hand_pose·right_hand_components] + pose_mean, and the shape blend
 // adds expr_dirs·expression). Every field may be empty: then the model keeps its own value.
 struct SmplxModuleState {
-  std::vector<float> left_hand_pose, right_hand_pose;              // (n) PCA coefficients (or 45 axis-angles without components)
-  std::vector<float> left_hand_components, right_hand_components;  // (n, 45); empty: the body file's first n rows
-  std::vector<float> pose_mean;                                    // (55·3); empty: the body file's hands_mean
-  std::vector<float> jaw_pose, leye_pose, reye_pose;               // (3) each; empty: zero
-  std::vector<float> expression;                                   // (E); empty: zero
-  std::vector<float> expr_dirs;                                    // (V, 3, E), needed for a non-zero expression
+  // (n) PCA coefficients with (n, 45) components (use_pca=True, the release: n = 6), or without components 45
+  // axis-angles (use_pca=False, as smplx registers no components then).
+  std::vector<float> left_hand_pose, right_hand_pose;
+  std::vector<float> left_hand_components, right_hand_components;
+  std::vector<float> pose_mean;                       // (55·3); empty: the body file's hands_mean
+  std::vector<float> jaw_pose, leye_pose, reye_pose;  // (3) each; empty: zero
+  std::vector<float> expression;                      // (E); empty: zero
+  std::vector<float> expr_dirs;                       // (V, 3, E), needed for a non-zero expression
   bool empty() const;
+};
+// What apply_smplx_module_state made the defaults (for logs and the outputs' metadata).
+struct AppliedModuleState {
+  std::string summary;                // e.g. "jaw_pose, left_hand_pose (6 PCA coefficients), ..."
+  std::vector<float> default_pose;    // (33·3) axis-angles of joints 22..54 (jaw, eyes, hands), pose_mean included
+  std::vector<float> expression;      // (E) folded into the template, or empty
 };
 // Makes the state the defaults of what a forward's caller does not give: joints 22..54 take
 // batch_rodrigues(pose + pose_mean), and a non-zero expression moves the template (v_template += expr_dirs·ψ, its
-// joint regression recomputed). Throws std::invalid_argument when the state does not fit the model (not the
-// 55-joint tree, sizes that disagree, a pose_mean that is not zero on joints 0..21). Returns what it applied.
-std::string apply_smplx_module_state(BodyModel& model, const SmplxModuleState& state);
+// joint regression recomputed). Throws std::invalid_argument, leaving the model untouched, when the state does
+// not fit it (not the 55-joint tree, sizes that disagree, a pose_mean that is not zero on joints 0..21).
+AppliedModuleState apply_smplx_module_state(BodyModel& model, const SmplxModuleState& state);
 
 // A keypoint regressor over the vertices (e.g. the release's Halpe-26, (26, V)) and the vertex subset it
 // touches, so that keypoints can be computed by skinning only those vertices.

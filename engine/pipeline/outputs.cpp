@@ -35,7 +35,7 @@ void shaped_rest(const body::BodyModel& body, const float* betas, std::vector<fl
     for (int b = 0; b < B; ++b) joints[i] += body.j_shapedirs[i * size_t(body.num_betas) + size_t(b)] * betas[b];
 }
 
-// (T, J, 9) local rotations of every body joint: the predicted 22, then the body's defaults (hands_mean, …).
+// (T, J, 9) local rotations of every body joint: the predicted 22, then the body's defaults (BodyModel::default_rotations).
 std::vector<float> all_joint_rotations(const body::BodyModel& body, const Generation& g, int64_t person) {
   const int64_t T = g.motion.frames, J = body.num_joints;
   std::vector<float> r(size_t(T * J * 9));

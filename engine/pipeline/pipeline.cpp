@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <optional>
 
 #include <nlohmann/json.hpp>
@@ -168,6 +169,7 @@ struct Engine::Impl {
   std::unique_ptr<body::KeypointPlan> owned_halpe;
   const body::BodyModel* body = nullptr;
   const body::KeypointPlan* halpe = nullptr;
+  std::optional<body::AppliedModuleState> body_state;  // the motion weights' smpl.model.* made the body's defaults
   nlohmann::json motion_provenance, contact_provenance;  // the manifests' provenance objects
   bool untrained = false;
   std::vector<std::string> description;
@@ -199,52 +201,76 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
                           (is_trained ? "" : ": seeded RANDOM test weights, not a trained model"));
 }
 
-// The SMPL-X module state a converted release checkpoint carries under smpl.model.* (its SMPLX parameters
-// and the buffers they need; body/body_model.h SmplxModuleState); empty for weights without them.
-body::SmplxModuleState smplx_state_of(const std::string& motion_weights) {
-  body::SmplxModuleState st;
-  if (motion_weights.empty()) return st;
+// What a converted release checkpoint carries of its SMPL-X module (smpl.model.*): the parameters that its
+// guidance's body takes for what the caller does not give, with the buffers they need (body/body_model.h
+// SmplxModuleState), and the template of the body it was trained with (the other buffers, shapedirs,
+// posedirs, J_regressor, lbs_weights, are not compared). Both empty for weights without them.
+struct CheckpointBody {
+  body::SmplxModuleState state;
+  Tensor v_template;  // (V, 3) or empty
+};
+CheckpointBody checkpoint_body_of(const std::string& motion_weights) {
+  CheckpointBody cb;
+  if (motion_weights.empty()) return cb;
   const wf::WeightsFile file = wf::WeightsFile::open(motion_weights);
-  const auto read = [&](const char* name, std::vector<float>& out) {
+  // smpl.model.<name> with `values` floats per leading row (smplx keeps a batch of one): a (1, n) parameter or
+  // an (n,) buffer gives n floats; shape_ok says which shapes are allowed.
+  const auto read = [&](const char* name, const std::function<bool(const Tensor&)>& shape_ok, const char* expected,
+                        std::vector<float>& out) {
     const std::string key = std::string("smpl.model.") + name;
     if (!file.has(key)) return;
     const Tensor t = file.load(key).contiguous();
+    if (!shape_ok(t)) throw wf::FormatError(motion_weights, key, std::string("expected ") + expected + ", got " + t.shape().str());
     for (int64_t i = 0; i < t.numel(); ++i)
       if (!std::isfinite(t.data()[i])) throw wf::FormatError(motion_weights, key, "holds a NaN or an infinity");
     out.assign(t.data(), t.data() + t.numel());
   };
-  read("left_hand_pose", st.left_hand_pose);
-  read("right_hand_pose", st.right_hand_pose);
-  read("left_hand_components", st.left_hand_components);
-  read("right_hand_components", st.right_hand_components);
-  read("pose_mean", st.pose_mean);
-  read("jaw_pose", st.jaw_pose);
-  read("leye_pose", st.leye_pose);
-  read("reye_pose", st.reye_pose);
-  read("expression", st.expression);
-  read("expr_dirs", st.expr_dirs);
-  return st;
+  const auto one_row = [](int64_t max_n) {  // (n,) or (1, n) with 1 ≤ n ≤ max_n
+    return [max_n](const Tensor& t) {
+      const int64_t n = t.numel();
+      return n >= 1 && n <= max_n && (t.ndim() == 1 || (t.ndim() == 2 && t.dim(0) == 1));
+    };
+  };
+  const auto rows_of_45 = [](const Tensor& t) { return t.ndim() == 2 && t.dim(1) == 45 && t.dim(0) >= 1 && t.dim(0) <= 45; };
+  const auto pose_mean = [](const Tensor& t) { return t.ndim() == 1 && t.dim(0) == 165; };
+  const auto dirs = [](const Tensor& t) { return t.ndim() == 3 && t.dim(1) == 3; };
+  body::SmplxModuleState& st = cb.state;
+  read("left_hand_pose", one_row(45), "(1, n ≤ 45)", st.left_hand_pose);
+  read("right_hand_pose", one_row(45), "(1, n ≤ 45)", st.right_hand_pose);
+  read("left_hand_components", rows_of_45, "(n, 45)", st.left_hand_components);
+  read("right_hand_components", rows_of_45, "(n, 45)", st.right_hand_components);
+  read("pose_mean", pose_mean, "(165,)", st.pose_mean);
+  for (auto [name, out] : {std::pair{"jaw_pose", &st.jaw_pose}, std::pair{"leye_pose", &st.leye_pose},
+                           std::pair{"reye_pose", &st.reye_pose}})
+    read(name, one_row(3), "(1, 3)", *out);
+  read("expression", one_row(100), "(1, E)", st.expression);
+  read("expr_dirs", dirs, "(V, 3, E)", st.expr_dirs);
+  if (file.has("smpl.model.v_template")) {
+    cb.v_template = file.load("smpl.model.v_template").contiguous();
+    if (cb.v_template.ndim() != 2 || cb.v_template.dim(1) != 3)
+      throw wf::FormatError(motion_weights, "smpl.model.v_template", "expected (V, 3), got " + cb.v_template.shape().str());
+  }
+  return cb;
 }
 
-// A converted release checkpoint also carries the SMPL-X body its guidance evaluates (smpl.model.v_template and
-// the other buffers): a warning line when the body in use is another one, empty otherwise.
-std::string body_mismatch_warning(const std::string& motion_weights, const body::BodyModel& body) {
-  if (motion_weights.empty()) return "";
-  const wf::WeightsFile file = wf::WeightsFile::open(motion_weights);
-  if (!file.has("smpl.model.v_template")) return "";
-  const Tensor v = file.load("smpl.model.v_template").contiguous();  // (V, 3)
-  const int64_t V = v.ndim() == 2 && v.dim(1) == 3 ? v.dim(0) : -1;
+// A warning line when the body in use is not the one the checkpoint was trained with (the release's guidance
+// evaluates the checkpoint's), empty otherwise.
+std::string body_mismatch_warning(const Tensor& checkpoint_template, const body::BodyModel& body) {
+  if (checkpoint_template.empty()) return "";
+  const int64_t V = checkpoint_template.dim(0);
   if (V != body.num_vertices)
     return "warning: the motion weights were trained with an SMPL-X body of " + std::to_string(V) +
            " vertices (smpl.model.v_template), the body in use has " + std::to_string(body.num_vertices) +
            ": guidance and outputs are not the release's (--body-model the same SMPL-X file)";
   double worst = 0;
-  for (int64_t i = 0; i < v.numel(); ++i) worst = std::max(worst, double(std::fabs(v.data()[i] - body.v_template[size_t(i)])));
+  for (int64_t i = 0; i < checkpoint_template.numel(); ++i)
+    worst = std::max(worst, double(std::fabs(checkpoint_template.data()[i] - body.v_template[size_t(i)])));
   if (worst <= 1e-5) return "";
   char line[256];
   std::snprintf(line, sizeof line,
                 "warning: the body in use differs from the SMPL-X body the motion weights carry (max |v_template - "
-                "smpl.model.v_template| = %.3g m): the release's guidance evaluates the latter",
+                "smpl.model.v_template| = %.3g m; only the templates are compared): the release's guidance evaluates "
+                "the latter",
                 worst);
   return line;
 }
@@ -316,27 +342,30 @@ Engine Engine::load(const EngineOptions& options) {
     throw wf::FormatError(options.body_model, "kintree_table", "the body needs at least 22 joints");
   // The release's checkpoint loader copies the checkpoint's smpl.model.* into the body its guidance evaluates
   // (hand PCA coefficients, jaw and eye poses, expression): ours takes them as the body's defaults.
-  const std::string body_warning = body_mismatch_warning(options.motion_weights, *e.body);  // before the state moves it
-  body::SmplxModuleState smplx_state = smplx_state_of(options.motion_weights);
-  if (!smplx_state.empty()) {
+  CheckpointBody checkpoint = checkpoint_body_of(options.motion_weights);
+  const std::string body_warning = body_mismatch_warning(checkpoint.v_template, *e.body);  // before the state moves it
+  body::SmplxModuleState& state = checkpoint.state;
+  if (!state.empty() && e.body->num_joints != body::kSmplxJoints) {
+    e.description.push_back("body state from the motion weights' smpl.model.* not applied: the body has " +
+                            std::to_string(e.body->num_joints) + " joints, not SMPL-X's 55");
+  } else if (!state.empty()) {
     std::string skipped;
-    const size_t per_vertex = 3 * smplx_state.expression.size();
-    if (!smplx_state.expression.empty() && smplx_state.expr_dirs.size() != size_t(e.body->num_vertices) * per_vertex) {
+    const size_t per_vertex = 3 * state.expression.size();
+    if (!state.expression.empty() && state.expr_dirs.size() != size_t(e.body->num_vertices) * per_vertex) {
       skipped = "; expression not applied: smpl.model.expr_dirs is not for this body's " +
                 std::to_string(e.body->num_vertices) + " vertices";
-      smplx_state.expression.clear();
-      smplx_state.expr_dirs.clear();
+      state.expression.clear();
+      state.expr_dirs.clear();
     }
     if (!e.owned_body) e.owned_body = std::make_unique<body::BodyModel>(*e.body);
-    std::string applied;
     try {
-      applied = body::apply_smplx_module_state(*e.owned_body, smplx_state);
+      e.body_state = body::apply_smplx_module_state(*e.owned_body, state);
     } catch (const std::invalid_argument& ex) {
       throw wf::FormatError(options.motion_weights, "smpl.model", ex.what());
     }
     e.body = e.owned_body.get();
     e.description.push_back("body state from the motion weights' smpl.model.* (as the release's checkpoint loader): " +
-                            applied + skipped);
+                            e.body_state->summary + skipped);
   }
   if (!body_warning.empty()) e.description.push_back(body_warning);
   return Engine(std::move(impl));
@@ -420,7 +449,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   }
   Tensor affordance = !inject.affordance.empty() ? inject.affordance : object.affordance;
   if (affordance.empty()) {
-    affordance = pipeline::heuristic_affordance(points, normals, window.obj_pose);
+    affordance = pipeline::heuristic_affordance(points, normals, net_pose);  // it feeds the contact regressor
     log("affordance: geometric heuristic (side faces near the top high, bottom low; engine/pipeline/default_scene.h), "
         "no affordance network yet");
   } else if (affordance.dim(0) != n_points) {
@@ -546,6 +575,12 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   meta["trained_weights"] = !e.untrained;
   meta["source_frames"] = source_frames;
   meta["mask_padded_frames"] = options.mask_padded_frames;
+  // The body's defaults for the joints motion.npz does not hold (22..54) and the expression in its template, so
+  // that the file re-poses to its own joints and scene.glb with any SMPL-X implementation.
+  if (e.body_state)
+    meta["body_state"] = {{"source", "smpl.model.* of the motion weights"}, {"applied", e.body_state->summary},
+                          {"joints_22_54_axis_angle", e.body_state->default_pose},
+                          {"expression", e.body_state->expression}};
   meta["contact_valid_threshold"] = 0.5;
   g.motion.meta_json = meta.dump();
 

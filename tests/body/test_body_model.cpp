@@ -558,7 +558,7 @@ TEST_CASE("SMPL-X module state: hand PCA, jaw/eye poses and expression become th
   st.expression = random_floats(10, 19, -1, 1);
   st.expr_dirs = random_floats(size_t(V) * 30, 20, -0.002, 0.002);
   BodyModel applied = m;
-  const std::string what = apply_smplx_module_state(applied, st);
+  const std::string what = apply_smplx_module_state(applied, st).summary;
   CHECK(contains(what, "left_hand_pose (6 PCA coefficients)"));
   CHECK(contains(what, "jaw_pose"));
   CHECK(contains(what, "expression (10)"));
@@ -599,18 +599,6 @@ TEST_CASE("SMPL-X module state: hand PCA, jaw/eye poses and expression become th
   const test::DiffReport moved_by = test::compare(plain.joints, out.joints);
   CHECK(moved_by.max_abs_diff > 1e-3);
 
-  // A zero state (the model's own hand means, zero poses and expression) changes no bit.
-  SmplxModuleState zero;
-  zero.left_hand_pose.assign(6, 0.f);
-  zero.right_hand_pose.assign(6, 0.f);
-  zero.left_hand_components = st.left_hand_components;
-  zero.right_hand_components = st.right_hand_components;
-  zero.jaw_pose.assign(3, 0.f);
-  zero.expression.assign(10, 0.f);
-  BodyModel same = m;
-  apply_smplx_module_state(same, zero);
-  const BodyOutputs z = body_forward(same, R22, betas, transl, {true, nullptr});
-  CHECK(std::memcmp(z.vertices.data(), plain.vertices.data(), sizeof(float) * size_t(z.vertices.numel())) == 0);
 
   // States that do not fit are errors.
   const auto rejects = [&](SmplxModuleState bad, const std::string& part) {
@@ -634,4 +622,64 @@ TEST_CASE("SMPL-X module state: hand PCA, jaw/eye poses and expression become th
   bad = st;
   bad.expr_dirs.clear();
   CHECK(rejects(bad, "needs expr_dirs"));
+  bad = st;
+  bad.left_hand_components.clear();  // 6 values without components: not the 45 axis-angles of use_pca=False
+  CHECK(rejects(bad, "expected 45 axis-angles"));
+  // A rejected state leaves the model as it was (the expression check comes after the rotations).
+  BodyModel untouched = m;
+  bad = st;
+  bad.expr_dirs.resize(10);
+  CHECK_THROWS_AS(apply_smplx_module_state(untouched, bad), std::invalid_argument);
+  CHECK(untouched.default_rotations == m.default_rotations);
+  CHECK(untouched.v_template == m.v_template);
+}
+
+TEST_CASE("SMPL-X module state: hands_mean without pose_mean, axis-angle hands, and a zero state's bits") {
+  // A body whose file has non-zero hand means (the synthetic one's are zero), so that the fallback shows.
+  SyntheticBody b = make_synthetic_body();
+  for (const char* key : {"hands_meanl", "hands_meanr"}) {
+    const std::vector<float> mean = random_floats(45, key[10] == 'l' ? 41 : 42, -0.3, 0.3);
+    b.arrays.at(key) = wf::NpyArray::from_float32(mean.data(), {45});
+  }
+  const BodyModel m = body_model_from_arrays(b.arrays, "synthetic+hands_mean");
+  REQUIRE(m.hands_mean.size() == 90);
+  const Tensor R22 = random_rotations(1, 22, 43);
+  const BodyOutputs plain = body_forward(m, R22, Tensor(), Tensor(), {true, nullptr});
+
+  // A zero state (zero coefficients, poses and expression; no pose_mean: the file's hands_mean) changes no bit.
+  SmplxModuleState zero;
+  zero.left_hand_pose.assign(6, 0.f);
+  zero.right_hand_pose.assign(6, 0.f);
+  zero.left_hand_components = random_floats(6 * 45, 44, -0.3, 0.3);
+  zero.right_hand_components = random_floats(6 * 45, 45, -0.3, 0.3);
+  zero.jaw_pose.assign(3, 0.f);
+  zero.expression.assign(10, 0.f);
+  BodyModel same = m;
+  const AppliedModuleState z_state = apply_smplx_module_state(same, zero);
+  CHECK(z_state.expression.empty());
+  for (int i = 0; i < 45; ++i) CHECK(z_state.default_pose[size_t(9 + i)] == m.hands_mean[size_t(i)]);  // joint 25..
+  const BodyOutputs z = body_forward(same, R22, Tensor(), Tensor(), {true, nullptr});
+  CHECK(std::memcmp(z.vertices.data(), plain.vertices.data(), sizeof(float) * size_t(z.vertices.numel())) == 0);
+  CHECK(std::memcmp(z.joints.data(), plain.joints.data(), sizeof(float) * size_t(z.joints.numel())) == 0);
+
+  // 45 axis-angles without components (use_pca=False) plus the file's hands_mean, against the reference.
+  SmplxModuleState raw;
+  raw.left_hand_pose = random_floats(45, 46, -0.4, 0.4);
+  BodyModel posed = m;
+  CHECK(contains(apply_smplx_module_state(posed, raw).summary, "left_hand_pose (45 axis-angles)"));
+  std::vector<double> Rd(55 * 9), bd(10, 0.0), td(3, 0.0), vd(size_t(m.num_vertices) * 3), jd(165);
+  for (int i = 0; i < 22 * 9; ++i) Rd[size_t(i)] = R22.data()[i];
+  for (int j = 22; j < 55; ++j) {
+    double aa[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      if (j >= 25 && j < 40) aa[k] = double(raw.left_hand_pose[size_t((j - 25) * 3 + k)]) + m.hands_mean[size_t((j - 25) * 3 + k)];
+      if (j >= 40) aa[k] = m.hands_mean[size_t((j - 25) * 3 + k)];
+    }
+    rodrigues_double(aa, &Rd[size_t(j) * 9]);
+  }
+  lbs_reference<double>(m, Rd.data(), bd.data(), 10, td.data(), vd.data(), jd.data());
+  const BodyOutputs out = body_forward(posed, R22, Tensor(), Tensor(), {true, nullptr});
+  const test::DiffReport rj = test::compare(std::vector<double>(out.joints.data(), out.joints.data() + 165).data(), jd.data(), 165);
+  CHECK_MESSAGE(rj.relative() < 1e-5, rj.str());
+  CHECK(test::compare(plain.joints, out.joints).max_abs_diff > 1e-3);
 }

@@ -344,6 +344,9 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
       }
     return m;
   };
+  // motion.npz records the defaults, so that the file re-poses to its own joints elsewhere.
+  CHECK(a.motion.meta_json.find("body_state") == std::string::npos);
+  CHECK(b.motion.meta_json.find("\"joints_22_54_axis_angle\"") != std::string::npos);
   CHECK(joint_moved(a, b, 30) > 1e-3);  // a left-hand finger joint
   CHECK(joint_moved(a, b, 22) > 0.0);   // the jaw moves with the expression (the template changed)
   CHECK(joint_moved(a, c, 30) > 1e-3);  // the hands still apply without the expression

@@ -11,7 +11,9 @@ a torch pickle whose `model` entry is the state_dict; the release's discriminato
 read instead; a bare state_dict is accepted too. The optimizer state holds Python floats, which torch 1.13's
 weights-only loader refuses: such files need --allow-pickle there. Every key and shape is validated against the
 reference modules of tools/reference/release_models.py (sizes are read from the shapes, so reduced models convert too; heads are not
-visible in shapes and come from --motion-heads / --contact-heads, default the release's 8); the 26
+visible in shapes and come from --motion-heads / --contact-heads, default the release's 8); a missing tensor is an
+error, an unexpected one too for the discriminators and left out with a warning for the motion and contact models,
+as the release loads them (see validate); the 26
 `smpl.model.*` SMPL-X entries of the motion checkpoint are kept (RELEASE_ARCHITECTURE.md §1.1, §8). Output:
 DIR/motion, DIR/contact, DIR/body_disc, DIR/interaction_disc (folders of manifest.json + one .npy per tensor, or
 DIR/<name>.npz with --npz), each with the architecture name, its configuration (sizes, eps, steps 30,
@@ -280,7 +282,8 @@ def load_state_dict(path: pathlib.Path, allow_pickle: bool) -> Dict[str, torch.T
     return sd
 
 
-def validate(path, sd: Dict[str, torch.Tensor], module: torch.nn.Module, allowed_extra_prefix: Optional[str]):
+def validate(path, sd: Dict[str, torch.Tensor], module: torch.nn.Module, allowed_extra_prefix: Optional[str],
+             lenient: bool):
     expected = rm.state_dict_shapes(module)
     for name, shape in expected.items():
         if name not in sd:
@@ -292,14 +295,18 @@ def validate(path, sd: Dict[str, torch.Tensor], module: torch.nn.Module, allowed
             raise ConversionError(f"{path}: tensor {name} has dtype {sd[name].dtype}, expected a float type")
         if not torch.isfinite(sd[name]).all():
             raise ConversionError(f"{path}: tensor {name} holds non-finite values")
-    # Entries the architecture does not have are left out with a warning, as the release's
-    # ModelLoader.load_checkpoint (modules.py) keeps only the keys its model has; a missing one is an error
-    # (the release would silently keep a random initialisation there).
+    # Entries the architecture does not have: with `lenient` (the motion and contact checkpoints) left out with a
+    # warning, as the release loads those models (modules.py ModelLoader.load_checkpoint keeps only the keys its
+    # model has; utils/imutils.py loads the contact model with strict=False); otherwise an error, as the release's
+    # discriminator trainers load with strict=True (model/amp_discriminator.py). A missing tensor is always an
+    # error (the release would silently keep a random initialisation there).
     unexpected = [k for k in sd if k not in expected and not (allowed_extra_prefix and k.startswith(allowed_extra_prefix))]
+    listed = f"{', '.join(unexpected[:5])}{' ...' if len(unexpected) > 5 else ''}"
+    if unexpected and not lenient:
+        raise ConversionError(f"{path}: unexpected tensor(s) {listed} (not in the release architecture)")
     if unexpected:
         print(f"warning: {path}: ignored {len(unexpected)} tensor(s) not in the release architecture, as the "
-              f"release's load_checkpoint does: {', '.join(unexpected[:5])}{' ...' if len(unexpected) > 5 else ''}",
-              file=sys.stderr)
+              f"release's loader does: {listed}", file=sys.stderr)
     return unexpected
 
 
@@ -313,7 +320,7 @@ def convert_motion(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: i
     if cfg.d_model % heads:
         raise ConversionError(f"{path}: d_model {cfg.d_model} is not divisible by --motion-heads {heads}")
     module = rm.VelocityTransformer(cfg)
-    ignored = validate(path, sd, module, SMPL_PREFIX)
+    ignored = validate(path, sd, module, SMPL_PREFIX, lenient=True)
     sd = {k: v for k, v in sd.items() if k not in ignored}
     module.load_state_dict({k: v for k, v in sd.items() if not k.startswith(SMPL_PREFIX)}, strict=True)
     std = module.global_std
@@ -339,7 +346,7 @@ def convert_contact(path: pathlib.Path, out: pathlib.Path, as_npz: bool, heads: 
     if cfg.hidden_dim % heads:
         raise ConversionError(f"{path}: hidden size {cfg.hidden_dim} is not divisible by --contact-heads {heads}")
     module = rm.ContactPointGenerator(cfg)
-    ignored = validate(path, sd, module, None)
+    ignored = validate(path, sd, module, None, lenient=True)
     module.load_state_dict({k: v for k, v in sd.items() if k not in ignored}, strict=True)
     provenance = {"source": "converted release checkpoint", "checkpoint": path.name,
                   "checkpoint_bytes": path.stat().st_size, "script": "tools/reference/convert_checkpoint.py",
@@ -378,7 +385,7 @@ def convert_discriminator(kind: str, path: pathlib.Path, out: pathlib.Path, as_n
         cfg = infer_interaction_disc_config(sd)
         module = rm.InteractionAMPDiscriminator(cfg)
         full = rm.FULL_INTERACTION_DISC
-    ignored = validate(path, sd, module, None)
+    ignored = validate(path, sd, module, None, lenient=False)
     module.load_state_dict({k: v for k, v in sd.items() if k not in ignored}, strict=True)
     provenance = {"source": "converted release checkpoint", "checkpoint": path.name,
                   "checkpoint_bytes": path.stat().st_size, "script": "tools/reference/convert_checkpoint.py",
@@ -466,7 +473,8 @@ def self_test() -> int:
             except ConversionError as err:
                 check(needle in str(err) and name in str(err), f"{name} rejected: {err}")
             check(not (tmp / "never").exists(), f"{name}: no output written")
-        # A tensor the architecture lacks is left out (with a warning), as the release's load_checkpoint does.
+        # A tensor the architecture lacks is left out of a motion checkpoint (with a warning), as the release's
+        # ModelLoader.load_checkpoint does.
         extra_out = convert_motion(tmp / "extra.pkl", tmp / "extra_out", False, 8, False)
         extra_manifest, extra_tensors = read_weights(extra_out)
         check(extra_manifest["provenance"]["ignored_tensors"] == ["extra.weight"] and "extra.weight" not in extra_tensors
@@ -498,6 +506,15 @@ def self_test() -> int:
                           and manifest["config"] == model_config(kind, module.cfg),
                           f"{size} {kind} {'npz' if as_npz else 'folder'} from {name}: {len(tensors)} tensors, "
                           f"config {manifest['config']}")
+        # The discriminators load strictly in the release (strict=True): an extra tensor is an error there.
+        disc_extra = dict(rm.AMPDiscriminator(rm.REDUCED_BODY_DISC).state_dict())
+        disc_extra["D_extra.weight"] = torch.zeros(3)
+        torch.save(disc_extra, tmp / "disc_extra.pth")
+        try:
+            convert_discriminator("body-disc", tmp / "disc_extra.pth", tmp / "never", False, False)
+            check(False, "discriminator with an extra tensor rejected")
+        except ConversionError as err:
+            check("unexpected tensor(s) D_extra.weight" in str(err), f"discriminator with an extra tensor rejected: {err}")
         try:
             convert_discriminator("body-disc", tmp / "contact_full.pkl", tmp / "never", False, False)
             check(False, "contact checkpoint rejected as a body discriminator")
