@@ -95,10 +95,6 @@ std::vector<int64_t> integers(const NpyArray& a, const std::string& file, const 
   return a.to_int64();
 }
 
-}  // namespace
-
-namespace {
-
 // Derived: joint regression of the template and of the shape directions (j_template, j_shapedirs).
 void regress_joint_templates(BodyModel& m) {
   const int J = m.num_joints, B = m.num_betas;

@@ -213,8 +213,8 @@ CheckpointBody checkpoint_body_of(const std::string& motion_weights) {
   CheckpointBody cb;
   if (motion_weights.empty()) return cb;
   const wf::WeightsFile file = wf::WeightsFile::open(motion_weights);
-  // smpl.model.<name> with `values` floats per leading row (smplx keeps a batch of one): a (1, n) parameter or
-  // an (n,) buffer gives n floats; shape_ok says which shapes are allowed.
+  // smpl.model.<name>, flattened, if the weights have it and shape_ok accepts its shape (smplx's parameters have a
+  // batch of one, (1, n); its buffers have no batch dimension).
   const auto read = [&](const char* name, const std::function<bool(const Tensor&)>& shape_ok, const char* expected,
                         std::vector<float>& out) {
     const std::string key = std::string("smpl.model.") + name;
