@@ -513,7 +513,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   if (options.smooth_guidance >= 0) so.smooth_weight = options.smooth_guidance;
   so.prior_weight = prior;
   so.hand_order = options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;
-  so.mask_invalid_frames = options.mask_padded_frames;
+  so.mask_padded_frames = options.mask_padded_frames;
   so.record_steps = !options.dump.empty();
   sampling::GuidanceContext context;
   context.body = e.body;

@@ -72,7 +72,7 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
     const Tensor xc = at.contiguous();
     Tensor g(x.shape());  // g: (S, T, 2, F)
     const std::vector<uint8_t> every_pair;  // an empty mask: all frame pairs
-    smooth_loss_grad<float>(xc.data(), S, T, options.mask_invalid_frames ? context.frame_valid : every_pair, g.data());
+    smooth_loss_grad<float>(xc.data(), S, T, options.mask_padded_frames ? context.frame_valid : every_pair, g.data());
     to_state_gradient(g);
     const float w = static_cast<float>(w_s);
     for (int64_t i = 0; i < v.numel(); ++i) pv[i] = pv[i] - w * g.data()[i];

@@ -47,9 +47,10 @@ struct SamplerOptions {
   float prior_weight = 0.0f;         // paper η: v += η·∂L_p/∂x_k at every step (0 = off, as for release weights)
   GuidanceTarget guidance_target = GuidanceTarget::State;  // PredictedClean needs GuidanceContext::velocity_vjp
   features::HandOrder hand_order = features::HandOrder::Storage;
-  // Smoothness over the frame pairs that GuidanceContext::frame_valid marks valid only; false: over every pair,
-  // as the release (its `valid` is all ones, padding included).
-  bool mask_invalid_frames = false;
+  // Smoothness over the frame pairs that GuidanceContext::frame_valid marks valid only (the pipeline's
+  // GenerateOptions::mask_padded_frames); false: over every pair, as the release (its `valid` is all ones,
+  // padding included).
+  bool mask_padded_frames = false;
   bool record_steps = false;         // keep x_steps / v_steps / guidance gradients (dumps, tests)
 };
 
@@ -62,7 +63,7 @@ struct GuidanceContext {
   const Tensor* contact_points = nullptr;  // (T, 2, 2, 3)
   const Tensor* contact_valid = nullptr;   // (T, 2, 2)
   std::vector<uint8_t> frame_valid;        // (T,) or empty: the prior's frame weights (and the smoothness mask
-                                           // with SamplerOptions::mask_invalid_frames)
+                                           // with SamplerOptions::mask_padded_frames)
   // The discriminator prior's models; both null = prior guidance off whatever prior_weight says.
   const models::AMPDiscriminator* body_disc = nullptr;
   const models::InteractionAMPDiscriminator* interaction_disc = nullptr;

@@ -153,7 +153,7 @@ TEST_CASE("sampler: seeded noise per sample and identical bits with 1 and 2 thre
   CHECK(test::compare(r1.out, r2.out).max_abs_diff == 0.0);
 }
 
-TEST_CASE("sampler: smoothness covers every frame pair (the release), invalid frames only with mask_invalid_frames") {
+TEST_CASE("sampler: smoothness covers every frame pair (the release), invalid frames only with mask_padded_frames") {
   const Inputs in = load_inputs();  // 32 frames
   GuidanceContext ctx;
   ctx.mean = &in.mean;
@@ -165,7 +165,7 @@ TEST_CASE("sampler: smoothness covers every frame pair (the release), invalid fr
   o.contact_weight = 0.f;
   o.record_steps = true;
   const SampleResult release = guided_sample(linear_velocity(), in.x0, ctx, o);
-  o.mask_invalid_frames = true;
+  o.mask_padded_frames = true;
   const SampleResult masked = guided_sample(linear_velocity(), in.x0, ctx, o);
   REQUIRE_FALSE(release.smooth_grads[1].empty());
   REQUIRE_FALSE(masked.smooth_grads[1].empty());
@@ -182,7 +182,7 @@ TEST_CASE("sampler: smoothness covers every frame pair (the release), invalid fr
   CHECK(release.smooth_grads[1].data()[10 * 2 * kFeatureDim] != masked.smooth_grads[1].data()[10 * 2 * kFeatureDim]);
   // The empty frame mask is every pair: the same bits as the release run.
   ctx.frame_valid.clear();
-  o.mask_invalid_frames = true;
+  o.mask_padded_frames = true;
   const SampleResult all = guided_sample(linear_velocity(), in.x0, ctx, o);
   CHECK(test::compare(all.out, release.out).max_abs_diff == 0.0);
 }
