@@ -3,8 +3,10 @@
 // OpenBLAS sgemm (in a child process without OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, so that it
 // picks its best kernel for this CPU) and Eigen on the same data. Also `tiles_*`: every micro-kernel
 // tile shape of every supported ISA on the model shapes, the measurement behind the default tiles;
-// `prepacked_*`: the same layers with W packed once (the velocity network's path); `micro_*`: the
+// `prepacked_*`: the same layers with W packed once (the velocity network's path); `strassen_*`: the
+// network's one-person products by one-level Strassen against Classic on cold weights; `micro_*`: the
 // default micro-kernel alone on cache-resident panels.
+#include <algorithm>
 #include <memory>
 #include <random>
 #include <string>
@@ -195,6 +197,66 @@ STACOM_BENCH_CASES(gemm_prepacked) {
       });
     };
     c.kernel = [s] { return std::string(PrepackedB::kernel_name_for(active_isa(), s.N)); };
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+// strassen_<shape>: the network's 128-row products with W packed for one-level Strassen
+// (GemmAlgorithm::Strassen, kernels/gemm/gemm_strassen.cpp), against the same weights packed Classic as
+// the peer `classic`. Both walk a ring of distinct weights of 64 MiB in all, twice the last-level cache
+// of the development machine, so that every product finds its weight cold, as in the forward (whose
+// weights, 236 MB, are read once per forward).
+struct WeightRing {
+  std::shared_ptr<GemmData> data;
+  std::vector<PrepackedB> packed;
+  size_t next = 0;
+};
+
+std::shared_ptr<WeightRing> weight_ring(const GemmShape& s, GemmAlgorithm algorithm) {
+  auto ring = std::make_shared<WeightRing>();
+  ring->data = std::make_shared<GemmData>(s);
+  const int64_t copies = std::max<int64_t>(2, (int64_t(64) << 20) / (s.N * s.K * int64_t(sizeof(float))));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  std::vector<float> w(size_t(s.N * s.K));
+  for (int64_t c = 0; c < copies; ++c) {
+    for (float& v : w) v = u(rng);
+    ring->packed.push_back(PrepackedB::linear_weight(w.data(), s.N, s.K, algorithm));
+  }
+  return ring;
+}
+
+Work ring_work(std::shared_ptr<WeightRing> ring) {
+  return Work([ring] {
+    const GemmShape& g = ring->data->shape;
+    const PrepackedB& w = ring->packed[ring->next];
+    ring->next = (ring->next + 1) % ring->packed.size();
+    gemm_f32_prepacked(g.M, g.K, ring->data->a.data(), g.K, w, 0.f, ring->data->c.data(), g.N);
+    do_not_optimise(ring->data->c.data());
+  });
+}
+
+STACOM_BENCH_CASES(gemm_strassen) {
+  std::vector<Case> cases;
+  const GemmShape shapes[] = {
+      {128, 1536, 512, Trans::Yes, "sa q,k,v in-projection"},
+      {128, 1024, 512, Trans::Yes, "AdaLN modulation, CA/OCA k,v, FFN up"},
+      {128, 512, 1024, Trans::Yes, "FFN down"},
+      {128, 512, 512, Trans::Yes, "out-projections, CA/OCA q"},
+  };
+  for (const GemmShape& s : shapes) {
+    Case c;
+    c.name = "strassen_" + shape_name(s);
+    c.description = std::string("one-level Strassen on cold prepacked weights, one person's rows: ") + s.what;
+    c.flops = 2.0 * double(s.M) * double(s.N) * double(s.K);  // the classic count, for a comparable rate
+    c.setup = [s](const Context&) { return ring_work(weight_ring(s, GemmAlgorithm::Strassen)); };
+    c.kernel = [s] { return std::string(PrepackedB::kernel_name_for(active_isa(), s.N, GemmAlgorithm::Strassen)); };
+    Peer classic;
+    classic.name = "classic";
+    classic.setup = [s](const Context&) { return ring_work(weight_ring(s, GemmAlgorithm::Classic)); };
+    classic.kernel = [s] { return std::string(PrepackedB::kernel_name_for(active_isa(), s.N)); };
+    c.peers.push_back(std::move(classic));
     cases.push_back(std::move(c));
   }
   return cases;

@@ -214,9 +214,14 @@ struct VelocityTransformer::Packed {
 VelocityTransformer::Packed::Packed(const VelocityConfig& cfg, const VelocityTransformer& net) {
   const int64_t d = cfg.d_model, L = cfg.num_layers, ff = cfg.ff_size;
   const auto P = [&](const std::string& name) -> const Tensor& { return net.param(name); };
+  // Each weight with the faster GEMM for its shape (one-level Strassen for the 512-and-wider ones:
+  // kernels/gemm/gemm_strassen.cpp), or Classic everywhere with STACOM_STRASSEN=0.
+  const auto pack = [](const float* w, int64_t out, int64_t in) {
+    return PrepackedB::linear_weight(w, out, in, PrepackedB::fastest_algorithm(in, out));
+  };
   const auto linear = [&](const std::string& prefix) {
     const Tensor& w = P(prefix + ".weight");
-    return PrepackedB::linear_weight(w.data(), w.dim(0), w.dim(1));
+    return pack(w.data(), w.dim(0), w.dim(1));
   };
   motion_embed = linear("motion_embed");
   for (int64_t i = 0; i < L; ++i) {
@@ -236,13 +241,13 @@ VelocityTransformer::Packed::Packed(const VelocityConfig& cfg, const VelocityTra
     b.oca_out_bias = P(bk + "object_ca_block.attention.out_proj.bias");
     b.ffn1_bias = P(bk + "ffn.linear1.bias");
     b.ffn2_bias = P(bk + "ffn.linear2.bias");
-    b.sa_qkv = PrepackedB::linear_weight(P(bk + "sa_block.attention.in_proj_weight").data(), 3 * d, d);
+    b.sa_qkv = pack(P(bk + "sa_block.attention.in_proj_weight").data(), 3 * d, d);
     const float* ca = P(bk + "ca_block.attention.in_proj_weight").data();
-    b.ca_q = PrepackedB::linear_weight(ca, d, d);
-    b.ca_kv = PrepackedB::linear_weight(ca + d * d, 2 * d, d);
+    b.ca_q = pack(ca, d, d);
+    b.ca_kv = pack(ca + d * d, 2 * d, d);
     const float* oca = P(bk + "object_ca_block.attention.in_proj_weight").data();
-    b.oca_q = PrepackedB::linear_weight(oca, d, d);
-    b.oca_kv = PrepackedB::linear_weight(oca + d * d, 2 * d, d);
+    b.oca_q = pack(oca, d, d);
+    b.oca_kv = pack(oca + d * d, 2 * d, d);
     b.sa_out = linear(bk + "sa_block.attention.out_proj");
     b.ca_out = linear(bk + "ca_block.attention.out_proj");
     b.oca_out = linear(bk + "object_ca_block.attention.out_proj");
@@ -273,7 +278,7 @@ VelocityTransformer::Packed::Packed(const VelocityConfig& cfg, const VelocityTra
       }
     }
     if (row != kFeatureDim) throw std::logic_error("velocity transformer: head widths do not sum to 235");
-    heads = PrepackedB::linear_weight(folded.data(), kFeatureDim, d);
+    heads = pack(folded.data(), kFeatureDim, d);
   }
 }
 

@@ -28,10 +28,13 @@ inline __m256 opaque(__m256 v) {
 
 // ap: (kc, MR) with k steps a_step floats apart (MR, a compile-time constant, unless kStridedA),
 // bp: (kc, 8·NV) 32-byte aligned; C: (m, n) with row stride ldc.
+// C2 (null, or a second destination: micro_dual) receives alpha2·P + beta2·C2 + bias2 likewise.
 template <int MR, int NV, bool kStridedA>
 [[gnu::always_inline]] inline void micro_tile_avx2(int64_t kc, const float* ap, int64_t a_step, const float* bp,
                                                    float* C, int64_t ldc, int m, int n, float alpha, float beta,
-                                                   const float* bias, const float* prefetch) {
+                                                   const float* bias, const float* prefetch, float* C2 = nullptr,
+                                                   float alpha2 = 0.f, float beta2 = 0.f,
+                                                   const float* bias2 = nullptr) {
   constexpr int NR = 8 * NV;
   const int64_t as = kStridedA ? a_step : MR;
   static_assert(MR * NV + NV + 1 <= 16, "the tile must fit the 16 ymm registers");
@@ -63,33 +66,44 @@ template <int MR, int NV, bool kStridedA>
   }
   for (; k < kc; ++k) k_step(k);
 
-  const __m256 alpha_v = _mm256_set1_ps(alpha), beta_v = _mm256_set1_ps(beta);
   const bool full = n == NR;
+  const auto write = [&](float* Cd, float al, float be, const float* bi) {
+    const __m256 alpha_v = _mm256_set1_ps(al), beta_v = _mm256_set1_ps(be);
 #pragma GCC unroll 16
-  for (int i = 0; i < MR; ++i) {
-    if (i >= m) break;
-    float* c = C + i * ldc;
+    for (int i = 0; i < MR; ++i) {
+      if (i >= m) break;
+      float* c = Cd + i * ldc;
 #pragma GCC unroll 4
-    for (int v = 0; v < NV; ++v) {
-      __m256 r = opaque(_mm256_mul_ps(alpha_v, acc[i][v]));
-      if (full) {
-        if (beta != 0.f) r = _mm256_add_ps(r, opaque(_mm256_mul_ps(beta_v, _mm256_loadu_ps(c + 8 * v))));
-        if (bias) r = _mm256_add_ps(r, _mm256_loadu_ps(bias + 8 * v));
-        _mm256_storeu_ps(c + 8 * v, r);
-      } else {
-        const __m256i mask = column_mask(n, v);
-        if (beta != 0.f) r = _mm256_add_ps(r, opaque(_mm256_mul_ps(beta_v, _mm256_maskload_ps(c + 8 * v, mask))));
-        if (bias) r = _mm256_add_ps(r, _mm256_maskload_ps(bias + 8 * v, mask));
-        _mm256_maskstore_ps(c + 8 * v, mask, r);
+      for (int v = 0; v < NV; ++v) {
+        __m256 r = opaque(_mm256_mul_ps(alpha_v, acc[i][v]));
+        if (full) {
+          if (be != 0.f) r = _mm256_add_ps(r, opaque(_mm256_mul_ps(beta_v, _mm256_loadu_ps(c + 8 * v))));
+          if (bi) r = _mm256_add_ps(r, _mm256_loadu_ps(bi + 8 * v));
+          _mm256_storeu_ps(c + 8 * v, r);
+        } else {
+          const __m256i mask = column_mask(n, v);
+          if (be != 0.f) r = _mm256_add_ps(r, opaque(_mm256_mul_ps(beta_v, _mm256_maskload_ps(c + 8 * v, mask))));
+          if (bi) r = _mm256_add_ps(r, _mm256_maskload_ps(bi + 8 * v, mask));
+          _mm256_maskstore_ps(c + 8 * v, mask, r);
+        }
       }
     }
-  }
+  };
+  write(C, alpha, beta, bias);
+  if (C2) write(C2, alpha2, beta2, bias2);
 }
 
 template <int MR, int NV>
 void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
                        float alpha, float beta, const float* bias, const float* prefetch) {
   micro_tile_avx2<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch);
+}
+
+template <int MR, int NV>
+void micro_kernel_avx2_dual(int64_t kc, const float* ap, const float* bp, const float* prefetch, int m, int n,
+                            int64_t ldc, float* C, float alpha, float beta, const float* bias, float* C2, float alpha2,
+                            float beta2, const float* bias2) {
+  micro_tile_avx2<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch, C2, alpha2, beta2, bias2);
 }
 
 template <int MR, int NV>
@@ -115,6 +129,11 @@ constexpr GemmKernel make_avx2_kernel(const char* name, int kc, int mc) {
   k.pack_b = pack_b_panels<NR, panel_from_rows_avx<NR>>;
   k.micro = micro_kernel_avx2<MR, NV>;
   k.micro_strided_a = micro_kernel_avx2_strided_a<MR, NV>;
+  k.micro_dual = micro_kernel_avx2_dual<MR, NV>;
+  if constexpr (MR % 8 == 0)
+    k.pack_a_sum = pack_a_sum_panels<MR, panel_from_rows_avx<MR>>;
+  else
+    k.pack_a_sum = pack_a_sum_panels<MR, panel_from_rows_scalar<MR>>;
   k.small = gemm_small<8>;
   return k;
 }

@@ -42,10 +42,13 @@ inline __m512 opaque(__m512 v) {
 
 // ap: (kc, MR) with k steps a_step floats apart (MR, a compile-time constant, unless kStridedA),
 // bp: (kc, 16·NV) 64-byte aligned; C: (m, n) with row stride ldc.
+// C2 (null, or a second destination: micro_dual) receives alpha2·P + beta2·C2 + bias2 likewise.
 template <int MR, int NV, bool kStridedA>
 [[gnu::always_inline]] inline void micro_tile_avx512(int64_t kc, const float* ap, int64_t a_step, const float* bp,
                                                      float* C, int64_t ldc, int m, int n, float alpha, float beta,
-                                                     const float* bias, const float* prefetch) {
+                                                     const float* bias, const float* prefetch, float* C2 = nullptr,
+                                                     float alpha2 = 0.f, float beta2 = 0.f,
+                                                     const float* bias2 = nullptr) {
   constexpr int NR = 16 * NV;
   const int64_t as = kStridedA ? a_step : MR;
   static_assert(MR * NV + NV + 1 <= 32, "the tile must fit the 32 zmm registers");
@@ -56,14 +59,18 @@ template <int MR, int NV, bool kStridedA>
     for (int v = 0; v < NV; ++v) acc[i][v] = _mm512_setzero_ps();
 
   // Bring the C tile toward L1 while the k loop runs (it is read for beta ≠ 0 and written at the end).
+  const auto prefetch_tile = [&](const float* Cd) {
 #pragma GCC unroll 16
-  for (int i = 0; i < MR; ++i) {
-    if (i >= m) break;
-    // Every line the row's NR floats touch (NR/16 + 1 when the row does not start on a line).
+    for (int i = 0; i < MR; ++i) {
+      if (i >= m) break;
+      // Every line the row's NR floats touch (NR/16 + 1 when the row does not start on a line).
 #pragma GCC unroll 4
-    for (int v = 0; v < NV; ++v) _mm_prefetch(reinterpret_cast<const char*>(C + i * ldc + 16 * v), _MM_HINT_T0);
-    _mm_prefetch(reinterpret_cast<const char*>(C + i * ldc + NR - 1), _MM_HINT_T0);
-  }
+      for (int v = 0; v < NV; ++v) _mm_prefetch(reinterpret_cast<const char*>(Cd + i * ldc + 16 * v), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(Cd + i * ldc + NR - 1), _MM_HINT_T0);
+    }
+  };
+  prefetch_tile(C);
+  if (C2) prefetch_tile(C2);
 
   const auto k_step = [&](int64_t k) {
     __m512 b[NV];  // b: (NV·16,), row k of the B panel
@@ -95,32 +102,42 @@ template <int MR, int NV, bool kStridedA>
   for (; k < kc; ++k) k_step(k);
 
   // C = alpha·acc + beta·C (as a product and a sum, like the portable kernel) + bias, masked to m × n.
-  const __m512 alpha_v = _mm512_set1_ps(alpha), beta_v = _mm512_set1_ps(beta);
   __mmask16 mask[NV];
-  __m512 bias_v[NV];
 #pragma GCC unroll 4
-  for (int v = 0; v < NV; ++v) {
-    mask[v] = column_mask(n, v);
-    bias_v[v] = bias ? _mm512_maskz_loadu_ps(mask[v], bias + 16 * v) : _mm512_setzero_ps();
-  }
+  for (int v = 0; v < NV; ++v) mask[v] = column_mask(n, v);
+  const auto write = [&](float* Cd, float al, float be, const float* bi) {
+    const __m512 alpha_v = _mm512_set1_ps(al), beta_v = _mm512_set1_ps(be);
+    __m512 bias_v[NV];
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) bias_v[v] = bi ? _mm512_maskz_loadu_ps(mask[v], bi + 16 * v) : _mm512_setzero_ps();
 #pragma GCC unroll 16
-  for (int i = 0; i < MR; ++i) {
-    if (i >= m) break;
-    float* c = C + i * ldc;
+    for (int i = 0; i < MR; ++i) {
+      if (i >= m) break;
+      float* c = Cd + i * ldc;
 #pragma GCC unroll 4
-    for (int v = 0; v < NV; ++v) {
-      __m512 r = opaque(_mm512_mul_ps(alpha_v, acc[i][v]));
-      if (beta != 0.f) r = _mm512_add_ps(r, opaque(_mm512_mul_ps(beta_v, _mm512_maskz_loadu_ps(mask[v], c + 16 * v))));
-      if (bias) r = _mm512_add_ps(r, bias_v[v]);
-      _mm512_mask_storeu_ps(c + 16 * v, mask[v], r);
+      for (int v = 0; v < NV; ++v) {
+        __m512 r = opaque(_mm512_mul_ps(alpha_v, acc[i][v]));
+        if (be != 0.f) r = _mm512_add_ps(r, opaque(_mm512_mul_ps(beta_v, _mm512_maskz_loadu_ps(mask[v], c + 16 * v))));
+        if (bi) r = _mm512_add_ps(r, bias_v[v]);
+        _mm512_mask_storeu_ps(c + 16 * v, mask[v], r);
+      }
     }
-  }
+  };
+  write(C, alpha, beta, bias);
+  if (C2) write(C2, alpha2, beta2, bias2);
 }
 
 template <int MR, int NV>
 void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
                          float alpha, float beta, const float* bias, const float* prefetch) {
   micro_tile_avx512<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch);
+}
+
+template <int MR, int NV>
+void micro_kernel_avx512_dual(int64_t kc, const float* ap, const float* bp, const float* prefetch, int m, int n,
+                              int64_t ldc, float* C, float alpha, float beta, const float* bias, float* C2,
+                              float alpha2, float beta2, const float* bias2) {
+  micro_tile_avx512<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch, C2, alpha2, beta2, bias2);
 }
 
 template <int MR, int NV>
@@ -217,6 +234,11 @@ constexpr GemmKernel make_avx512_kernel(const char* name, int kc, int mc) {
   k.pack_b = pack_b_panels<NR, panel_from_rows_avx512<NR>>;
   k.micro = micro_kernel_avx512<MR, NV>;
   k.micro_strided_a = micro_kernel_avx512_strided_a<MR, NV>;
+  k.micro_dual = micro_kernel_avx512_dual<MR, NV>;
+  if constexpr (MR % 8 == 0)
+    k.pack_a_sum = pack_a_sum_panels<MR, panel_from_rows_avx<MR>>;
+  else
+    k.pack_a_sum = pack_a_sum_panels<MR, panel_from_rows_scalar<MR>>;
   k.small = gemm_small<16>;
   return k;
 }

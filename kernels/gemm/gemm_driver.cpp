@@ -105,23 +105,6 @@ Grid choose_grid(int threads, int64_t m_panels, int64_t n_panels, int64_t MR, in
   return best;
 }
 
-// The epilogue's activation on the C tile (m × n at C, row stride ldc); the bias was added by the
-// micro-kernel's last k-block. Runs the serial vector kernel of the GEMM kernel's ISA (no nested
-// OpenMP region per tile).
-void apply_activation(const GemmKernel& kernel, const TileEpilogue& e, float* C, int64_t ldc, int m, int n) {
-  for (int i = 0; i < m; ++i) {
-    float* c = C + i * ldc;  // c: (n)
-    if (e.act == GemmActivation::GeluErf) {
-      if (kernel.isa == Isa::Avx512)
-        activation_forward_f32_avx512(Activation::GeluErf, c, n, c);
-      else if (kernel.isa == Isa::Avx2)
-        activation_forward_f32_avx2(Activation::GeluErf, c, n, c);
-      else
-        activation_forward_f32(Isa::Generic, Activation::GeluErf, c, n, c);
-    }
-  }
-}
-
 // Where op(B) comes from: packed here per k-block into the thread's buffer (B non-null), or
 // already packed (prepacked.data non-null).
 struct BSource {
@@ -188,7 +171,7 @@ void gemm_block(const GemmKernel& kernel, Trans ta, int64_t m0, int64_t m1, int6
             const float* bias = last_block && epilogue && epilogue->bias ? epilogue->bias + jc + q * NR : nullptr;
             kernel.micro(kc, ap + p * kc * MR, bp + q * kc * NR, c, ldc, m, n, alpha, beta_block, bias, pf);
             if (last_block && epilogue && epilogue->act != GemmActivation::None)
-              apply_activation(kernel, *epilogue, c, ldc, m, n);
+              apply_tile_activation(kernel, epilogue->act, c, ldc, m, n);
           }
         }
       }
@@ -222,6 +205,24 @@ void run_grid(const GemmKernel& kernel, Trans ta, int64_t M, int64_t N, int64_t 
 }
 
 }  // namespace
+
+int gemm_threads(int64_t M, int64_t N, int64_t K) { return useful_threads(M, N, K); }
+
+float* thread_pack_a_buffer(size_t floats) { return tls_packed_a.ensure(floats); }
+
+// Runs the serial vector kernel of the GEMM kernel's ISA (no nested OpenMP region per tile).
+void apply_tile_activation(const GemmKernel& kernel, GemmActivation act, float* C, int64_t ldc, int m, int n) {
+  if (act != GemmActivation::GeluErf) return;
+  for (int i = 0; i < m; ++i) {
+    float* c = C + i * ldc;  // c: (n)
+    if (kernel.isa == Isa::Avx512)
+      activation_forward_f32_avx512(Activation::GeluErf, c, n, c);
+    else if (kernel.isa == Isa::Avx2)
+      activation_forward_f32_avx2(Activation::GeluErf, c, n, c);
+    else
+      activation_forward_f32(Isa::Generic, Activation::GeluErf, c, n, c);
+  }
+}
 
 int64_t k_block_length(int64_t K, int64_t kc) {
   // K = 600 with kc = 512 → one block of 600 rather than 512 + 88 (up to 1.25·kc in one block).

@@ -23,6 +23,8 @@ constexpr GemmKernel make_generic_kernel(const char* name, int kc, int mc) {
   k.pack_b = pack_b_panels<NR, panel_from_rows_scalar<NR>>;
   k.micro = micro_kernel_portable<MR, NR>;
   k.micro_strided_a = micro_kernel_portable_strided_a<MR, NR>;
+  k.micro_dual = micro_kernel_portable_dual<MR, NR>;
+  k.pack_a_sum = pack_a_sum_panels<MR, panel_from_rows_scalar<MR>>;
   k.small = gemm_small<4>;
   return k;
 }

@@ -10,6 +10,7 @@
 //   B block  op(B)[k0 : k0+kc, j0 : j0+nc] → bp: (ceil(nc/NR), kc, NR)   panel q, step k, column c
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 
@@ -50,6 +51,16 @@ struct GemmKernel {
   // the same bits.
   void (*micro_strided_a)(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc, int m,
                           int n, float alpha, float beta);
+  // micro with a second destination (one-level Strassen, gemm_strassen.cpp, adds each product to two
+  // blocks of C): the tile product P, summed exactly as micro sums it, written as
+  // C = alpha·P + beta·C (+ bias) and, when C2 is not null, C2 = alpha2·P + beta2·C2 (+ bias2), both
+  // with row stride ldc, masked to m × n. Same bits in C as micro with (alpha, beta, bias).
+  void (*micro_dual)(int64_t kc, const float* ap, const float* bp, const float* prefetch, int m, int n, int64_t ldc,
+                     float* C, float alpha, float beta, const float* bias, float* C2, float alpha2, float beta2,
+                     const float* bias2);
+  // Packs (A1 + s2·A2)[0 : mc, 0 : kc] (both not transposed, row stride lda; A2 null: A1 alone, exactly
+  // as pack_a) into MR-row panels, the layout of pack_a. Each sum is one rounded addition.
+  void (*pack_a_sum)(const float* A1, const float* A2, float s2, int64_t lda, int64_t mc, int64_t kc, float* ap);
   // The unpacked path for tiny problems (gemm_driver.cpp decides when): same contract as gemm_f32.
   void (*small)(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
                 const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
@@ -96,5 +107,32 @@ struct TileEpilogue {
 // the epilogue, for any thread count.
 void gemm_packed_b(const GemmKernel& kernel, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
                    int64_t lda, const PackedBView& B, float beta, float* C, int64_t ldc, const TileEpilogue& epilogue);
+
+// Threads worth starting for an M × N × K product (1 inside a parallel region), and the calling
+// thread's grow-only packed-A buffer (at least `floats` floats, 64-byte aligned; gemm_driver.cpp).
+int gemm_threads(int64_t M, int64_t N, int64_t K);
+float* thread_pack_a_buffer(size_t floats);
+
+// The epilogue's activation on a finished C tile (m × n at C, row stride ldc), with the serial vector
+// kernel of the GEMM kernel's ISA (gemm_driver.cpp).
+void apply_tile_activation(const GemmKernel& kernel, GemmActivation act, float* C, int64_t ldc, int m, int n);
+
+// One-level Strassen operands of an op(B) (K × N, K and N even; gemm_strassen.cpp): with kh = K/2,
+// nh = N/2 and Bij the (kh × nh) blocks of op(B), operand o of
+//   0: B11 + B22   1: B11   2: B12 − B22   3: B21 − B11   4: B22   5: B11 + B12   6: B21 + B22
+// is packed at data + o·kh·nh_padded as a PackedBView of a (kh × nh) op(B) would be.
+struct StrassenBView {
+  const float* data = nullptr;
+  int64_t kh = 0, nh = 0, nh_padded = 0;
+};
+constexpr int kStrassenOperands = 7;
+
+// C = epilogue(A·op(B) + beta·C) through Strassen's seven products of half size (rows M/2 × depth K/2 ×
+// columns N/2) instead of the eight of the plain product, each product added to its one or two blocks
+// of C by micro_dual; a last odd row of A takes four plain half products from the same operands. The
+// per-element order of operations depends on the shape alone: bitwise independent of the thread count
+// (not bitwise equal to gemm_packed_b: another summation).
+void gemm_strassen_b(const GemmKernel& kernel, int64_t M, const float* A, int64_t lda, const StrassenBView& B,
+                     float beta, float* C, int64_t ldc, const TileEpilogue& epilogue);
 
 }  // namespace stacom::gemm_detail

@@ -64,6 +64,34 @@ void pack_a_panels(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0
   }
 }
 
+// pack_a_sum (gemm_internal.h): (A1 + s2·A2)[0 : mc, 0 : kc] into MR-row panels. Each panel's rows are
+// summed into a scratch block (L1-resident, kKBlock k steps at a time) and transposed from there by
+// RowsToPanel; A2 null packs A1 as pack_a_panels does.
+template <int MR, void (*RowsToPanel)(const float*, int64_t, int, int64_t, float*)>
+void pack_a_sum_panels(const float* A1, const float* A2, float s2, int64_t lda, int64_t mc, int64_t kc, float* ap) {
+  if (!A2) {
+    pack_a_panels<MR, RowsToPanel>(Trans::No, A1, lda, 0, 0, mc, kc, ap);
+    return;
+  }
+  constexpr int64_t kKBlock = 128;
+  float sum[MR * kKBlock];  // sum: (rows, kb) with row stride kKBlock
+  for (int64_t p = 0; p * MR < mc; ++p) {
+    const int rows = int(std::min<int64_t>(MR, mc - p * MR));
+    float* dst = ap + p * kc * MR;
+    for (int64_t k0 = 0; k0 < kc; k0 += kKBlock) {
+      const int64_t kb = std::min(kKBlock, kc - k0);
+      for (int r = 0; r < rows; ++r) {
+        const float* a1 = A1 + (p * MR + r) * lda + k0;
+        const float* a2 = A2 + (p * MR + r) * lda + k0;
+        float* s = sum + r * kKBlock;
+        for (int64_t k = 0; k < kb; ++k) s[k] = a1[k] + s2 * a2[k];
+      }
+      // Panel rows k0 .. k0 + kb − 1 of this panel: dst + k0·MR, the same (kb, MR) layout.
+      RowsToPanel(sum, kKBlock, rows, kb, dst + k0 * MR);
+    }
+  }
+}
+
 // Packs op(B)[k0 : k0+kc, j0 : j0+nc] into NR-column panels.
 template <int NR, void (*RowsToPanel)(const float*, int64_t, int, int64_t, float*)>
 void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0, int64_t kc, int64_t nc,
@@ -82,9 +110,11 @@ void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0
 // Portable micro-kernel: plain loops over a register tile the compiler vectorises along NR.
 // ap: (kc, MR) with k steps a_step floats apart (MR, a compile-time constant, unless kStridedA),
 // bp: (kc, NR), C: (m, n) with row stride ldc.
+// C2 (null, or a second destination: micro_dual) receives alpha2·P + beta2·C2 + bias2 likewise.
 template <int MR, int NR, bool kStridedA>
 inline void micro_tile_portable(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc,
-                                int m, int n, float alpha, float beta, const float* bias) {
+                                int m, int n, float alpha, float beta, const float* bias, float* C2 = nullptr,
+                                float alpha2 = 0.f, float beta2 = 0.f, const float* bias2 = nullptr) {
   const int64_t as = kStridedA ? a_step : MR;
   float acc[MR][NR] = {};  // acc: (MR, NR), the C tile before alpha/beta
   for (int64_t k = 0; k < kc; ++k) {
@@ -97,16 +127,20 @@ inline void micro_tile_portable(int64_t kc, const float* ap, int64_t a_step, con
       for (int j = 0; j < NR; ++j) acc[i][j] += ai * b[j];
     }
   }
-  for (int i = 0; i < m; ++i) {
-    float* c = C + i * ldc;
-    if (beta == 0.f) {
-      for (int j = 0; j < n; ++j) c[j] = alpha * acc[i][j];
-    } else {
-      for (int j = 0; j < n; ++j) c[j] = alpha * acc[i][j] + beta * c[j];
+  const auto write = [&](float* Cd, float al, float be, const float* bi) {
+    for (int i = 0; i < m; ++i) {
+      float* c = Cd + i * ldc;
+      if (be == 0.f) {
+        for (int j = 0; j < n; ++j) c[j] = al * acc[i][j];
+      } else {
+        for (int j = 0; j < n; ++j) c[j] = al * acc[i][j] + be * c[j];
+      }
+      if (bi)
+        for (int j = 0; j < n; ++j) c[j] += bi[j];
     }
-    if (bias)
-      for (int j = 0; j < n; ++j) c[j] += bias[j];
-  }
+  };
+  write(C, alpha, beta, bias);
+  if (C2) write(C2, alpha2, beta2, bias2);
 }
 
 template <int MR, int NR>
@@ -114,6 +148,13 @@ void micro_kernel_portable(int64_t kc, const float* ap, const float* bp, float* 
                            float alpha, float beta, const float* bias,
                            const float* /*prefetch: no portable prefetch*/) {
   micro_tile_portable<MR, NR, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias);
+}
+
+template <int MR, int NR>
+void micro_kernel_portable_dual(int64_t kc, const float* ap, const float* bp, const float* /*prefetch*/, int m, int n,
+                                int64_t ldc, float* C, float alpha, float beta, const float* bias, float* C2,
+                                float alpha2, float beta2, const float* bias2) {
+  micro_tile_portable<MR, NR, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, C2, alpha2, beta2, bias2);
 }
 
 template <int MR, int NR>

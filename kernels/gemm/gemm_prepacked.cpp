@@ -3,8 +3,10 @@
 #include "kernels/gemm/gemm_prepacked.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "kernels/gemm/gemm_internal.h"
 
@@ -18,22 +20,36 @@ namespace {
 // changes no bit of C (tests/kernels/test_gemm_prepacked.cpp), only the padded columns that are
 // computed and thrown away: N = 512 and 1024, most of the velocity network's weights, waste 1/32
 // of their multiply-adds in the default 48-wide panels and none in 32-wide ones.
-const gemm_detail::GemmKernel& kernel_for_width(Isa isa, int64_t N) {
+// Strassen's operands (N/2 wide) break ties toward the narrowest panel instead: its products have half
+// the rows, and the micro-kernels prefetch the next B panel a 4·kc-float slice per A panel
+// (gemm_internal.h), which with 64 rows (8 panels of 8) covers a 32-wide panel but not a 48-wide one.
+const gemm_detail::GemmKernel& kernel_for_width(Isa isa, int64_t N, GemmAlgorithm algorithm) {
   const gemm_detail::GemmKernel& base = gemm_detail::gemm_kernel_for(isa);
   const gemm_detail::GemmKernel* best = &base;
   const auto padded = [N](const gemm_detail::GemmKernel& k) { return (N + k.nr - 1) / k.nr * k.nr; };
-  for (const gemm_detail::GemmKernel& k : gemm_detail::gemm_kernel_variants_for(isa))
-    if (k.mr == base.mr && k.kc == base.kc && padded(k) < padded(*best)) best = &k;
+  for (const gemm_detail::GemmKernel& k : gemm_detail::gemm_kernel_variants_for(isa)) {
+    if (k.mr != base.mr || k.kc != base.kc) continue;
+    const bool narrower_tie = algorithm == GemmAlgorithm::Strassen && padded(k) == padded(*best) && k.nr < best->nr;
+    if (padded(k) < padded(*best) || narrower_tie) best = &k;
+  }
   return *best;
 }
 
+// The width the kernel is chosen for: N, or Strassen's operand width N/2.
+int64_t panel_width(int64_t N, GemmAlgorithm algorithm) { return algorithm == GemmAlgorithm::Strassen ? N / 2 : N; }
+
 }  // namespace
 
-PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N) {
-  const gemm_detail::GemmKernel& kernel = kernel_for_width(isa, N);
+PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N,
+                            GemmAlgorithm algorithm) {
   if (K <= 0 || N <= 0)
     throw std::invalid_argument("PrepackedB::pack: need K > 0 and N > 0, got K=" + std::to_string(K) +
                                 " N=" + std::to_string(N));
+  const bool strassen = algorithm == GemmAlgorithm::Strassen;
+  if (strassen && (K % 2 != 0 || N % 2 != 0))
+    throw std::invalid_argument("PrepackedB::pack: Strassen needs K and N even, got K=" + std::to_string(K) +
+                                " N=" + std::to_string(N));
+  const gemm_detail::GemmKernel& kernel = kernel_for_width(isa, panel_width(N, algorithm), algorithm);
   const int64_t stored_cols = tb == Trans::No ? N : K;
   if (!B) throw std::invalid_argument("PrepackedB::pack: B is null");
   if (ldb < stored_cols)
@@ -41,24 +57,66 @@ PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int6
                                 std::to_string(stored_cols) + " columns of the stored B");
   PrepackedB p;
   p.kernel_ = &kernel;
+  p.algorithm_ = algorithm;
   p.k_ = K;
   p.n_ = N;
-  p.n_padded_ = (N + kernel.nr - 1) / kernel.nr * kernel.nr;
-  p.panels_ = Tensor({K * p.n_padded_});
+  const int64_t kp = strassen ? K / 2 : K, np = panel_width(N, algorithm);  // one packed operand: kp × np
+  p.n_padded_ = (np + kernel.nr - 1) / kernel.nr * kernel.nr;
+  const int64_t operands = strassen ? gemm_detail::kStrassenOperands : 1;
+  p.panels_ = Tensor({operands * kp * p.n_padded_});
   // The driver's k-blocks (gemm_internal.h PackedBView): block [k0, k0 + kc) at k0·n_padded.
-  const int64_t KC = gemm_detail::k_block_length(K, kernel.kc);
-  for (int64_t k0 = 0; k0 < K; k0 += KC) {
-    const int64_t kc = std::min(KC, K - k0);
-    kernel.pack_b(tb, B, ldb, k0, 0, kc, N, p.panels_.data() + k0 * p.n_padded_);
+  const int64_t KC = gemm_detail::k_block_length(kp, kernel.kc);
+  const auto pack_operand = [&](Trans t, const float* src, int64_t ld, float* dst) {
+    for (int64_t k0 = 0; k0 < kp; k0 += KC) {
+      const int64_t kc = std::min(KC, kp - k0);
+      kernel.pack_b(t, src, ld, k0, 0, kc, np, dst + k0 * p.n_padded_);
+    }
+  };
+  if (!strassen) {
+    pack_operand(tb, B, ldb, p.panels_.data());
+    return p;
+  }
+  // Strassen's operands (gemm_internal.h StrassenBView), each formed in float as a (kh, nh) row-major
+  // op(B) block sum, then packed.
+  const auto op_b = [&](int64_t k, int64_t j) { return tb == Trans::No ? B[k * ldb + j] : B[j * ldb + k]; };
+  // {first block, second block, sign of the second}; block (r, c) = rows r·kh.., columns c·nh..
+  struct Sum {
+    int r1, c1, r2, c2;
+    float s2;
+  };
+  constexpr Sum kSums[gemm_detail::kStrassenOperands] = {
+      {0, 0, 1, 1, 1.f}, {0, 0, -1, 0, 0.f}, {0, 1, 1, 1, -1.f}, {1, 0, 0, 0, -1.f},
+      {1, 1, -1, 0, 0.f}, {0, 0, 0, 1, 1.f}, {1, 0, 1, 1, 1.f}};
+  std::vector<float> block(size_t(kp * np));  // block: (kh, nh)
+  for (int o = 0; o < gemm_detail::kStrassenOperands; ++o) {
+    const Sum& sm = kSums[o];
+    for (int64_t k = 0; k < kp; ++k)
+      for (int64_t j = 0; j < np; ++j) {
+        float v = op_b(sm.r1 * kp + k, sm.c1 * np + j);
+        if (sm.r2 >= 0) v += sm.s2 * op_b(sm.r2 * kp + k, sm.c2 * np + j);
+        block[size_t(k * np + j)] = v;
+      }
+    pack_operand(Trans::No, block.data(), np, p.panels_.data() + o * kp * p.n_padded_);
   }
   return p;
 }
 
-PrepackedB PrepackedB::linear_weight(const float* W, int64_t out, int64_t in) {
-  return pack(active_isa(), Trans::Yes, W, in, in, out);
+PrepackedB PrepackedB::linear_weight(const float* W, int64_t out, int64_t in, GemmAlgorithm algorithm) {
+  return pack(active_isa(), Trans::Yes, W, in, in, out, algorithm);
 }
 
-const char* PrepackedB::kernel_name_for(Isa isa, int64_t N) { return kernel_for_width(isa, N).name; }
+GemmAlgorithm PrepackedB::fastest_algorithm(int64_t K, int64_t N) {
+  static const bool disabled = [] {
+    const char* v = std::getenv("STACOM_STRASSEN");
+    return v && std::string(v) == "0";
+  }();
+  if (disabled || K % 2 != 0 || N % 2 != 0 || K < 512 || N < 512) return GemmAlgorithm::Classic;
+  return GemmAlgorithm::Strassen;
+}
+
+const char* PrepackedB::kernel_name_for(Isa isa, int64_t N, GemmAlgorithm algorithm) {
+  return kernel_for_width(isa, panel_width(N, algorithm), algorithm).name;
+}
 
 const char* PrepackedB::kernel_name() const { return kernel_ ? kernel_->name : "(empty)"; }
 
@@ -75,6 +133,11 @@ void gemm_f32_prepacked(int64_t M, int64_t K, const float* A, int64_t lda, const
   gemm_detail::TileEpilogue epilogue;
   epilogue.bias = bias;
   epilogue.act = act;
+  if (B.algorithm() == GemmAlgorithm::Strassen) {
+    const gemm_detail::StrassenBView view{B.panels(), K / 2, B.n() / 2, B.n_padded()};
+    gemm_detail::gemm_strassen_b(*B.kernel(), M, A, lda, view, beta, C, ldc, epilogue);
+    return;
+  }
   gemm_detail::gemm_packed_b(*B.kernel(), M, B.n(), K, 1.f, A, lda, gemm_detail::PackedBView{B.panels(), B.n_padded()},
                              beta, C, ldc, epilogue);
 }

@@ -7,9 +7,9 @@
 // directly. The epilogue adds the bias and applies GELU to each tile right after its last k-block,
 // while the tile is still in L1, instead of two more passes over C.
 //
-// Results: bitwise the same as the packed path of gemm_f32_isa (same ISA; gemm_f32 takes an unpacked
-// path for tiny products instead) followed by the bias loop and the activation, and bitwise
-// independent of the thread count (the driver's tiles and k-blocks depend on the shape
+// Results (GemmAlgorithm::Classic): bitwise the same as the packed path of gemm_f32_isa (same ISA;
+// gemm_f32 takes an unpacked path for tiny products instead) followed by the bias loop and the
+// activation. Either algorithm: bitwise independent of the thread count (the driver's tiles and k-blocks depend on the shape
 // alone; gemm_internal.h). The naive reference is gemm_ref (kernels/gemm.h) plus the bias and
 // kernels/ops/reference/activation_ref.h.
 #pragma once
@@ -29,6 +29,14 @@ struct GemmKernel;
 // What the epilogue applies after the bias (kernels/ops/activation.h semantics).
 enum class GemmActivation : uint8_t { None, GeluErf };
 
+// How gemm_f32_prepacked multiplies by a PrepackedB, fixed when B is packed:
+//   Classic   the blocked product (8 half-size products' worth of multiply-adds), bitwise the same as
+//             gemm_f32_isa's packed path;
+//   Strassen  one level of Strassen's algorithm (kernels/gemm/gemm_strassen.cpp): 7 half-size products,
+//             12.5 % fewer multiply-adds, B stored as 7 quarter-size operands (1.75× the floats of
+//             Classic); not bitwise Classic (another summation), error within a small multiple of it.
+enum class GemmAlgorithm : uint8_t { Classic, Strassen };
+
 // op(B) (K × N) in the panel layout of one micro-kernel of an ISA (see pack). Immutable
 // once packed; copies share the panels.
 class PrepackedB {
@@ -37,29 +45,44 @@ class PrepackedB {
   // op(B) = B (K × N, row stride ldb) or Bᵀ (B stored (N, K)); packed for a micro-kernel of isa: the
   // default one, or a variant with the same rows and k-blocks whose panels fit N better (same bits;
   // gemm_prepacked.cpp). Throws std::invalid_argument when the CPU lacks isa, or on bad sizes.
-  static PrepackedB pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N);
+  // Strassen needs K and N even (std::invalid_argument otherwise).
+  static PrepackedB pack(Isa isa, Trans tb, const float* B, int64_t ldb, int64_t K, int64_t N,
+                         GemmAlgorithm algorithm = GemmAlgorithm::Classic);
   // A linear layer's weight W (out, in) as PyTorch stores it: op(B) = Wᵀ, K = in, N = out. Packed for
   // active_isa().
-  static PrepackedB linear_weight(const float* W, int64_t out, int64_t in);
+  static PrepackedB linear_weight(const float* W, int64_t out, int64_t in,
+                                  GemmAlgorithm algorithm = GemmAlgorithm::Classic);
+
+  // The faster algorithm for a K × N weight by the measurements in gemm_strassen.cpp: Strassen when K
+  // and N are even and at least 512 (each half-size product then runs whole 256-deep k-blocks), else
+  // Classic. The environment variable STACOM_STRASSEN=0 makes it Classic always (bitwise the unpacked
+  // path's results, 1/1.75 of Strassen's weight memory).
+  static GemmAlgorithm fastest_algorithm(int64_t K, int64_t N);
 
   // The micro-kernel pack(isa, ·, N) would pick for a weight N columns wide (for reports).
-  static const char* kernel_name_for(Isa isa, int64_t N);
+  static const char* kernel_name_for(Isa isa, int64_t N, GemmAlgorithm algorithm = GemmAlgorithm::Classic);
 
   bool empty() const { return kernel_ == nullptr; }
   int64_t k() const { return k_; }
   int64_t n() const { return n_; }
   const char* kernel_name() const;
+  GemmAlgorithm algorithm() const { return algorithm_; }
   const gemm_detail::GemmKernel* kernel() const { return kernel_; }
-  const float* panels() const { return panels_.data(); }  // see gemm_internal.h PackedBView
+  // Classic: see gemm_internal.h PackedBView; Strassen: StrassenBView, the operands' width padded.
+  const float* panels() const { return panels_.data(); }
   int64_t n_padded() const { return n_padded_; }
+  int64_t floats() const { return panels_.numel(); }  // the packed floats held
 
  private:
   const gemm_detail::GemmKernel* kernel_ = nullptr;
+  GemmAlgorithm algorithm_ = GemmAlgorithm::Classic;
   int64_t k_ = 0, n_ = 0, n_padded_ = 0;
-  Tensor panels_;  // panels_: (K·n_padded) floats, k-block after k-block
+  // Classic: (K·n_padded) floats, k-block after k-block; Strassen: 7 operands of (K/2 · n_padded).
+  Tensor panels_;
 };
 
-// C (M, N) = act(A·op(B) + beta·C + bias), A (M, K) row-major with row stride lda, B.k() == K.
+// C (M, N) = act(A·op(B) + beta·C + bias), A (M, K) row-major with row stride lda, B.k() == K, by
+// B.algorithm().
 // bias: (N) or nullptr. beta = 0 never reads C. With beta = 1 and C holding a residual stream, this
 // is the residual update of a transformer block in one pass.
 void gemm_f32_prepacked(int64_t M, int64_t K, const float* A, int64_t lda, const PrepackedB& B, float beta, float* C,
