@@ -12,7 +12,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -21,51 +20,18 @@
 #include "kernels/gemm/gemm_internal.h"
 #include "kernels/gemm/gemm_prepacked.h"
 #include "kernels/ops/activation.h"
+#include "tests/kernels/test_gemm_support.h"
 
 using namespace stacom;
 
 namespace {
 
-std::vector<Isa> supported_isas() {
-  std::vector<Isa> out;
-  for (Isa isa : {Isa::Generic, Isa::Avx2, Isa::Avx512})
-    if (isa_supported(isa)) out.push_back(isa);
-  return out;
-}
-
-// One product: A (M, lda), B stored (K, ldb) for Trans::No or (N, ldb) for Trans::Yes, C0 (M, ldc), bias (N).
-struct Case {
-  int64_t M, N, K;
-  Trans tb;
-  int64_t pad;  // extra columns in every leading dimension
-};
-
-struct Data {
-  Case c;
-  int64_t lda, ldb, ldc;
-  std::vector<float> A, B, C0, bias;
-  Data(const Case& cs, uint64_t seed) : c(cs) {
-    lda = c.K + c.pad;
-    ldb = (c.tb == Trans::No ? c.N : c.K) + c.pad;
-    ldc = c.N + c.pad;
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<float> u(-1.f, 1.f);
-    A.resize(size_t(c.M * lda));
-    B.resize(size_t((c.tb == Trans::No ? c.K : c.N) * ldb));
-    C0.resize(size_t(c.M * ldc));
-    bias.resize(size_t(c.N));
-    for (auto* v : {&A, &B, &C0, &bias})
-      for (float& x : *v) x = u(rng);
-  }
-  std::string str() const {
-    return "M=" + std::to_string(c.M) + " N=" + std::to_string(c.N) + " K=" + std::to_string(c.K) +
-           (c.tb == Trans::Yes ? " B transposed" : " B plain") + " pad=" + std::to_string(c.pad);
-  }
-};
+using stacom::test::GemmCase;
+using stacom::test::GemmData;
 
 // Sizes: one k-block and several (K above 1.25·kc for every kernel: kc ≤ 512), panels cut at odd
 // column counts, rows below and above one micro-tile, tiny and network-like shapes.
-const Case kCases[] = {
+const GemmCase kCases[] = {
     {1, 1, 1, Trans::Yes, 0},     {3, 17, 5, Trans::No, 2},    {17, 49, 33, Trans::Yes, 3},
     {37, 100, 700, Trans::Yes, 1}, {64, 235, 512, Trans::Yes, 0}, {129, 97, 1100, Trans::No, 5},
     {256, 1024, 512, Trans::Yes, 0}, {9, 4100, 40, Trans::Yes, 0},
@@ -73,9 +39,9 @@ const Case kCases[] = {
 
 TEST_CASE("gemm_prepacked: every ISA vs gemm_ref<double> + bias, beta 0 and 1") {
   uint64_t seed = 500;
-  for (const Case& cs : kCases)
+  for (const GemmCase& cs : kCases)
     for (float beta : {0.f, 1.f}) {
-      const Data d(cs, seed++);
+      const GemmData d(cs, seed++);
       // Reference in double, and the per-element bound of the file comment.
       std::vector<double> A(d.A.begin(), d.A.end()), B(d.B.begin(), d.B.end()), C(d.C0.begin(), d.C0.end());
       gemm_ref<double>(Trans::No, cs.tb, cs.M, cs.N, cs.K, 1.0, A.data(), d.lda, B.data(), d.ldb, double(beta),
@@ -85,7 +51,7 @@ TEST_CASE("gemm_prepacked: every ISA vs gemm_ref<double> + bias, beta 0 and 1") 
       std::vector<double> S(C.size(), 0.0);
       gemm_ref<double>(Trans::No, cs.tb, cs.M, cs.N, cs.K, 1.0, A.data(), d.lda, B.data(), d.ldb, 0.0, S.data(), d.ldc);
       const double u = std::ldexp(1.0, -24), n = double(cs.K + 3), gamma = n * u / (1 - n * u);
-      for (Isa isa : supported_isas()) {
+      for (Isa isa : test::supported_gemm_isas()) {
         const PrepackedB pb = PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N);
         CHECK(pb.k() == cs.K);
         CHECK(pb.n() == cs.N);
@@ -115,11 +81,11 @@ TEST_CASE("gemm_prepacked: every ISA vs gemm_ref<double> + bias, beta 0 and 1") 
 
 TEST_CASE("gemm_prepacked: bitwise the unfused path (gemm_packed, bias loop, activation), every ISA") {
   uint64_t seed = 700;
-  for (const Case& cs : kCases)
+  for (const GemmCase& cs : kCases)
     for (GemmActivation act : {GemmActivation::None, GemmActivation::GeluErf}) {
-      const Data d(cs, seed++);
+      const GemmData d(cs, seed++);
       const float beta = act == GemmActivation::None ? 1.f : 0.f;
-      for (Isa isa : supported_isas()) {
+      for (Isa isa : test::supported_gemm_isas()) {
         const PrepackedB pb = PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N);
         std::vector<float> fused = d.C0, plain = d.C0;
         gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, beta, fused.data(), d.ldc, d.bias.data(), act);
@@ -139,10 +105,10 @@ TEST_CASE("gemm_prepacked: bitwise the unfused path (gemm_packed, bias loop, act
 TEST_CASE("gemm_prepacked: 1 vs 2 threads give the same bits, every ISA") {
   const int saved = omp_get_max_threads();
   uint64_t seed = 900;
-  for (const Case& cs : kCases)
+  for (const GemmCase& cs : kCases)
     for (GemmActivation act : {GemmActivation::None, GemmActivation::GeluErf}) {
-      const Data d(cs, seed++);
-      for (Isa isa : supported_isas()) {
+      const GemmData d(cs, seed++);
+      for (Isa isa : test::supported_gemm_isas()) {
         const PrepackedB pb = PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N);
         std::vector<float> one = d.C0, two = d.C0;
         omp_set_num_threads(1);
@@ -161,7 +127,7 @@ TEST_CASE("gemm_prepacked: linear_weight packs Wᵀ for the active ISA, without 
   // packing picks, the bits are those of gemm_f32 with the default kernel.
   const gemm_detail::GemmKernel& base = gemm_detail::gemm_kernel_for(active_isa());
   for (int64_t N : {512, 1536, 235}) {
-    const Data d({256, N, 512, Trans::Yes, 0}, 1234 + uint64_t(N));
+    const GemmData d({256, N, 512, Trans::Yes, 0}, 1234 + uint64_t(N));
     const PrepackedB pb = PrepackedB::linear_weight(d.B.data(), N, 512);
     INFO("N=" << N << " packed for " << pb.kernel_name());
     CHECK(pb.kernel()->mr == base.mr);
@@ -176,7 +142,7 @@ TEST_CASE("gemm_prepacked: linear_weight packs Wᵀ for the active ISA, without 
 }
 
 TEST_CASE("gemm_prepacked: bad arguments are clear errors") {
-  const Data d({8, 16, 32, Trans::Yes, 0}, 77);
+  const GemmData d({8, 16, 32, Trans::Yes, 0}, 77);
   const PrepackedB pb = PrepackedB::linear_weight(d.B.data(), 16, 32);
   std::vector<float> C(8 * 16);
   CHECK_THROWS_WITH_AS(gemm_f32_prepacked(8, 31, d.A.data(), 32, pb, 0.f, C.data(), 16),

@@ -29,51 +29,18 @@
 #include "kernels/gemm/gemm_internal.h"
 #include "kernels/gemm/gemm_prepacked.h"
 #include "kernels/ops/activation.h"
+#include "tests/kernels/test_gemm_support.h"
 
 using namespace stacom;
 
 namespace {
 
-std::vector<Isa> supported_isas() {
-  std::vector<Isa> out;
-  for (Isa isa : {Isa::Generic, Isa::Avx2, Isa::Avx512})
-    if (isa_supported(isa)) out.push_back(isa);
-  return out;
-}
-
-struct Case {
-  int64_t M, N, K;
-  Trans tb;
-  int64_t pad;  // extra columns in every leading dimension
-};
-
-struct Data {
-  Case c;
-  int64_t lda, ldb, ldc;
-  std::vector<float> A, B, C0, bias;
-  Data(const Case& cs, uint64_t seed) : c(cs) {
-    lda = c.K + c.pad;
-    ldb = (c.tb == Trans::No ? c.N : c.K) + c.pad;
-    ldc = c.N + c.pad;
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<float> u(-1.f, 1.f);
-    A.resize(size_t(c.M * lda));
-    B.resize(size_t((c.tb == Trans::No ? c.K : c.N) * ldb));
-    C0.resize(size_t(c.M * ldc));
-    bias.resize(size_t(c.N));
-    for (auto* v : {&A, &B, &C0, &bias})
-      for (float& x : *v) x = u(rng);
-  }
-  float b(int64_t k, int64_t j) const { return c.tb == Trans::No ? B[size_t(k * ldb + j)] : B[size_t(j * ldb + k)]; }
-  std::string str() const {
-    return "M=" + std::to_string(c.M) + " N=" + std::to_string(c.N) + " K=" + std::to_string(c.K) +
-           (c.tb == Trans::Yes ? " B transposed" : " B plain") + " pad=" + std::to_string(c.pad);
-  }
-};
+using stacom::test::GemmCase;
+using stacom::test::GemmData;
 
 // Rows below one register tile per half (all rows plain), odd M (a left-over row), several k-blocks per
 // half (K/2 above 1.25·kc = 640), partial panels, network shapes.
-const Case kCases[] = {
+const GemmCase kCases[] = {
     {1, 2, 2, Trans::Yes, 0},      {5, 34, 18, Trans::No, 1},      {16, 64, 64, Trans::Yes, 0},
     {17, 98, 130, Trans::Yes, 3},  {33, 100, 1400, Trans::No, 2},  {128, 512, 512, Trans::Yes, 0},
     {129, 1536, 512, Trans::Yes, 0}, {128, 512, 1024, Trans::Yes, 1}, {64, 2050, 40, Trans::Yes, 0},
@@ -85,8 +52,8 @@ struct Reference {
   std::vector<double> C, bound;
 };
 
-Reference reference(const Data& d, float beta, int mr) {
-  const Case& cs = d.c;
+Reference reference(const GemmData& d, float beta, int mr) {
+  const GemmCase& cs = d.c;
   const int64_t kh = cs.K / 2, nh = cs.N / 2;
   const int64_t mh = cs.M / 2 >= mr ? cs.M / 2 : 0;
   Reference r;
@@ -125,10 +92,10 @@ Reference reference(const Data& d, float beta, int mr) {
 
 TEST_CASE("gemm_strassen: every ISA vs gemm_ref<double> + bias within the Strassen bound, beta 0 and 1") {
   uint64_t seed = 3100;
-  for (const Case& cs : kCases)
+  for (const GemmCase& cs : kCases)
     for (float beta : {0.f, 1.f}) {
-      const Data d(cs, seed++);
-      for (Isa isa : supported_isas()) {
+      const GemmData d(cs, seed++);
+      for (Isa isa : test::supported_gemm_isas()) {
         const PrepackedB pb = PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N, GemmAlgorithm::Strassen);
         REQUIRE(pb.algorithm() == GemmAlgorithm::Strassen);
         CHECK(pb.floats() == 7 * (cs.K / 2) * pb.n_padded());
@@ -155,24 +122,31 @@ TEST_CASE("gemm_strassen: every ISA vs gemm_ref<double> + bias within the Strass
     }
 }
 
-TEST_CASE("gemm_strassen: the fused GELU = the product, then the activation, bit for bit") {
-  uint64_t seed = 3300;
-  for (const Case& cs : kCases) {
-    const Data d(cs, seed++);
-    for (Isa isa : supported_isas()) {
-      const PrepackedB pb = PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N, GemmAlgorithm::Strassen);
-      std::vector<float> fused = d.C0, plain = d.C0;
-      gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, fused.data(), d.ldc, d.bias.data(),
-                         GemmActivation::GeluErf);
-      gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, plain.data(), d.ldc, d.bias.data());
-      for (int64_t i = 0; i < cs.M; ++i) {
-        float* row = plain.data() + i * d.ldc;
-        activation_forward_f32(isa, Activation::GeluErf, row, cs.N, row);
-      }
-      INFO(isa_name(isa) << " " << d.str());
-      CHECK(std::memcmp(fused.data(), plain.data(), fused.size() * sizeof(float)) == 0);
-    }
+// f(d, isa, pb) for every case (operands from seeds seed0, seed0 + 1, ...) on every ISA, B packed for
+// Strassen.
+template <class F>
+void for_each_strassen_product(uint64_t seed0, F&& f) {
+  uint64_t seed = seed0;
+  for (const GemmCase& cs : kCases) {
+    const GemmData d(cs, seed++);
+    for (Isa isa : test::supported_gemm_isas())
+      f(d, isa, PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N, GemmAlgorithm::Strassen));
   }
+}
+
+TEST_CASE("gemm_strassen: the fused GELU = the product, then the activation, bit for bit") {
+  for_each_strassen_product(3300, [](const GemmData& d, Isa isa, const PrepackedB& pb) {
+    const GemmCase& cs = d.c;
+    std::vector<float> fused = d.C0, plain = d.C0;
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, fused.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, plain.data(), d.ldc, d.bias.data());
+    for (int64_t i = 0; i < cs.M; ++i) {
+      float* row = plain.data() + i * d.ldc;
+      activation_forward_f32(isa, Activation::GeluErf, row, cs.N, row);
+    }
+    INFO(isa_name(isa) << " " << d.str());
+    CHECK(std::memcmp(fused.data(), plain.data(), fused.size() * sizeof(float)) == 0);
+  });
 }
 
 TEST_CASE("gemm_strassen: its error is of the classic path's size on the network's shapes") {
@@ -180,8 +154,8 @@ TEST_CASE("gemm_strassen: its error is of the classic path's size on the network
   // so its error is larger than the classic path's; measured when this test was written: 1.4x and 2.0x
   // (AVX-512), 2.1x and 2.2x (AVX2), 2.2x and 2.0x (generic) on the two shapes. A wrong sign or
   // operand would be off by the size of the entries (~10), not a small factor of 1e-5.
-  for (const Case& cs : {Case{128, 1536, 512, Trans::Yes, 0}, Case{128, 512, 1024, Trans::Yes, 0}}) {
-    const Data d(cs, 4242);
+  for (const GemmCase& cs : {GemmCase{128, 1536, 512, Trans::Yes, 0}, GemmCase{128, 512, 1024, Trans::Yes, 0}}) {
+    const GemmData d(cs, 4242);
     std::vector<double> A(d.A.begin(), d.A.end()), B(d.B.begin(), d.B.end()), C(size_t(cs.M * d.ldc));
     gemm_ref<double>(Trans::No, cs.tb, cs.M, cs.N, cs.K, 1.0, A.data(), d.lda, B.data(), d.ldb, 0.0, C.data(), d.ldc);
     const auto max_error = [&](GemmAlgorithm alg) {
@@ -201,27 +175,23 @@ TEST_CASE("gemm_strassen: its error is of the classic path's size on the network
 
 TEST_CASE("gemm_strassen: 1 vs 2 threads give the same bits, every ISA") {
   const int saved = omp_get_max_threads();
-  uint64_t seed = 3500;
-  for (const Case& cs : kCases) {
-    const Data d(cs, seed++);
-    for (Isa isa : supported_isas()) {
-      const PrepackedB pb = PrepackedB::pack(isa, cs.tb, d.B.data(), d.ldb, cs.K, cs.N, GemmAlgorithm::Strassen);
-      std::vector<float> one = d.C0, two = d.C0;
-      omp_set_num_threads(1);
-      gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, one.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
-      omp_set_num_threads(2);
-      gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, two.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
-      INFO(isa_name(isa) << " " << d.str());
-      CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(float)) == 0);
-    }
-  }
+  for_each_strassen_product(3500, [](const GemmData& d, Isa isa, const PrepackedB& pb) {
+    const GemmCase& cs = d.c;
+    std::vector<float> one = d.C0, two = d.C0;
+    omp_set_num_threads(1);
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, one.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
+    omp_set_num_threads(2);
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, two.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
+    INFO(isa_name(isa) << " " << d.str());
+    CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(float)) == 0);
+  });
   omp_set_num_threads(saved);
 }
 
 TEST_CASE("gemm_strassen: micro_dual writes micro's bits to C and the same product to C2; pack_a_sum = pack_a of the sum") {
   std::mt19937_64 rng(77);
   std::uniform_real_distribution<float> u(-1.f, 1.f);
-  for (Isa isa : supported_isas())
+  for (Isa isa : test::supported_gemm_isas())
     for (const gemm_detail::GemmKernel& kern : gemm_detail::gemm_kernel_variants_for(isa)) {
       const int MR = kern.mr, NR = kern.nr;
       for (int64_t kc : {1, 7, 64}) {
@@ -284,7 +254,7 @@ TEST_CASE("gemm_strassen: choice, sizes and errors") {
   CHECK(PrepackedB::fastest_algorithm(238, 512) == GemmAlgorithm::Classic);  // too shallow
   CHECK(PrepackedB::fastest_algorithm(512, 235) == GemmAlgorithm::Classic);  // odd width
   CHECK(PrepackedB::fastest_algorithm(64, 64) == GemmAlgorithm::Classic);
-  const Data d({8, 16, 32, Trans::Yes, 0}, 78);
+  const GemmData d({8, 16, 32, Trans::Yes, 0}, 78);
   CHECK_THROWS_WITH_AS(PrepackedB::pack(Isa::Generic, Trans::Yes, d.B.data(), 32, 31, 16, GemmAlgorithm::Strassen),
                        doctest::Contains("even"), std::invalid_argument);
   CHECK_THROWS_WITH_AS(PrepackedB::pack(Isa::Generic, Trans::Yes, d.B.data(), 32, 32, 15, GemmAlgorithm::Strassen),
