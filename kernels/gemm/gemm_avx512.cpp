@@ -58,15 +58,20 @@ template <int MR, int NV, bool kStridedA>
 #pragma GCC unroll 4
     for (int v = 0; v < NV; ++v) acc[i][v] = _mm512_setzero_ps();
 
-  // Bring the C tile toward L1 while the k loop runs (it is read for beta ≠ 0 and written at the end).
+  // Bring the C tile toward L1 while the k loop runs (it is read for beta ≠ 0 and written at the end),
+  // with write intent (PREFETCHW, -mprfchw; every AVX-512 CPU has it): on the development machine (AMD
+  // Zen 5) a plain T0 prefetch left 128-row products writing a C that is not in cache 15-19 % slower
+  // (128x1024x512 into fresh C: 184 against 219 GFLOP/s; Strassen 212 against 224), and the one-thread
+  // velocity forward ran 113.9 against 117.4 ms (medians of 8 interleaved runs). The AVX2 kernels
+  // showed no difference beyond the noise and have no C prefetch.
   const auto prefetch_tile = [&](const float* Cd) {
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
       if (i >= m) break;
       // Every line the row's NR floats touch (NR/16 + 1 when the row does not start on a line).
 #pragma GCC unroll 4
-      for (int v = 0; v < NV; ++v) _mm_prefetch(reinterpret_cast<const char*>(Cd + i * ldc + 16 * v), _MM_HINT_T0);
-      _mm_prefetch(reinterpret_cast<const char*>(Cd + i * ldc + NR - 1), _MM_HINT_T0);
+      for (int v = 0; v < NV; ++v) __builtin_prefetch(Cd + i * ldc + 16 * v, 1, 3);
+      __builtin_prefetch(Cd + i * ldc + NR - 1, 1, 3);
     }
   };
   prefetch_tile(C);
