@@ -76,10 +76,10 @@ PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int6
     pack_operand(tb, B, ldb, p.panels_.data());
     return p;
   }
-  // Strassen's operands (gemm_internal.h StrassenBView), each formed in float as a (kh, nh) row-major
-  // op(B) block sum, then packed.
-  const auto op_b = [&](int64_t k, int64_t j) { return tb == Trans::No ? B[k * ldb + j] : B[j * ldb + k]; };
-  // {first block, second block, sign of the second}; block (r, c) = rows r·kh.., columns c·nh..
+  // Strassen's operands (gemm_internal.h StrassenBView), each a sum of two (kh × nh) blocks of op(B)
+  // formed in float in B's own storage order (so that both reads run along stored rows), then packed.
+  // {first block, second block (r2 < 0: none), sign of the second}; block (r, c) of op(B) = rows
+  // r·kh.., columns c·nh...
   struct Sum {
     int r1, c1, r2, c2;
     float s2;
@@ -87,16 +87,20 @@ PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int6
   constexpr Sum kSums[gemm_detail::kStrassenOperands] = {
       {0, 0, 1, 1, 1.f}, {0, 0, -1, 0, 0.f}, {0, 1, 1, 1, -1.f}, {1, 0, 0, 0, -1.f},
       {1, 1, -1, 0, 0.f}, {0, 0, 0, 1, 1.f}, {1, 0, 1, 1, 1.f}};
-  std::vector<float> block(size_t(kp * np));  // block: (kh, nh)
+  // Trans::No: B (K, N), a block is (kh, nh) at B + r·kh·ldb + c·nh. Trans::Yes: B (N, K) holds op(B)ᵀ,
+  // block (r, c) of op(B) is the (nh, kh) block at B + c·nh·ldb + r·kh.
+  const bool plain = tb == Trans::No;
+  const int64_t rows = plain ? kp : np, cols = plain ? np : kp;  // the stored block's shape
+  const auto block_at = [&](int r, int c) { return plain ? B + r * kp * ldb + c * np : B + c * np * ldb + r * kp; };
+  std::vector<float> block(size_t(rows * cols));  // block: (rows, cols), stored like B
   for (int o = 0; o < gemm_detail::kStrassenOperands; ++o) {
     const Sum& sm = kSums[o];
-    for (int64_t k = 0; k < kp; ++k)
-      for (int64_t j = 0; j < np; ++j) {
-        float v = op_b(sm.r1 * kp + k, sm.c1 * np + j);
-        if (sm.r2 >= 0) v += sm.s2 * op_b(sm.r2 * kp + k, sm.c2 * np + j);
-        block[size_t(k * np + j)] = v;
-      }
-    pack_operand(Trans::No, block.data(), np, p.panels_.data() + o * kp * p.n_padded_);
+    const float* x = block_at(sm.r1, sm.c1);
+    const float* y = sm.r2 >= 0 ? block_at(sm.r2, sm.c2) : nullptr;
+    for (int64_t i = 0; i < rows; ++i)
+      for (int64_t j = 0; j < cols; ++j)
+        block[size_t(i * cols + j)] = y ? x[i * ldb + j] + sm.s2 * y[i * ldb + j] : x[i * ldb + j];
+    pack_operand(tb, block.data(), cols, p.panels_.data() + o * kp * p.n_padded_);
   }
   return p;
 }
