@@ -204,9 +204,9 @@ STACOM_BENCH_CASES(gemm_prepacked) {
 
 // strassen_<shape>: the network's 128-row products with W packed for one-level Strassen
 // (GemmAlgorithm::Strassen, kernels/gemm/gemm_strassen.cpp), against the same weights packed Classic as
-// the peer `classic`. Both walk a ring of distinct weights of 64 MiB in all, twice the last-level cache
-// of the development machine, so that every product finds its weight cold, as in the forward (whose
-// weights, 236 MB, are read once per forward).
+// the peer `classic`. Both walk a ring of distinct weights of 64 MiB in all (packed: 64 MiB Classic,
+// 112 MiB Strassen), at least twice the last-level cache of the development machine, so that every
+// product finds its weight cold, as in the forward (whose weights, 236 MB, are read once per forward).
 struct WeightRing {
   std::shared_ptr<GemmData> data;
   std::vector<PrepackedB> packed;

@@ -60,10 +60,10 @@ template <int MR, int NV, bool kStridedA>
 
   // Bring the C tile toward L1 while the k loop runs (it is read for beta ≠ 0 and written at the end),
   // with write intent (PREFETCHW, -mprfchw; every AVX-512 CPU has it): on the development machine (AMD
-  // Zen 5) a plain T0 prefetch left 128-row products writing a C that is not in cache 15-19 % slower
-  // (128x1024x512 into fresh C: 184 against 219 GFLOP/s; Strassen 212 against 224), and the one-thread
-  // velocity forward ran 113.9 against 117.4 ms (medians of 8 interleaved runs). The AVX2 kernels
-  // showed no difference beyond the noise and have no C prefetch.
+  // Zen 5) a plain T0 prefetch left the classic 128-row products writing a C that is not in cache
+  // 15-19 % slower (128x1024x512 into fresh C: 184 against 219 GFLOP/s) and the Strassen ones about 5 %
+  // (212 against 224), and the one-thread velocity forward ran 117.4 against 113.9 ms (medians of 8
+  // interleaved runs). The AVX2 kernels showed no difference beyond the noise and have no C prefetch.
   const auto prefetch_tile = [&](const float* Cd) {
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {

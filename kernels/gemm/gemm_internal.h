@@ -96,7 +96,8 @@ struct PackedBView {
 };
 
 // Applied to every C tile right after its last k-block (while the tile is in L1), in this order:
-// C += bias[column], then C = act(C). Elementwise, so it cannot depend on the thread count.
+// C += bias[column], then C = act(C) (gemm_strassen_b: the bias with a C block's first product, the
+// activation after its last). Elementwise, so it cannot depend on the thread count.
 struct TileEpilogue {
   const float* bias = nullptr;           // (N) or nullptr
   GemmActivation act = GemmActivation::None;
@@ -129,7 +130,8 @@ constexpr int kStrassenOperands = 7;
 
 // C = epilogue(A·op(B) + beta·C) through Strassen's seven products of half size (rows M/2 × depth K/2 ×
 // columns N/2) instead of the eight of the plain product, each product added to its one or two blocks
-// of C by micro_dual; a last odd row of A takes four plain half products from the same operands. The
+// of C by micro_dual; the rows the halves leave over (an odd last row, or all of them when M/2 < MR)
+// take four plain half products from the same operands. The
 // per-element order of operations depends on the shape alone: bitwise independent of the thread count
 // (not bitwise equal to gemm_packed_b: another summation).
 void gemm_strassen_b(const GemmKernel& kernel, int64_t M, const float* A, int64_t lda, const StrassenBView& B,

@@ -4,14 +4,15 @@
 // A network's weights do not change between calls, yet gemm_f32 packs op(B) into the micro-kernel's
 // panel layout on every call (a transposing copy of the whole weight, for a linear layer's
 // y = x·Wᵀ). PrepackedB does that copy once, at load; gemm_f32_prepacked then reads the panels
-// directly. The epilogue adds the bias and applies GELU to each tile right after its last k-block,
-// while the tile is still in L1, instead of two more passes over C.
+// directly. The epilogue adds the bias and applies GELU to each tile while the tile is still in L1
+// (Classic: after its last k-block; Strassen: the bias with a C block's first product, GELU after its
+// last), instead of two more passes over C.
 //
 // Results (GemmAlgorithm::Classic): bitwise the same as the packed path of gemm_f32_isa (same ISA;
 // gemm_f32 takes an unpacked path for tiny products instead) followed by the bias loop and the
-// activation. Either algorithm: bitwise independent of the thread count (the driver's tiles and k-blocks depend on the shape
-// alone; gemm_internal.h). The naive reference is gemm_ref (kernels/gemm.h) plus the bias and
-// kernels/ops/reference/activation_ref.h.
+// activation. Either algorithm: bitwise independent of the thread count (the tiles and k-blocks
+// depend on the shape alone; gemm_internal.h). The naive reference is gemm_ref (kernels/gemm.h) plus
+// the bias and kernels/ops/reference/activation_ref.h.
 #pragma once
 
 #include <cstdint>
@@ -53,10 +54,12 @@ class PrepackedB {
   static PrepackedB linear_weight(const float* W, int64_t out, int64_t in,
                                   GemmAlgorithm algorithm = GemmAlgorithm::Classic);
 
-  // The faster algorithm for a K × N weight by the measurements in gemm_strassen.cpp: Strassen when K
-  // and N are even and at least 512 (each half-size product then runs whole 256-deep k-blocks), else
-  // Classic. The environment variable STACOM_STRASSEN=0 makes it Classic always (bitwise the unpacked
-  // path's results, 1/1.75 of Strassen's weight memory).
+  // The faster algorithm for a K × N weight by the measurements in gemm_strassen.cpp (one thread,
+  // AVX-512, 128-row products): Strassen when K and N are even and at least 512, else Classic. Chosen
+  // at packing, before the row count is known: products of fewer than 2·MR rows then take Strassen's
+  // plain form (the same multiply-adds as Classic, the sums' packing on top). The environment
+  // variable STACOM_STRASSEN=0 makes it Classic always (bitwise gemm_f32_isa's packed path, 1/1.75
+  // of Strassen's weight memory).
   static GemmAlgorithm fastest_algorithm(int64_t K, int64_t N);
 
   // The micro-kernel pack(isa, ·, N) would pick for a weight N columns wide (for reports).

@@ -13,7 +13,8 @@
 // B's seven operands (the sums on the right) are formed and packed once, with the weight (PrepackedB,
 // GemmAlgorithm::Strassen). A's sums are formed while its panels are packed (GemmKernel::pack_a_sum),
 // and each product goes from the registers straight into its one or two blocks of C
-// (GemmKernel::micro_dual), so the only extra traffic is the second C update. This is the "ABC"
+// (GemmKernel::micro_dual): the extra traffic is 12 quarter-block C updates instead of 4 and the A
+// reads of the sums (about 3× A's size), no pass over a whole matrix. This is the "ABC"
 // arrangement of Huang, Smith, Henry & van de Geijn, "Strassen's Algorithm Reloaded" (SC16): the
 // additions folded into packing and the micro-kernel rather than done as separate matrix passes.
 //

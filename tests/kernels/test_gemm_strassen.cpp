@@ -169,7 +169,7 @@ TEST_CASE("gemm_strassen: its error is of the classic path's size on the network
     const double classic = max_error(GemmAlgorithm::Classic), strassen = max_error(GemmAlgorithm::Strassen);
     INFO(d.str() << " max error classic " << classic << " strassen " << strassen);
     CHECK(strassen <= 3.0 * classic);
-    CHECK(strassen > 0);  // a different summation, not the classic path in disguise
+    CHECK(strassen != classic);  // another summation, not the classic path in disguise
   }
 }
 
@@ -194,7 +194,7 @@ TEST_CASE("gemm_strassen: micro_dual writes micro's bits to C and the same produ
   for (Isa isa : test::supported_gemm_isas())
     for (const gemm_detail::GemmKernel& kern : gemm_detail::gemm_kernel_variants_for(isa)) {
       const int MR = kern.mr, NR = kern.nr;
-      for (int64_t kc : {1, 7, 64}) {
+      for (int64_t kc : {1, 7, 64, 200}) {  // 200: pack_a_sum's second 128-step chunk
         // pack_a_sum over a block of 2·MR + 3 rows (a partial last panel), against pack_a of the float sum.
         const int64_t mc = 2 * MR + 3, lda = kc + 5;
         std::vector<float> A1(size_t(mc * lda)), A2(A1.size()), S(A1.size());
@@ -228,12 +228,13 @@ TEST_CASE("gemm_strassen: micro_dual writes micro's bits to C and the same produ
               for (float& x : C0) x = u(rng);
               for (float& x : C20) x = u(rng);
               std::vector<float> c = C0, c2 = C20, c_ref = C0, c2_ref = C20;
+              const float beta2 = 1.f - beta;  // the two destinations' betas differ, both values covered
               kern.micro_dual(kc, ap_ref.data(), bpa, nullptr, m, n, ldc, c.data(), 1.f, beta, bias1.data(), c2.data(),
-                              -1.f, 1.f, beta == 0.f ? nullptr : bias2.data());
+                              -1.f, beta2, beta == 0.f ? nullptr : bias2.data());
               kern.micro(kc, ap_ref.data(), bpa, c_ref.data(), ldc, m, n, 1.f, beta, bias1.data(), nullptr);
-              kern.micro(kc, ap_ref.data(), bpa, c2_ref.data(), ldc, m, n, -1.f, 1.f,
+              kern.micro(kc, ap_ref.data(), bpa, c2_ref.data(), ldc, m, n, -1.f, beta2,
                          beta == 0.f ? nullptr : bias2.data(), nullptr);
-              INFO("m=" << m << " n=" << n << " beta=" << beta);
+              INFO("m=" << m << " n=" << n << " beta=" << beta << " beta2=" << beta2);
               CHECK(std::memcmp(c.data(), c_ref.data(), c.size() * sizeof(float)) == 0);
               CHECK(std::memcmp(c2.data(), c2_ref.data(), c2.size() * sizeof(float)) == 0);
               // C2 null: C alone, as micro.
