@@ -132,16 +132,24 @@ void run_terms(const Problem& pr, const Term* terms, int n_terms, const int64_t 
       const bool first_block = pc == 0, last_block = pc + kc == kh;
       kernel.pack_a_sum(a1 + pc, a2 ? a2 + pc : nullptr, tm.sa, pr.lda, rows, kc, ap);
       const float* bp = operand(tm.op, pc);
-      // The B panel that comes after panel q (prefetched while q runs, as gemm_driver.cpp does).
-      const auto next_panel = [&](int64_t q) -> const float* {
-        if (q + 1 < q1) return bp + (q + 1) * kc * NR;
-        if (pc + kc < kh) return operand(tm.op, pc + kc) + q0 * std::min(KC, kh - pc - kc) * NR;
-        if (t + 1 < n_terms) return operand(terms[t + 1].op, 0) + q0 * std::min(KC, kh) * NR;
-        return nullptr;
+      // The B panel that comes after panel q (prefetched while q runs, as gemm_driver.cpp does), and
+      // its floats (its k-block may be shorter than this one).
+      struct Next {
+        const float* panel;
+        int64_t floats;
       };
-      const int64_t prefetching_panels = NR / kPrefetchFloatsPerK;
+      const auto next_panel = [&](int64_t q) -> Next {
+        if (q + 1 < q1) return {bp + (q + 1) * kc * NR, kc * NR};
+        if (pc + kc < kh) {
+          const int64_t kc_next = std::min(KC, kh - pc - kc);
+          return {operand(tm.op, pc + kc) + q0 * kc_next * NR, kc_next * NR};
+        }
+        if (t + 1 < n_terms) return {operand(terms[t + 1].op, 0) + q0 * std::min(KC, kh) * NR, std::min(KC, kh) * NR};
+        return {nullptr, 0};
+      };
+      const int64_t slice = kPrefetchFloatsPerK * kc;  // what one micro-kernel call prefetches
       for (int64_t q = q0; q < q1; ++q) {
-        const float* next = next_panel(q);
+        const Next next = next_panel(q);
         const int n = int(std::min(NR, nh - q * NR));
         const int64_t col = q * NR;
         const float* bias1 = first1 && first_block && ep && ep->bias ? ep->bias + tm.d1_c * nh + col : nullptr;
@@ -151,7 +159,8 @@ void run_terms(const Problem& pr, const Term* terms, int n_terms, const int64_t 
           const int m = int(std::min(MR, rows - p * MR));
           float* c1 = pr.C + (row0[tm.d1_r] + p * MR) * pr.ldc + tm.d1_c * nh + col;
           float* c2 = dual ? pr.C + (row0[tm.d2_r] + p * MR) * pr.ldc + tm.d2_c * nh + col : nullptr;
-          const float* pf = next && p < prefetching_panels ? next + p * kPrefetchFloatsPerK * kc : nullptr;
+          // A panels 0, 1, ... each pull one slice of the next panel, while the slice lies inside it.
+          const float* pf = next.panel && (p + 1) * slice <= next.floats ? next.panel + p * slice : nullptr;
           kernel.micro_dual(kc, ap + p * kc * MR, bp + q * kc * NR, pf, m, n, pr.ldc, c1, tm.s1, beta1, bias1, c2, tm.s2,
                             beta2, bias2);
           if (last_block && act != GemmActivation::None) {
