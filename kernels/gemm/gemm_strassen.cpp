@@ -19,15 +19,16 @@
 // additions folded into packing and the micro-kernel rather than done as separate matrix passes.
 //
 // On the development machine (AMD Zen 5, one thread, cold weights, 128 rows as the velocity network
-// runs them) the seven products took 5-8 % less time than the classic eight (stacom-bench strassen_*
-// against its classic peer: 128x1536x512 1.08x, 128x1024x512 1.05x, 128x512x1024 1.08x, 128x512x512
-// 1.08x), short of the 8/7 the multiply-adds promise by the A sums, the second C update and the half
-// as deep k loops. Only those shapes were measured, so PrepackedB::fastest_algorithm takes Strassen
-// for K and N of 512 and more.
+// runs them), stacom-bench strassen_* against its classic peer: 1.05-1.08x before the micro-kernels
+// prefetched C with write intent (gemm_avx512.cpp), 1.01-1.04x since (that prefetch helped the
+// classic products more); the one-thread velocity forward, the same binary with STACOM_STRASSEN=1/0
+// alternated 10 times: median 118.2 against 122.3 ms (-3.4 %). Short of the 8/7 the multiply-adds
+// promise by the A sums, the second C update and the half as deep k loops. Only those shapes were
+// measured, so PrepackedB::fastest_algorithm takes Strassen for K and N of 512 and more.
 //
 // Accuracy: each element of C is a signed sum of up to four of the products, themselves k-sums of
 // rounded sums of A and B entries, so the error grows with those sums' magnitudes (Higham, Accuracy
-// and Stability of Numerical Algorithms, §23.2.2, for the normwise bound). Measured against a double
+// and Stability of Numerical Algorithms, ch. 23, for the normwise bound). Measured against a double
 // reference on the network's shapes: 1.4-2.2× the classic path's max error, about 1e-6 of max|C|
 // (tests/kernels/test_gemm_strassen.cpp); the full-size velocity forward against PyTorch, 1.10e-6 of
 // max|ref| (Classic 1.21e-6; the parity bound is 1e-4).
