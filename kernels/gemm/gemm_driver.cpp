@@ -69,14 +69,6 @@ constexpr int64_t kColumnsPerChunk = 4096;  // NC, rounded down to a multiple of
 
 int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 
-// Threads worth starting: about 4 MFLOP per thread or more, else starting the team costs more
-// than it saves. Never affects the result, only the speed.
-int useful_threads(int64_t M, int64_t N, int64_t K) {
-  if (omp_in_parallel()) return 1;
-  const double flops = 2.0 * double(M) * double(N) * double(K);
-  const int64_t by_work = std::max<int64_t>(1, int64_t(flops / 4e6));
-  return int(std::min<int64_t>(omp_get_max_threads(), by_work));
-}
 
 // [begin, end) of part i when n items are cut into `parts` nearly equal contiguous parts.
 int64_t part_begin(int64_t n, int64_t parts, int64_t i) { return n * i / parts; }
@@ -184,7 +176,7 @@ void run_grid(const GemmKernel& kernel, Trans ta, int64_t M, int64_t N, int64_t 
               int64_t lda, const BSource& src, float beta, float* C, int64_t ldc, const TileEpilogue* epilogue) {
   const int64_t MR = kernel.mr, NR = kernel.nr;
   const int64_t m_panels = ceil_div(M, MR), n_panels = ceil_div(N, NR);
-  const int threads = useful_threads(M, N, K);
+  const int threads = gemm_threads(M, N, K);
   const bool prepacked = src.prepacked.data != nullptr;
   const Grid grid = threads == 1 ? Grid{} : choose_grid(threads, m_panels, n_panels, MR, NR, K, prepacked);
   const int64_t blocks = grid.tm * grid.tn;
@@ -206,7 +198,14 @@ void run_grid(const GemmKernel& kernel, Trans ta, int64_t M, int64_t N, int64_t 
 
 }  // namespace
 
-int gemm_threads(int64_t M, int64_t N, int64_t K) { return useful_threads(M, N, K); }
+// Threads worth starting: about 4 MFLOP per thread or more, else starting the team costs more
+// than it saves. Never affects the result, only the speed.
+int gemm_threads(int64_t M, int64_t N, int64_t K) {
+  if (omp_in_parallel()) return 1;
+  const double flops = 2.0 * double(M) * double(N) * double(K);
+  const int64_t by_work = std::max<int64_t>(1, int64_t(flops / 4e6));
+  return int(std::min<int64_t>(omp_get_max_threads(), by_work));
+}
 
 float* thread_pack_a_buffer(size_t floats) { return tls_packed_a.ensure(floats); }
 

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <span>
 
 #include "kernels/cpu.h"
@@ -121,19 +122,29 @@ void apply_tile_activation(const GemmKernel& kernel, GemmActivation act, float* 
 // One-level Strassen operands of an op(B) (K × N, K and N even; gemm_strassen.cpp): with kh = K/2,
 // nh = N/2 and Bij the (kh × nh) blocks of op(B), operand o of
 //   0: B11 + B22   1: B11   2: B12 − B22   3: B21 − B11   4: B22   5: B11 + B12   6: B21 + B22
-// is packed at data + o·kh·nh_padded as a PackedBView of a (kh × nh) op(B) would be.
+// (kStrassenOperandSums) is packed at data + o·kh·nh_padded as a PackedBView of a (kh × nh) op(B)
+// would be.
 struct StrassenBView {
   const float* data = nullptr;
   int64_t kh = 0, nh = 0, nh_padded = 0;
 };
-constexpr int kStrassenOperands = 7;
+// Operand o = block (r1, c1) + s2 · block (r2, c2) of op(B) (r2 < 0: the first block alone); block
+// (r, c) = rows r·kh .., columns c·nh ...
+struct StrassenOperandSum {
+  int r1, c1, r2, c2;
+  float s2;
+};
+constexpr StrassenOperandSum kStrassenOperandSums[] = {
+    {0, 0, 1, 1, 1.f}, {0, 0, -1, 0, 0.f}, {0, 1, 1, 1, -1.f}, {1, 0, 0, 0, -1.f},
+    {1, 1, -1, 0, 0.f}, {0, 0, 0, 1, 1.f}, {1, 0, 1, 1, 1.f}};
+constexpr int kStrassenOperands = int(std::size(kStrassenOperandSums));
 
 // C = epilogue(A·op(B) + beta·C) through Strassen's seven products of half size (rows M/2 × depth K/2 ×
 // columns N/2) instead of the eight of the plain product, each product added to its one or two blocks
 // of C by micro_dual; the rows the halves leave over (an odd last row, or all of them when M/2 < MR)
-// take four plain half products from the same operands. The
-// per-element order of operations depends on the shape alone: bitwise independent of the thread count
-// (not bitwise equal to gemm_packed_b: another summation).
+// take four plain half products from the same operands. The per-element order of operations depends
+// on the shape alone: bitwise independent of the thread count (not bitwise equal to gemm_packed_b:
+// another summation).
 void gemm_strassen_b(const GemmKernel& kernel, int64_t M, const float* A, int64_t lda, const StrassenBView& B,
                      float beta, float* C, int64_t ldc, const TileEpilogue& epilogue);
 

@@ -76,17 +76,9 @@ PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int6
     pack_operand(tb, B, ldb, p.panels_.data());
     return p;
   }
-  // Strassen's operands (gemm_internal.h StrassenBView), each a sum of two (kh × nh) blocks of op(B)
-  // formed in float in B's own storage order (so that both reads run along stored rows), then packed.
-  // {first block, second block (r2 < 0: none), sign of the second}; block (r, c) of op(B) = rows
-  // r·kh.., columns c·nh...
-  struct Sum {
-    int r1, c1, r2, c2;
-    float s2;
-  };
-  constexpr Sum kSums[gemm_detail::kStrassenOperands] = {
-      {0, 0, 1, 1, 1.f}, {0, 0, -1, 0, 0.f}, {0, 1, 1, 1, -1.f}, {1, 0, 0, 0, -1.f},
-      {1, 1, -1, 0, 0.f}, {0, 0, 0, 1, 1.f}, {1, 0, 1, 1, 1.f}};
+  // Strassen's operands (gemm_internal.h StrassenBView, kStrassenOperandSums), each a sum of two
+  // (kh × nh) blocks of op(B) formed in float in B's own storage order (so that both reads run along
+  // stored rows), then packed.
   // Trans::No: B (K, N), a block is (kh, nh) at B + r·kh·ldb + c·nh. Trans::Yes: B (N, K) holds op(B)ᵀ,
   // block (r, c) of op(B) is the (nh, kh) block at B + c·nh·ldb + r·kh.
   const bool plain = tb == Trans::No;
@@ -94,7 +86,7 @@ PrepackedB PrepackedB::pack(Isa isa, Trans tb, const float* B, int64_t ldb, int6
   const auto block_at = [&](int r, int c) { return plain ? B + r * kp * ldb + c * np : B + c * np * ldb + r * kp; };
   std::vector<float> block(size_t(rows * cols));  // block: (rows, cols), stored like B
   for (int o = 0; o < gemm_detail::kStrassenOperands; ++o) {
-    const Sum& sm = kSums[o];
+    const gemm_detail::StrassenOperandSum& sm = gemm_detail::kStrassenOperandSums[o];
     const float* x = block_at(sm.r1, sm.c1);
     const float* y = sm.r2 >= 0 ? block_at(sm.r2, sm.c2) : nullptr;
     for (int64_t i = 0; i < rows; ++i)
