@@ -96,15 +96,16 @@ struct GenerateOptions {
   // left out of the smoothness term. Off: they are conditioned and guided by those terms like real frames, as the
   // release does. (The discriminator prior, the paper's term, weights padded frames 0 either way.)
   bool mask_padded_frames = false;
-  bool physics = false;             // the stability stage: not built yet; the identity hook runs and says so
-  std::string inject;               // .npz of inputs to use instead of sampling them (sampling/inject_dump.h)
+  bool physics = false;             // the stability stage (not built: the identity stage runs, with a warning)
+  std::string inject;               // .npz of inputs to use instead of sampling them (pipeline/inject_dump.h)
   std::string dump;                 // .npz to write intermediates to
   std::function<void(const Progress&)> progress;  // called from the generating thread; may be empty
   std::function<void(const std::string&)> log;   // each line of Generation::log as it happens; may be empty
 };
 
 struct Generation {
-  output::MotionFile motion;           // every array of motion.npz (DESIGN.md §5b)
+  output::MotionFile motion;           // every array of motion.npz (README: motion.npz); meta_json = meta serialised
+  output::MotionMeta meta;             // the record motion.npz's meta_json holds, as fields
   std::vector<float> rotations;        // rotations: (S, P, T, 22, 9) local joint rotation matrices (row-major)
   int64_t real_frames = 0;             // frames of the input inside the window (the rest is padding)
   std::vector<std::string> log;        // what was used and what happened, one line each

@@ -72,6 +72,19 @@ std::string make_motion_meta(const MotionMeta& meta) {
                       {"stacom_version", stacom::version()},
                       {"fps", 30},
                       {"hand_order", "left, right"}};
+  if (const GenerationRecord* g = meta.generation ? &*meta.generation : nullptr) {
+    j["samples"] = g->samples;
+    j["contact_weights_provenance"] = g->contact_weights_provenance;
+    j["guidance"] = {{"contact", g->contact_guidance}, {"smooth", g->smooth_guidance}, {"prior", g->prior_guidance}};
+    j["physics"] = g->physics;
+    j["trained_weights"] = g->trained_weights;
+    j["source_frames"] = g->source_frames;
+    j["mask_padded_frames"] = g->mask_padded_frames;
+    if (!g->body_state_applied.empty())
+      j["body_state"] = {{"source", "smpl.model.* of the motion weights"}, {"applied", g->body_state_applied},
+                         {"joints_22_54_axis_angle", g->body_state_pose}, {"expression", g->body_state_expression}};
+    j["contact_valid_threshold"] = g->contact_valid_threshold;
+  }
   return j.dump();
 }
 

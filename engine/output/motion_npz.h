@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,12 +43,31 @@ struct MotionFile {
   static MotionFile zeros(int64_t samples, int64_t frames);
 };
 
-// Fields for the metadata record; make_motion_meta adds the library version.
+// What a generation records of itself beyond the basic fields (MotionMeta::generation).
+struct GenerationRecord {
+  int64_t samples = 0;
+  nlohmann::json contact_weights_provenance = nlohmann::json::object();  // the contact weights' manifest provenance
+  float contact_guidance = 0.f, smooth_guidance = 0.f, prior_guidance = 0.f;  // the weights used
+  std::string physics = "off";         // what the stage at K−2 was asked and did
+  bool trained_weights = false;        // false when any network runs random test weights
+  int64_t source_frames = 0;           // frames of the input trajectory (before windowing)
+  bool mask_padded_frames = false;
+  double contact_valid_threshold = 0.5;  // contact_valid = probability > this
+  // The body's defaults for the joints motion.npz does not hold (22..54) and the expression folded into its
+  // template, when the motion weights carried an SMPL-X module state; empty `applied` = none.
+  std::string body_state_applied;
+  std::vector<float> body_state_pose;        // (33·3) axis-angles of joints 22..54
+  std::vector<float> body_state_expression;  // (E)
+};
+
+// The metadata record of motion.npz (its meta_json); make_motion_meta serialises it and adds the library
+// version, the frame rate and the hand order.
 struct MotionMeta {
   uint64_t seed = 0;
   int64_t steps = 0;
   std::string mode;                // "paper" or "release"
   nlohmann::json weights_provenance = nlohmann::json::object();  // the weights' manifest "provenance" object
+  std::optional<GenerationRecord> generation;  // written when set
 };
 std::string make_motion_meta(const MotionMeta& meta);
 

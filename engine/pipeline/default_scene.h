@@ -1,7 +1,5 @@
 // engine/pipeline/default_scene.h — the embedded default input of `stacom generate` (made in code, nothing to
-// download): a box and a lift-and-carry trajectory; and the affordance heuristic used when neither an
-// affordance file nor an affordance network is given (DESIGN.md §5: "a documented geometric heuristic …
-// never silently uniform").
+// download): a box and a lift-and-carry trajectory.
 #pragma once
 
 #include <cstdint>
@@ -24,14 +22,5 @@ geometry::TriMesh make_box_mesh(const BoxSize& size = {}, int divisions = 4);
 //   frames [48, T)   it is carried 1.6 m along +x while turning 15° about +Y (smoothstep in time).
 // frames ≥ 49; the default is the networks' 128-frame window.
 Tensor lift_and_carry_trajectory(const BoxSize& size = {}, int64_t frames = 128);
-
-// The affordance heuristic: a score in [0.05, 1] per surface point, high where two people grip a carried
-// object — on side faces (normal horizontal) near the top — and low on the bottom and the top faces:
-//   up  = the world up (0, 1, 0) seen in the object frame at the first valid pose (R₀ᵀ·ŷ; ŷ when none),
-//   h   = (p·up − min) / (max − min) over the samples (0 when they are all at one height),
-//   side = 1 − |n·up|,
-//   score = 0.05 + 0.95 · side · smoothstep(0.4, 1.0, h).
-// points, normals: (N, 3) object frame; obj_pose (T, 4, 4) with zero matrices for padding → (N,).
-Tensor heuristic_affordance(const Tensor& points, const Tensor& normals, const Tensor& obj_pose);
 
 }  // namespace stacom::pipeline

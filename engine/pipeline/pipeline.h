@@ -1,6 +1,5 @@
-// engine/pipeline/pipeline.h — pieces of the generation pipeline behind engine/stacom.h that the API's two
-// source files share (pipeline.cpp: loading and generating; outputs.cpp: the three output files) and that the
-// tests use directly.
+// engine/pipeline/pipeline.h — the pipeline's fixed seeds and defaults, and the writer of the three output files
+// (outputs.cpp); the stages themselves are in engine/pipeline/stages.h.
 #pragma once
 
 #include <cstdint>
@@ -23,12 +22,6 @@ inline constexpr uint64_t kGeometryStreamMotionBps = 2;       // 4096 fresh samp
 inline constexpr uint64_t kBpsBasisSeed = 42;                 // a basis when the weights do not carry one
 inline constexpr int64_t kDefaultAffordanceSamples = 1024;    // N of the release's demo
 inline constexpr uint64_t kDefaultWeightsSeed = 1;            // the embedded default's random weights
-
-// Decoded people → motion arrays: out (S, T, 2, 235) de-normalised → fills motion's global_orient, body_pose,
-// betas (mean over the valid frames), transl and joints (the body model's 55 joints with those mean betas),
-// and rotations (S, P, T, 22, 9).
-void decode_motion(const body::BodyModel& body, const Tensor& out, const std::vector<uint8_t>& frame_valid,
-                   output::MotionFile& motion, std::vector<float>& rotations);
 
 // Writes the three files (see Engine::write_outputs).
 void write_generation_outputs(const body::BodyModel& body, const Generation& generation, const ObjectInput& object,

@@ -104,13 +104,29 @@ SamplerOptions defaults_for(const models::VelocityConfig& config) {
 }
 
 StageHook identity_stage_hook() {
-  return [](int k, Tensor&) {
-    return "stage hook at k = " + std::to_string(k) + ": identity (no physics stage yet: it comes with the stability issue)";
+  return [](const StageInput& in, Tensor&) {
+    StageResult r;
+    r.name = "identity";
+    r.log.push_back("stage hook at k = " + std::to_string(in.step) + ": identity (the state is left as it is)");
+    return r;
   };
 }
 
+std::vector<std::vector<features::PersonParams>> decode_state(const StageInput& input, const Tensor& x) {
+  if (!input.context || !input.context->mean || !input.context->std)
+    throw std::invalid_argument("decode_state: the stage input has no normalisation statistics");
+  if (x.ndim() != 4 || x.dim(2) != 2 || x.dim(3) != features::kFeatureDim)
+    throw std::invalid_argument("decode_state: x must be (S, T, 2, 235), got " + x.shape().str());
+  Tensor raw = x.clone();
+  features::denormalise(raw, *input.context->mean, *input.context->std);
+  std::vector<std::vector<features::PersonParams>> people(size_t(raw.dim(0)));
+  for (int64_t s = 0; s < raw.dim(0); ++s)
+    for (int64_t p = 0; p < 2; ++p) people[size_t(s)].push_back(features::decode_person(raw.select(0, s).select(1, p).contiguous()));
+  return people;
+}
+
 SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
-                           const SamplerOptions& options, const StageHook& hook) {
+                           const SamplerOptions& options, const StageHook& hook, StageInput stage_input) {
   if (x0.ndim() != 4 || x0.dim(2) != 2 || x0.dim(3) != features::kFeatureDim)
     throw std::invalid_argument("sampler: x0 must be (S, T, 2, 235), got " + x0.shape().str());
   if (options.steps < 1) throw std::invalid_argument("sampler: steps must be >= 1");
@@ -129,7 +145,15 @@ SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const G
     const float* pv = v.data();
     // x_{k+1} = x_k + (s·v)·dt, in the release's order of float32 operations.
     for (int64_t i = 0; i < x.numel(); ++i) px[i] = px[i] + (pv[i] * options.integration_strength) * dt;
-    if (k == options.steps - 2) result.log.push_back(stage(k, x));
+    if (k == options.steps - 2) {
+      stage_input.step = k;
+      stage_input.steps = options.steps;
+      stage_input.context = &context;
+      StageResult r = stage(stage_input, x);
+      for (const std::string& line : r.log) result.log.push_back(line);
+      for (const std::string& w : r.warnings) result.log.push_back("warning: " + w);
+      result.stages.push_back(std::move(r));
+    }
     if (options.record_steps) {
       result.x_steps.push_back(x.clone());
       result.v_steps.push_back(std::move(v_net));

@@ -19,6 +19,7 @@
 
 #include "engine/body/body_model.h"
 #include "engine/features/features.h"
+#include "engine/geometry/mesh.h"
 #include "engine/random.h"
 #include "engine/sampling/guidance.h"
 #include "engine/sampling/prior_guidance.h"
@@ -33,8 +34,6 @@ namespace stacom::sampling {
 
 // v = f(x, t): x (S, T, 2, 235) normalised → v (S, T, 2, 235) (v is resized by the callee if needed).
 using VelocityFn = std::function<void(const Tensor& x, float t, Tensor& v)>;
-// Runs after the update at step k = K−2 on the normalised state (S, T, 2, 235), in place; returns a log line.
-using StageHook = std::function<std::string(int k, Tensor& x)>;
 
 // Where the guidance losses are evaluated: the current state x_k (the release) or x̂₁ = x_k + (1 − t_k)·f(x_k).
 enum class GuidanceTarget { State, PredictedClean };
@@ -72,6 +71,29 @@ struct GuidanceContext {
   VelocityVjpFn velocity_vjp = {};  // (an initialiser, so that aggregate initialisations may leave it out)
 };
 
+// What a stage hook receives besides the state: the step, the generation's identity and its object.
+struct StageInput {
+  int step = 0, steps = 0;       // k (= K−2) and K; the sampler fills them
+  uint64_t seed = 0;             // the generation's noise seed
+  int64_t first_sample = 0;      // row s of the state is sample first_sample + s of the request
+  const Tensor* obj_pose = nullptr;                 // (T, 4, 4) world-from-object, or null
+  const geometry::TriMesh* object_mesh = nullptr;   // object frame, or null
+  const GuidanceContext* context = nullptr;         // body, normalisation, contacts, frame validity; the sampler fills it
+};
+// What a stage did: whether it changed the state, and lines for the log (warnings also go to the record).
+struct StageResult {
+  std::string name;                   // "identity", "physics (…)", …
+  bool changed = false;
+  std::vector<std::string> log;
+  std::vector<std::string> warnings;
+};
+// Runs after the update at step k = K−2 on the normalised state x (S, T, 2, 235), in place.
+using StageHook = std::function<StageResult(const StageInput& input, Tensor& x)>;
+
+// The people of a normalised state as a stage sees them: de-normalised with the context's statistics and
+// decoded, people[s][p] for sample row s and person p.
+std::vector<std::vector<features::PersonParams>> decode_state(const StageInput& input, const Tensor& x);
+
 // The sampling defaults that come with the weights (VelocityConfig::sampler, from the manifest's config.sampler):
 // steps K, integration strength, contact and smoothness weights, guidance target; the rest as SamplerOptions{}.
 SamplerOptions defaults_for(const models::VelocityConfig& config);
@@ -84,7 +106,8 @@ struct SampleResult {
   std::vector<Tensor> contact_grads;   // K masked contact gradients, empty Tensor when off (record_steps)
   std::vector<Tensor> smooth_grads;    // K smoothness gradients, empty Tensor when its weight is 0 (record_steps)
   std::vector<Tensor> prior_grads;     // K ∂L_p/∂x_k (unweighted), empty Tensor when the prior is off (record_steps)
-  std::vector<std::string> log;        // one line per notable event (the stage hook's line)
+  std::vector<StageResult> stages;     // what each stage hook did, in order
+  std::vector<std::string> log;        // one line per notable event (the stage hooks' lines and warnings)
 };
 
 // t_k = float32(k)·float32(1/K), as torch computes ones(B)·k·dt in float32.
@@ -98,12 +121,13 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
                        const SamplerOptions& options, Tensor* v_network = nullptr, Tensor* contact_grad = nullptr,
                        Tensor* smooth_grad = nullptr, Tensor* prior_grad = nullptr);
 
-// The identity stage hook (until the physics stage exists); its log line says so.
+// The identity stage hook: leaves the state as it is and says so.
 StageHook identity_stage_hook();
 
-// The full run from x0 (S, T, 2, 235) normalised. hook empty = identity_stage_hook().
+// The full run from x0 (S, T, 2, 235) normalised. hook empty = identity_stage_hook(); `stage` carries the
+// generation's identity and object to the hook (step, steps and context are filled in here).
 SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
-                           const SamplerOptions& options, const StageHook& hook = {});
+                           const SamplerOptions& options, const StageHook& hook = {}, StageInput stage = {});
 
 // Seeded standard-normal noise (S, T, 2, 235) from engine/random.h; sample s uses stream s, so sample i of a
 // batch equals the same seed run alone.

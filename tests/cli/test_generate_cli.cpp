@@ -96,8 +96,8 @@ TEST_CASE("stacom generate on the embedded default: three outputs, --json summar
   CHECK(summary["trained_weights"] == false);
   // The log says plainly what it used.
   CHECK(r.err.find("embedded default") != std::string::npos);
-  CHECK(r.err.find("random untrained weights") != std::string::npos);
-  CHECK(r.err.find("stability stage is not built yet") != std::string::npos);
+  CHECK(r.err.find("random weights (seeded test weights), not a trained model") != std::string::npos);
+  CHECK(r.err.find("the stability stage is not built") != std::string::npos);
   const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
   CHECK(m.samples == 2);
   CHECK(m.frames == 128);

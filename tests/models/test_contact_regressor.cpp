@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "engine/models/contact_regressor.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "tests/test_support.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "engine/models/discriminators.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "tests/test_support.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"

@@ -10,7 +10,7 @@
 #include <cstring>
 #include <string>
 
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/models/velocity_transformer.h"
 #include "kernels/tape.h"
 #include "tests/sampling/fixture_arrays.h"

@@ -13,10 +13,11 @@
 #include <fstream>
 
 #include "engine/body/synthetic_body.h"
+#include "engine/features/affordance_heuristic.h"
 #include "engine/geometry/trajectory.h"
 #include "engine/output/motion_npz.h"
+#include "engine/models/test_model_files.h"
 #include "engine/pipeline/default_scene.h"
-#include "engine/pipeline/release_test_weights.h"
 #include "engine/stacom.h"
 #include "tests/output/gltf_validator.h"
 #include "tests/test_support.h"
@@ -33,8 +34,8 @@ constexpr int kSteps = 5;
 const Engine& reduced_engine() {
   static const Engine engine = [] {
     const std::string dir = test::temp_dir("pipeline_weights");
-    pipeline::write_release_test_weights(dir + "/velocity.npz", "velocity", "reduced", 3);
-    pipeline::write_release_test_weights(dir + "/contact.npz", "contact", "reduced", 3);
+    models::write_release_test_weights(dir + "/velocity.npz", "velocity", "reduced", 3);
+    models::write_release_test_weights(dir + "/contact.npz", "contact", "reduced", 3);
     EngineOptions o;
     o.motion_weights = dir + "/velocity.npz";
     o.contact_weights = dir + "/contact.npz";
@@ -131,7 +132,7 @@ TEST_CASE("affordance heuristic: high on the side faces near the top, low at the
       points.at(i, c) = p[i][c];
       normals.at(i, c) = n[i][c];
     }
-  const Tensor a = pipeline::heuristic_affordance(points, normals, pipeline::lift_and_carry_trajectory());
+  const Tensor a = features::heuristic_affordance(points, normals, pipeline::lift_and_carry_trajectory());
   CHECK(a.at(0) > 0.9f);
   CHECK(a.at(1) == doctest::Approx(0.05f));
   CHECK(a.at(2) == doctest::Approx(0.05f));
@@ -140,7 +141,7 @@ TEST_CASE("affordance heuristic: high on the side faces near the top, low at the
   Tensor tilted({1, 4, 4});
   const float m[16] = {0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   std::copy(m, m + 16, tilted.data());
-  CHECK(pipeline::heuristic_affordance(points, normals, tilted).at(0) == doctest::Approx(0.05f));
+  CHECK(features::heuristic_affordance(points, normals, tilted).at(0) == doctest::Approx(0.05f));
 }
 
 TEST_CASE("pipeline: identical bits with 1 and 2 threads") {
@@ -282,7 +283,7 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
   // this body's vertices, or for another body's.
   const auto weights_with_state = [&](const std::string& name, bool fits, float template_shift = 0.f) {
     wf::Manifest manifest;
-    wf::NamedArrays tensors = pipeline::release_test_tensors("velocity", "reduced", 3, manifest);
+    wf::NamedArrays tensors = models::release_test_tensors("velocity", "reduced", 3, manifest);
     const auto add = [&](const std::string& key, std::vector<int64_t> shape, uint64_t seed, double scale) {
       int64_t n = 1;
       for (int64_t d : shape) n *= d;
@@ -308,9 +309,9 @@ TEST_CASE("pipeline: the motion weights' smpl.model.* state (hand PCA, jaw, expr
   };
   EngineOptions o;
   o.contact_weights = dir + "/contact.npz";
-  pipeline::write_release_test_weights(o.contact_weights, "contact", "reduced", 3);
+  models::write_release_test_weights(o.contact_weights, "contact", "reduced", 3);
   o.motion_weights = dir + "/plain.npz";
-  pipeline::write_release_test_weights(o.motion_weights, "velocity", "reduced", 3);
+  models::write_release_test_weights(o.motion_weights, "velocity", "reduced", 3);
   const Engine plain = Engine::load(o);
   o.motion_weights = weights_with_state("state", true);
   const Engine with_state = Engine::load(o);
@@ -442,8 +443,8 @@ TEST_CASE("pipeline: a body model file (the stand-in written as SMPL-X .npz + Ha
   body::write_synthetic_body(dir + "/body.npz", dir + "/J_regressor_halpe_smplx.npy");
   EngineOptions o;
   const std::string weights = test::temp_dir("pipeline_body_weights");
-  pipeline::write_release_test_weights(weights + "/velocity.npz", "velocity", "reduced", 3);
-  pipeline::write_release_test_weights(weights + "/contact.npz", "contact", "reduced", 3);
+  models::write_release_test_weights(weights + "/velocity.npz", "velocity", "reduced", 3);
+  models::write_release_test_weights(weights + "/contact.npz", "contact", "reduced", 3);
   o.motion_weights = weights + "/velocity.npz";
   o.contact_weights = weights + "/contact.npz";
   o.body_model = dir + "/body.npz";  // the regressor is found beside it

@@ -16,7 +16,7 @@
 #include <string>
 
 #include "engine/body/synthetic_body.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/sampling/sampler.h"
 #include "engine/sampling/velocity_vjp.h"
 #include "tests/sampling/fixture_arrays.h"
@@ -210,9 +210,9 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
   int hook_step = -1;
   const SampleResult r = guided_sample(
       [](const Tensor& x, float, Tensor& v) { v = Tensor::full(x.shape(), 0.5f); }, make_noise(3, 1, 8), ctx, run,
-      [&](int k, Tensor&) {
-        hook_step = k;
-        return std::string("test hook");
+      [&](const StageInput& s, Tensor&) {
+        hook_step = s.step;
+        return StageResult{};
       });
   CHECK(r.x_steps.size() == 11);
   CHECK(hook_step == 8);

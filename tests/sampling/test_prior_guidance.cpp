@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/sampling/prior_guidance.h"
 #include "engine/sampling/sampler.h"
 #include "tests/sampling/fixture_arrays.h"

@@ -72,10 +72,12 @@ TEST_CASE("sampler: the loop without guidance is the Euler integration of the ve
   o.smooth_weight = 0.f;
   o.record_steps = true;
   int hook_calls = 0, hook_k = -1;
-  const SampleResult r = guided_sample(linear_velocity(), in.x0, ctx, o, [&](int k, Tensor&) {
+  const SampleResult r = guided_sample(linear_velocity(), in.x0, ctx, o, [&](const StageInput& s, Tensor&) {
     ++hook_calls;
-    hook_k = k;
-    return std::string("test hook");
+    hook_k = s.step;
+    StageResult res;
+    res.log.push_back("test hook");
+    return res;
   });
   CHECK(hook_calls == 1);
   CHECK(hook_k == 28);

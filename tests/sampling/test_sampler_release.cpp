@@ -7,7 +7,7 @@
 #include <string>
 
 #include "engine/body/synthetic_body.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/sampling/sampler.h"
 #include "tests/sampling/fixture_arrays.h"
 #include "tests/test_support.h"

@@ -125,7 +125,6 @@ void run_generate(GenerateArgs& a) {
   reporter.log("wrote " + a.output_dir + "/{motion.npz, scene.glb, preview.png} in " + format_duration(seconds));
 
   if (a.json) {
-    const nlohmann::json meta = nlohmann::json::parse(g.motion.meta_json);
     nlohmann::json summary = {
         {"status", "ok"},
         {"output_dir", a.output_dir},
@@ -134,9 +133,9 @@ void run_generate(GenerateArgs& a) {
         {"frames", g.motion.frames},
         {"real_frames", g.real_frames},
         {"seed", a.gen.seed},
-        {"steps", meta.value("steps", 0)},
+        {"steps", g.meta.steps},
         {"seconds", seconds},
-        {"trained_weights", meta.value("trained_weights", false)},
+        {"trained_weights", g.meta.generation && g.meta.generation->trained_weights},
         {"log", g.log},
     };
     std::printf("%s\n", summary.dump().c_str());

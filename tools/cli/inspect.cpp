@@ -1,8 +1,5 @@
 // tools/cli/inspect.cpp — `stacom inspect FILE`: what a weights folder / .npz / .npy holds (manifest
-// summary; each tensor's name, dtype, shape and min/max/mean), validated on the way; and
-// `stacom make-test-weights --out PATH [--seed N]`: a small seeded "test-mlp" model from the
-// deterministic generator of weights_format/SPEC.md §8, so that a fresh build has a file to inspect;
-// with `--arch velocity|contact|body-disc|interaction-disc --size full|reduced` a release-architecture model (engine/pipeline/release_test_weights.h).
+// summary; each tensor's name, dtype, shape and min/max/mean), validated on the way.
 //
 // Bad input throws (FormatError or std::runtime_error); main.cpp prints the one-line message and
 // exits with kExitBadInput (3). Each file kind has its own inspect function, chosen by
@@ -18,12 +15,10 @@
 #include <vector>
 
 #include "tools/cli/commands.h"
-#include "engine/pipeline/release_test_weights.h"
 #include "tools/cli/exit_codes.h"
 #include "tools/cli/inspect_data.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"
-#include "weights_format/test_weights.h"
 
 namespace stacom::cli {
 
@@ -173,71 +168,15 @@ void inspect_path(const std::string& path) {
   throw wf::FormatError(path, "file", "unsupported kind (expected a weights folder, .npz, .npy, or a mesh .obj/.gltf/.glb)");
 }
 
-// The "test-mlp" architecture: LayerNorm → Linear → GELU → Linear, with input statistics.
-wf::NamedArrays test_mlp_tensors(uint64_t seed, wf::Manifest& m) {
-  constexpr int64_t d_in = 16, d_hidden = 32, d_out = 8;
-  m.architecture = "test-mlp";
-  m.config = {{"d_in", d_in}, {"d_hidden", d_hidden}, {"d_out", d_out}, {"activation", "gelu_erf"}, {"norm_eps", 1e-5}};
-  m.normalisation = {{"mean", "feature_mean"}, {"std", "feature_std"}};
-  m.provenance = {{"generator", "stacom test-weight hash (weights_format/SPEC.md section 8)"},
-                  {"seed", seed},
-                  {"tool", "stacom make-test-weights"},
-                  {"trained", false}};
-  wf::NamedArrays t;
-  auto gen = [&](const std::string& name, std::vector<int64_t> shape) {
-    t.emplace_back(name, wf::test_weight_array(seed, name, shape));
-  };
-  gen("input_norm.weight", {d_in});
-  gen("input_norm.bias", {d_in});
-  gen("layers.0.weight", {d_hidden, d_in});
-  gen("layers.0.bias", {d_hidden});
-  gen("layers.1.weight", {d_out, d_hidden});
-  gen("layers.1.bias", {d_out});
-  // Statistics are buffers, not generated: the architecture defines them (identity normalisation).
-  const std::vector<float> zeros(d_in, 0.f), ones(d_in, 1.f);
-  t.emplace_back("feature_mean", wf::NpyArray::from_float32(zeros.data(), {d_in}));
-  t.emplace_back("feature_std", wf::NpyArray::from_float32(ones.data(), {d_in}));
-  return t;
-}
-
 }  // namespace
 
-void add_inspect_commands(CLI::App& app) {
+void add_inspect_command(CLI::App& app) {
   CLI::App* inspect = app.add_subcommand(
       "inspect", "Print and validate what a file holds: weights (folder/.npz/.npy), mesh (.obj/.gltf/.glb), trajectory "
                  "((T,4,4) .npy/.npz), motion.npz, gt_contact.npz, affordance .npz");
   auto path = std::make_shared<std::string>();
   inspect->add_option("FILE", *path, "weights folder, .npz, .npy, or mesh")->required();
   inspect->callback([path] { inspect_path(*path); });
-
-  CLI::App* make = app.add_subcommand("make-test-weights",
-                                      "Write a seeded test model (random weights from the deterministic generator; "
-                                      "not a trained model)");
-  auto out = std::make_shared<std::string>();
-  auto seed = std::make_shared<uint64_t>(1);
-  auto compress = std::make_shared<bool>(false);
-  auto arch = std::make_shared<std::string>("test-mlp");
-  auto size = std::make_shared<std::string>("reduced");
-  make->add_option("--out", *out, "output: a folder, or a file ending in .npz")->required();
-  make->add_option("--seed", *seed, "generator seed (default 1)");
-  make->add_flag("--compress", *compress, "deflate the .npz members");
-  make->add_option("--arch", *arch, "test-mlp (default), or a release architecture: velocity, contact, body-disc, "
-                                    "interaction-disc (engine/pipeline/release_test_weights.h)")
-      ->check(CLI::IsMember({"test-mlp", "velocity", "contact", "body-disc", "interaction-disc"}));
-  make->add_option("--size", *size, "release architectures: full (the release's sizes) or reduced (default)")
-      ->check(CLI::IsMember({"full", "reduced"}));
-  make->callback([out, seed, compress, arch, size] {
-    wf::Manifest m;
-    const wf::NamedArrays tensors =
-        *arch == "test-mlp" ? test_mlp_tensors(*seed, m) : pipeline::release_test_tensors(*arch, *size, *seed, m);
-    const bool as_npz = has_extension(*out, ".npz");
-    const fs::path parent = fs::path(*out).parent_path();
-    std::error_code ec;
-    if (!parent.empty()) fs::create_directories(parent, ec);  // a failure shows up as the write's error
-    wf::write_weights(*out, m, tensors, as_npz, *compress);
-    std::printf("wrote %s (%s, %zu tensors, seed %llu): seeded test weights, not a trained model\n", out->c_str(),
-                as_npz ? ".npz" : "folder", tensors.size(), static_cast<unsigned long long>(*seed));
-  });
 }
 
 }  // namespace stacom::cli

@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "stacom " STACOM_VERSION);
   add_info_command(app);
-  add_inspect_commands(app);
+  add_inspect_command(app);
+  add_make_test_weights_command(app);
   add_generate_command(app);
   add_eval_command(app);
   try {

@@ -1,6 +1,6 @@
-// engine/models/model_zoo.cpp — see model_zoo.h. The buffer rules follow
+// engine/models/test_models.cpp — see test_models.h. The buffer rules follow
 // tools/reference/make_random_weights.py (ARCHITECTURE_BUFFERS) and release_models.py.
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 
 #include <stdexcept>
 

@@ -1,18 +1,18 @@
-// engine/pipeline/release_test_weights.cpp — see release_test_weights.h. The manifest fields mirror
+// engine/models/test_model_files.cpp — see test_model_files.h. The manifest fields mirror
 // tools/reference/convert_checkpoint.py (model_config, SAMPLER_CONFIG, write_model) and
 // make_random_weights.py (provenance). One difference, stated in the manifest: the BPS basis is ours
 // (engine/geometry/bps.h generate_bps_basis with seed 42), not numpy's default_rng(42) basis, which C++ does
 // not reproduce; the pipeline reads whichever basis a file carries.
-#include "engine/pipeline/release_test_weights.h"
+#include "engine/models/test_model_files.h"
 
 #include <stdexcept>
 
 #include "engine/geometry/bps.h"
 #include "engine/models/discriminators.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/random.h"
 
-namespace stacom::pipeline {
+namespace stacom::models {
 
 namespace {
 
@@ -121,4 +121,4 @@ void write_release_test_weights(const std::string& path, const std::string& arch
   wf::write_weights(path, m, tensors, as_npz);
 }
 
-}  // namespace stacom::pipeline
+}  // namespace stacom::models

@@ -1,4 +1,4 @@
-// engine/sampling/inject_dump.h — the `--inject FILE` / `--dump FILE` .npz files of DESIGN.md §3: every random or
+// engine/pipeline/inject_dump.h — the `--inject FILE` / `--dump FILE` .npz files of DESIGN.md §3: every random or
 // sampled input can be given from a file, and the intermediate results can be written out, so that parity can be
 // tested against any reference. All keys are optional on input; arrays are float32.
 //
@@ -14,7 +14,7 @@
 
 #include "kernels/tensor.h"
 
-namespace stacom::sampling {
+namespace stacom::pipeline {
 
 struct Injection {
   Tensor x0, surface_points, surface_normals, bps, bps_contact, bps_motion, contact_points, contact_valid,
@@ -35,4 +35,4 @@ struct Dump {
 // Writes the non-empty members (x_steps / v_steps stacked into 5-D arrays), atomically.
 void write_dump(const std::string& path, const Dump& dump);
 
-}  // namespace stacom::sampling
+}  // namespace stacom::pipeline

@@ -1,12 +1,12 @@
-// engine/sampling/inject_dump.cpp — reading `--inject` and writing `--dump` .npz files (see inject_dump.h).
-#include "engine/sampling/inject_dump.h"
+// engine/pipeline/inject_dump.cpp — reading `--inject` and writing `--dump` .npz files (see inject_dump.h).
+#include "engine/pipeline/inject_dump.h"
 
 #include <map>
 #include <set>
 
 #include "weights_format/npy.h"
 
-namespace stacom::sampling {
+namespace stacom::pipeline {
 namespace {
 
 // -1 in `dims` accepts any size there.
@@ -86,4 +86,4 @@ void write_dump(const std::string& path, const Dump& dump) {
   wf::write_npz(path, arrays);
 }
 
-}  // namespace stacom::sampling
+}  // namespace stacom::pipeline

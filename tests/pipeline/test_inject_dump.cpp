@@ -1,13 +1,13 @@
-// tests/sampling/test_inject_dump.cpp — `--inject` reading (shapes, unknown keys, probe) and `--dump` writing with
+// tests/pipeline/test_inject_dump.cpp — `--inject` reading (shapes, unknown keys, probe) and `--dump` writing with
 // the keys of DESIGN.md §3.
 #include <doctest/doctest.h>
 
-#include "engine/sampling/inject_dump.h"
+#include "engine/pipeline/inject_dump.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
 
 using namespace stacom;
-using namespace stacom::sampling;
+using namespace stacom::pipeline;
 
 TEST_CASE("inject: known keys are read with their shapes, bad ones are rejected by name") {
   const std::string dir = test::temp_dir("sampling_inject");

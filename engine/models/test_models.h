@@ -1,4 +1,4 @@
-// engine/models/model_zoo.h — random-weight release-architecture models built in memory, exactly as
+// engine/models/test_models.h — random-weight release-architecture models built in memory, exactly as
 // tools/reference/make_random_weights.py builds them: every parameter from the test-weight generator
 // (weights_format/test_weights.h, keyed by seed and state_dict name), the buffers by the architecture
 // (sequence_pos_encoder.pe the interleaved sinusoid table, global_mean/global_std given or 0/1).

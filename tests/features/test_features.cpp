@@ -1,4 +1,4 @@
-// tests/sampling/test_features.cpp — the 235-d person vector (decoding vs torch's rotation chain), normalisation,
+// tests/features/test_features.cpp — the 235-d person vector (decoding vs torch's rotation chain), normalisation,
 // object features, windows (padding/trimming with the mask), contact inputs, the hand-order mapping and the
 // contact gradient mask.
 #include <doctest/doctest.h>

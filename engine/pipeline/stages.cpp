@@ -1,0 +1,373 @@
+// engine/pipeline/stages.cpp — the stages of a generation (see stages.h): overrides, object features, contacts,
+// the sampler's set-up and run, decoding, the record and the dump.
+#include "engine/pipeline/stages.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "engine/features/affordance_heuristic.h"
+#include "engine/geometry/bps.h"
+#include "engine/geometry/sampling.h"
+#include "engine/pipeline/pipeline.h"
+#include "engine/random.h"
+#include "engine/sampling/velocity_vjp.h"
+
+namespace stacom::pipeline {
+
+using features::kFeatureDim;
+using features::kWindowFrames;
+
+namespace {
+
+// A tensor's shape must be `expected`; `what` names the file and field for the message.
+void require_shape(const Tensor& t, const Shape& expected, const std::string& what) {
+  if (t.shape() != expected)
+    throw InputError(what + ": expected shape " + expected.str() + ", got " + t.shape().str());
+}
+
+// (T, ...) per-frame array → window frames [0, L): copied, zero beyond the source.
+Tensor window_frames(const Tensor& source, int64_t length) {
+  Shape shape = source.shape();
+  shape[0] = length;
+  Tensor w(shape);
+  const int64_t per = source.numel() / std::max<int64_t>(source.dim(0), 1);
+  const int64_t copy = std::min(source.dim(0), length);
+  std::copy(source.data(), source.data() + copy * per, w.data());
+  return w;
+}
+
+// The contact model's N: the given affordance's length, else the release demo's 1024.
+int64_t surface_sample_count(const ObjectInput& object, const Overrides& overrides) {
+  if (!overrides.affordance.empty()) return overrides.affordance.dim(0);
+  return object.affordance.empty() ? kDefaultAffordanceSamples : object.affordance.dim(0);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------
+// --inject
+// ---------------------------------------------------------------------------------------------------------
+Overrides overrides_from_injection(const Injection& inject, const std::string& path, const Models& models,
+                                   const ObjectInput& object, const Request& request) {
+  Overrides o;
+  const int64_t T = kWindowFrames;
+  o.affordance = inject.affordance;
+  if (!inject.surface_points.empty() || !inject.surface_normals.empty()) {
+    if (inject.surface_points.empty() || inject.surface_normals.empty())
+      throw InputError(path + ": surface_points and surface_normals go together");
+    require_shape(inject.surface_normals, inject.surface_points.shape(), path + ": surface_normals");
+    const int64_t n = surface_sample_count(object, o);
+    const bool scores_given = !(object.affordance.empty() && inject.affordance.empty());
+    if (inject.surface_points.dim(0) != n && scores_given)
+      throw InputError(path + ": surface_points has " + std::to_string(inject.surface_points.dim(0)) +
+                       " points, the affordance " + std::to_string(n));
+    o.surface_points = inject.surface_points;
+    o.surface_normals = inject.surface_normals;
+  }
+  for (auto [given, basis, out, key] :
+       {std::tuple{&inject.bps_contact, &models.contact_basis, &o.bps_contact, "bps_contact"},
+        std::tuple{&inject.bps_motion, &models.motion_basis, &o.bps_motion, "bps_motion"}}) {
+    const Tensor& any = given->empty() ? inject.bps : *given;
+    if (any.empty()) continue;
+    require_shape(any, Shape{basis->dim(0)}, path + ": " + key);
+    *out = any;
+  }
+  if (!inject.contact_points.empty() || !inject.contact_valid.empty()) {
+    if (inject.contact_points.empty() || inject.contact_valid.empty())
+      throw InputError(path + ": contact_points and contact_valid go together");
+    require_shape(inject.contact_points, Shape{T, 2, 2, 3}, path + ": contact_points");
+    require_shape(inject.contact_valid, Shape{T, 2, 2}, path + ": contact_valid");
+    o.contact_points = inject.contact_points;
+    o.contact_valid = inject.contact_valid;
+  }
+  if (!inject.x0.empty()) {
+    require_shape(inject.x0, Shape{request.samples, T, 2, kFeatureDim}, path + ": x0");
+    o.x0 = inject.x0;
+  }
+  if (!inject.probe_x.empty()) {
+    if (!inject.has_probe_t) throw InputError(path + ": probe_x needs probe_t");
+    require_shape(inject.probe_x, Shape{T, 2, kFeatureDim}, path + ": probe_x");
+    o.probe_x = inject.probe_x;
+    o.probe_t = inject.probe_t;
+  }
+  return o;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Object features
+// ---------------------------------------------------------------------------------------------------------
+ObjectFeatures object_features(const Models& models, const ObjectInput& object, const Overrides& overrides,
+                               bool mask_padded_frames, const LogFn& log) {
+  const int64_t T = kWindowFrames;
+  ObjectFeatures f;
+  f.window = features::object_window(object.poses, object.frame_valid, 0, T);
+  f.net_pose = window_frames(object.given_poses.empty() ? object.poses : object.given_poses, T);
+  f.source_frames = object.poses.dim(0);
+  f.real_frames = std::min(f.source_frames, T);
+  if (f.source_frames > T)
+    log("trajectory: " + std::to_string(f.source_frames) +
+        " frames, trimmed to the first 128 (one window, as the release does)");
+  else if (f.source_frames < T)
+    log("trajectory: " + std::to_string(f.source_frames) + " frames, padded to 128 with all-zero poses marked invalid" +
+        std::string(mask_padded_frames ? "; padded frames masked out of the contacts and the smoothness term"
+                                       : "; conditioned and guided like real frames, as the release"));
+
+  if (!overrides.surface_points.empty()) {
+    f.points = overrides.surface_points;
+    f.normals = overrides.surface_normals;
+  } else {
+    Rng rng(kGeometrySeed, kGeometryStreamContactSamples);
+    const geometry::SurfaceSamples drawn = geometry::sample_surface(object.mesh, surface_sample_count(object, overrides), rng);
+    f.points = drawn.points;
+    f.normals = drawn.normals;
+  }
+  f.affordance = !overrides.affordance.empty() ? overrides.affordance : object.affordance;
+  if (f.affordance.empty()) {
+    f.affordance = features::heuristic_affordance(f.points, f.normals, f.net_pose);  // it feeds the contact regressor
+    log("affordance: geometric heuristic (side faces near the top high, bottom low; "
+        "engine/features/affordance_heuristic.h), no affordance network");
+  } else if (f.affordance.dim(0) != f.points.dim(0)) {
+    throw InputError("affordance: " + std::to_string(f.affordance.dim(0)) + " scores for " +
+                     std::to_string(f.points.dim(0)) + " surface points");
+  }
+  const auto bps_for = [&](const Tensor& given, const Tensor& basis, uint64_t stream) {
+    if (!given.empty()) return given;
+    Rng rng(kGeometrySeed, stream);
+    return geometry::object_bps(object.mesh, basis, rng);
+  };
+  f.bps_contact = bps_for(overrides.bps_contact, models.contact_basis, kGeometryStreamContactBps);
+  f.bps_motion = bps_for(overrides.bps_motion, models.motion_basis, kGeometryStreamMotionBps);
+  return f;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Contacts
+// ---------------------------------------------------------------------------------------------------------
+Contacts hand_contacts(const Models& models, const ObjectInput& object, const ObjectFeatures& f,
+                       const Overrides& overrides, bool mask_padded_frames, const LogFn& log) {
+  const int64_t T = kWindowFrames;
+  Contacts c;
+  Tensor points, valid;  // (T, 2, 2, 3), (T, 2, 2)
+  if (!overrides.contact_points.empty()) {
+    points = overrides.contact_points;
+    valid = overrides.contact_valid;
+    log("contacts: injected");
+  } else if (!object.contact_points.empty()) {
+    points = window_frames(object.contact_points, T);
+    valid = window_frames(object.contact_valid, T);
+    log("contacts: from the contacts file");
+  } else {
+    const Tensor obj_points = features::contact_object_points(f.net_pose, f.points, f.normals, f.affordance);
+    const models::ContactRegressor::Output out = models.contact->forward(f.bps_contact, f.net_pose, obj_points);
+    points = out.points;
+    valid = Tensor(out.logits.shape());
+    for (int64_t i = 0; i < out.logits.numel(); ++i) valid.data()[i] = 1.f / (1.f + std::exp(-out.logits.data()[i]));
+    c.logits = out.logits;
+    log("contacts: the contact regressor (validity = sigmoid probabilities, not thresholded, as the release)");
+  }
+  c.inputs = features::make_contact_inputs(points, valid, mask_padded_frames ? f.window.valid : std::vector<uint8_t>{});
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Sampling
+// ---------------------------------------------------------------------------------------------------------
+SamplingSetup setup_sampling(const Models& models, const ObjectFeatures& f, const Contacts& contacts,
+                             const Overrides& overrides, const Request& request, const GenerateOptions& options) {
+  const models::VelocityTransformer& net = *models.velocity;
+  SamplingSetup s;
+  s.cond = net.condition(f.net_pose, f.bps_motion, contacts.inputs.points, contacts.inputs.valid, contacts.inputs.normals);
+  s.x0 = overrides.x0.empty() ? sampling::make_noise(options.seed, request.samples, kWindowFrames) : overrides.x0;
+  // K, the guidance weights and the guidance target come with the weights (config.sampler of the manifest);
+  // options override them.
+  sampling::SamplerOptions& so = s.options;
+  so = sampling::defaults_for(net.config());
+  so.steps = request.steps;
+  if (options.contact_guidance >= 0) so.contact_weight = options.contact_guidance;
+  if (options.smooth_guidance >= 0) so.smooth_weight = options.smooth_guidance;
+  so.prior_weight = request.prior;
+  so.hand_order = options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;
+  so.mask_padded_frames = options.mask_padded_frames;
+  so.record_steps = !options.dump.empty();
+  return s;
+}
+
+sampling::StageHook stage_hook_for(const GenerateOptions& options) {
+  const sampling::StageHook identity = sampling::identity_stage_hook();
+  if (!options.physics) return identity;
+  return [identity](const sampling::StageInput& in, Tensor& x) {
+    sampling::StageResult r = identity(in, x);
+    r.warnings.push_back("--physics: the stability stage is not built; the state is left as it is");
+    return r;
+  };
+}
+
+sampling::SampleResult run_sampler(const Models& models, const ObjectInput& object, const ObjectFeatures& f,
+                                   const Contacts& contacts, const SamplingSetup& setup,
+                                   const GenerateOptions& options, const ProgressFn& progress, const LogFn& log) {
+  const models::VelocityTransformer& net = *models.velocity;
+  const sampling::SamplerOptions& so = setup.options;
+  sampling::GuidanceContext context;
+  context.body = models.body;
+  context.halpe = models.halpe;
+  context.mean = &net.global_mean();
+  context.std = &net.global_std();
+  context.contact_points = &contacts.inputs.points;
+  context.contact_valid = &contacts.inputs.valid;
+  context.frame_valid = f.window.valid;
+  context.body_disc = models.body_disc ? &*models.body_disc : nullptr;
+  context.interaction_disc = models.interaction_disc ? &*models.interaction_disc : nullptr;
+  // The sampler evaluates the network once per Euler step (through one of the two functions below, by the
+  // guidance target), so counting calls is counting steps.
+  int calls = 0;
+  Arena arena;
+  const sampling::VelocityFn velocity = [&](const Tensor& x, float t, Tensor& v) {
+    progress("sampling", calls++, so.steps);
+    net.velocity(setup.cond, x, t, v, arena);
+  };
+  if (so.guidance_target == sampling::GuidanceTarget::PredictedClean) {
+    const sampling::VelocityVjpFn vjp = sampling::tape_velocity_vjp(
+        [&](Tape& tape, Var x, float t) { return net.velocity_tape(tape, setup.cond, x, t); });
+    context.velocity_vjp = [&, vjp](const Tensor& x, float t) {
+      progress("sampling", calls++, so.steps);
+      return vjp(x, t);
+    };
+    log("guidance: on the predicted clean sample x1_hat (the weights' manifest asks for it)");
+  }
+  char line[160];
+  std::snprintf(line, sizeof line, "sampling: %d Euler steps, %lld sample(s), seed %llu, guidance contact %g smooth %g prior %g",
+                so.steps, static_cast<long long>(setup.x0.dim(0)), static_cast<unsigned long long>(options.seed),
+                so.contact_weight, so.smooth_weight, so.prior_weight);
+  log(line);
+  sampling::StageInput stage;
+  stage.seed = options.seed;
+  stage.first_sample = 0;
+  stage.obj_pose = &f.window.obj_pose;
+  stage.object_mesh = &object.mesh;
+  sampling::SampleResult result =
+      sampling::guided_sample(velocity, setup.x0, context, so, stage_hook_for(options), stage);
+  progress("sampling", so.steps, so.steps);
+  for (const std::string& l : result.log) log(l);
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Decoding
+// ---------------------------------------------------------------------------------------------------------
+void decode_motion(const body::BodyModel& body, const Tensor& out, const std::vector<uint8_t>& frame_valid,
+                   output::MotionFile& motion, std::vector<float>& rotations) {
+  const int64_t S = out.dim(0), T = out.dim(1);
+  constexpr int64_t P = 2, J = body::kSmplxBodyJoints;
+  rotations.assign(size_t(S * P * T * J * 9), 0.f);
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t p = 0; p < P; ++p) {
+      const Tensor person = out.select(0, s).select(1, p).contiguous();  // (T, 235)
+      const features::PersonParams params = features::decode_person(person);
+      const int64_t sp = s * P + p;
+      // betas: the mean over valid frames of the per-frame prediction (README: motion.npz), one shape per person.
+      double sum[features::kNumBetas] = {};
+      int64_t counted = 0;
+      for (int64_t t = 0; t < T; ++t) {
+        if (!frame_valid.empty() && !frame_valid[size_t(t)]) continue;
+        ++counted;
+        for (int b = 0; b < features::kNumBetas; ++b) sum[b] += params.betas.at(t, b);
+      }
+      Tensor betas({T, features::kNumBetas});  // betas: (T, 10) the mean, repeated for the body forward
+      for (int b = 0; b < features::kNumBetas; ++b) {
+        const float mean = counted ? float(sum[b] / double(counted)) : 0.f;
+        motion.betas[size_t(sp * features::kNumBetas + b)] = mean;
+        for (int64_t t = 0; t < T; ++t) betas.at(t, b) = mean;
+      }
+      Tensor rot({T, J, 9});  // rot: (T, 22, 9) the body's joints (the release drops SMPL joints 22/23)
+      for (int64_t t = 0; t < T; ++t) {
+        for (int64_t j = 0; j < J; ++j)
+          for (int k = 0; k < 9; ++k) rot.data()[(t * J + j) * 9 + k] = params.rotations.data()[(t * features::kPoseJoints + j) * 9 + k];
+        for (int c = 0; c < 3; ++c) {
+          motion.global_orient[size_t((sp * T + t) * 3 + c)] = params.pose_axis_angle.at(t, 0, c);
+          motion.transl[size_t((sp * T + t) * 3 + c)] = params.transl.at(t, c);
+        }
+        for (int64_t j = 1; j < J; ++j)
+          for (int c = 0; c < 3; ++c)
+            motion.body_pose[size_t(((sp * T + t) * (J - 1) + (j - 1)) * 3 + c)] = params.pose_axis_angle.at(t, j, c);
+      }
+      std::copy(rot.data(), rot.data() + rot.numel(), rotations.begin() + sp * T * J * 9);
+      const body::BodyOutputs bo = body::body_forward(body, rot, betas, params.transl, {});
+      // joints: (T, 55, 3); a body with fewer joints than SMPL-X leaves the rest at zero.
+      const int64_t joints = std::min<int64_t>(bo.joints.dim(1), output::kMotionJoints);
+      for (int64_t t = 0; t < T; ++t)
+        for (int64_t j = 0; j < joints; ++j)
+          for (int c = 0; c < 3; ++c)
+            motion.joints[size_t(((sp * T + t) * output::kMotionJoints + j) * 3 + c)] = bo.joints.at(t, j, c);
+    }
+}
+
+void decode_generation(const Models& models, const ObjectFeatures& f, const Contacts& contacts,
+                       const sampling::SampleResult& result, Generation& g) {
+  const int64_t S = result.out.dim(0), T = kWindowFrames;
+  const std::vector<uint8_t>& valid = f.window.valid;
+  g.real_frames = f.real_frames;
+  g.motion = output::MotionFile::zeros(S, T);
+  decode_motion(*models.body, result.out, valid, g.motion, g.rotations);
+  for (int64_t t = 0; t < T; ++t) g.motion.valid[size_t(t)] = valid[size_t(t)];
+  std::copy(f.window.obj_pose.data(), f.window.obj_pose.data() + T * 16, g.motion.object_poses.begin());
+  const Tensor& points = contacts.inputs.points;
+  const Tensor& probability = contacts.inputs.valid;
+  const int64_t per_sample = T * 2 * 2;
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t i = 0; i < per_sample; ++i) {
+      for (int c = 0; c < 3; ++c)
+        g.motion.contact_points[size_t((s * per_sample + i) * 3 + c)] = points.data()[i * 3 + c];
+      // a padded frame carries no contacts in the outputs, whatever the guidance pulled towards there
+      const bool real = valid[size_t(i / 4)] != 0;
+      g.motion.contact_valid[size_t(s * per_sample + i)] = real && probability.data()[i] > 0.5f ? 1.f : 0.f;
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The record and the dump
+// ---------------------------------------------------------------------------------------------------------
+output::MotionMeta generation_record(const Models& models, const Request& request, const SamplingSetup& setup,
+                                     const ObjectFeatures& f, const GenerateOptions& options) {
+  output::MotionMeta meta{options.seed, request.steps, "release", models.motion_provenance, std::nullopt};
+  output::GenerationRecord& r = meta.generation.emplace();
+  r.samples = request.samples;
+  r.contact_weights_provenance = models.contact_provenance;
+  r.contact_guidance = setup.options.contact_weight;
+  r.smooth_guidance = setup.options.smooth_weight;
+  r.prior_guidance = setup.options.prior_weight;
+  r.physics = options.physics ? "asked; stability stage not built yet (identity)" : "off";
+  r.trained_weights = !models.untrained;
+  r.source_frames = f.source_frames;
+  r.mask_padded_frames = options.mask_padded_frames;
+  if (models.body_state) {
+    r.body_state_applied = models.body_state->summary;
+    r.body_state_pose = models.body_state->default_pose;
+    r.body_state_expression = models.body_state->expression;
+  }
+  r.contact_valid_threshold = 0.5;
+  return meta;
+}
+
+void write_intermediates(const std::string& path, const Models& models, const Contacts& contacts,
+                         const SamplingSetup& setup, sampling::SampleResult& result, const Overrides& overrides) {
+  const int64_t T = kWindowFrames;
+  Dump dump;
+  dump.contact_points = contacts.inputs.points;
+  dump.contact_logits = contacts.logits;
+  dump.cond = setup.cond.cond;
+  dump.obj_tokens = setup.cond.obj_tokens;
+  dump.x_steps = std::move(result.x_steps);
+  dump.v_steps = std::move(result.v_steps);
+  dump.out = result.out;
+  if (!overrides.probe_x.empty())
+    dump.probe_velocity = models.velocity->velocity(setup.cond, overrides.probe_x.reshape({1, T, 2, kFeatureDim}), overrides.probe_t)
+                              .reshape({T, 2, kFeatureDim});
+  try {
+    write_dump(path, dump);
+  } catch (const std::exception& ex) {
+    throw OutputError(std::string("--dump: ") + ex.what());
+  }
+}
+
+}  // namespace stacom::pipeline
