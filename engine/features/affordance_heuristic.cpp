@@ -5,16 +5,11 @@
 #include <cmath>
 #include <vector>
 
+#include "engine/geometry/easing.h"
+
 namespace stacom::features {
 
-namespace {
-
-double smoothstep(double edge0, double edge1, double x) {
-  const double u = std::clamp((x - edge0) / (edge1 - edge0), 0.0, 1.0);
-  return u * u * (3.0 - 2.0 * u);
-}
-
-}  // namespace
+using geometry::smoothstep;
 
 Tensor heuristic_affordance(const Tensor& points, const Tensor& normals, const Tensor& obj_pose) {
   const int64_t n = points.dim(0);

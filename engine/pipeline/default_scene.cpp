@@ -6,16 +6,11 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/geometry/easing.h"
+
 namespace stacom::pipeline {
 
-namespace {
-
-double smoothstep(double edge0, double edge1, double x) {
-  const double u = std::clamp((x - edge0) / (edge1 - edge0), 0.0, 1.0);
-  return u * u * (3.0 - 2.0 * u);
-}
-
-}  // namespace
+using geometry::smoothstep;
 
 geometry::TriMesh make_box_mesh(const BoxSize& size, int divisions) {
   if (divisions < 1) throw std::invalid_argument("make_box_mesh: divisions must be >= 1");

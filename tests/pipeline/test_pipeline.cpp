@@ -20,6 +20,7 @@
 #include "engine/pipeline/default_scene.h"
 #include "engine/stacom.h"
 #include "tests/output/gltf_validator.h"
+#include "tests/pipeline/reduced_weights.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
 
@@ -32,15 +33,7 @@ constexpr int kSteps = 5;
 
 // One engine with reduced-size random weights for the whole test binary (weights written once).
 const Engine& reduced_engine() {
-  static const Engine engine = [] {
-    const std::string dir = test::temp_dir("pipeline_weights");
-    models::write_release_test_weights(dir + "/velocity.npz", "velocity", "reduced", 3);
-    models::write_release_test_weights(dir + "/contact.npz", "contact", "reduced", 3);
-    EngineOptions o;
-    o.motion_weights = dir + "/velocity.npz";
-    o.contact_weights = dir + "/contact.npz";
-    return Engine::load(o);
-  }();
+  static const Engine engine = Engine::load(test::reduced_weight_files());
   return engine;
 }
 

@@ -7,32 +7,18 @@
 
 #include <nlohmann/json.hpp>
 
-#include "engine/models/test_model_files.h"
 #include "engine/output/motion_npz.h"
 #include "engine/pipeline/pipeline.h"
 #include "engine/pipeline/stages.h"
+#include "tests/pipeline/reduced_weights.h"
 #include "tests/test_support.h"
 
 using namespace stacom;
 
 namespace {
 
-// Reduced-size random weights, written and loaded once for the whole file.
-const EngineOptions& reduced_weights() {
-  static const EngineOptions options = [] {
-    const std::string dir = test::temp_dir("stages_weights");
-    models::write_release_test_weights(dir + "/velocity.npz", "velocity", "reduced", 3);
-    models::write_release_test_weights(dir + "/contact.npz", "contact", "reduced", 3);
-    EngineOptions o;
-    o.motion_weights = dir + "/velocity.npz";
-    o.contact_weights = dir + "/contact.npz";
-    return o;
-  }();
-  return options;
-}
-
 const pipeline::Models& reduced_models() {
-  static const pipeline::Models models = pipeline::load_models(reduced_weights());
+  static const pipeline::Models models = pipeline::load_models(test::reduced_weight_files());
   return models;
 }
 
@@ -193,7 +179,7 @@ TEST_CASE("stages: run in order they give Engine::generate's arrays and record, 
   pipeline::decode_generation(m, f, c, result, by_stages);
   const output::MotionMeta meta = pipeline::generation_record(m, request, setup, f, options);
 
-  const Generation g = Engine::load(reduced_weights()).generate(object, options);
+  const Generation g = Engine::load(test::reduced_weight_files()).generate(object, options);
   CHECK(g.motion.joints == by_stages.motion.joints);
   CHECK(g.motion.transl == by_stages.motion.transl);
   CHECK(g.motion.contact_valid == by_stages.motion.contact_valid);
