@@ -1,12 +1,25 @@
 // weights_format/dtype.cpp — FormatError and the dtype table shared by the .npy reader and writer.
 #include <stdexcept>
+#include <string>
 
 #include "weights_format/npy.h"
 
 namespace stacom::wf {
 
+namespace {
+
+// The message stays one line whatever bytes a file put into it (a zip member's name, a .npy header key):
+// control characters become '?'.
+std::string one_line(std::string message) {
+  for (char& c : message)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  return message;
+}
+
+}  // namespace
+
 FormatError::FormatError(const std::string& file, const std::string& field, const std::string& problem)
-    : std::runtime_error((file.empty() ? std::string("<memory>") : file) + ": " + field + ": " + problem),
+    : std::runtime_error(one_line((file.empty() ? std::string("<memory>") : file) + ": " + field + ": " + problem)),
       file_(file),
       field_(field),
       problem_(problem) {}
