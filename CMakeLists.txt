@@ -22,6 +22,8 @@ option(STACOM_WERROR "Treat warnings as errors" OFF)
 # kernels select their instruction set at run time (per-function target attributes), so the
 # binary itself targets baseline x86-64 and runs on any x86-64 CPU.
 add_compile_options(-Wall -Wextra)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(StacomIsa)  # stacom_isa_sources(): the flags of the *_avx512.cpp / *_avx2.cpp files
 if(STACOM_WERROR)
   add_compile_options(-Werror)
 endif()

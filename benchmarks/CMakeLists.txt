@@ -14,12 +14,5 @@ if(STACOM_BENCH_SOURCES)
     STACOM_SHARED_DATA_DIR="${STACOM_SHARED_DATA_DIR}")
   # ISA-specific files (e.g. the FMA peak loops) get their instruction set; the rest stays baseline
   # x86-64 and dispatches at run time, as in kernels/.
-  foreach(src ${STACOM_BENCH_SOURCES})
-    if(src MATCHES "_avx512\\.cpp$")
-      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS
-        "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c")
-    elseif(src MATCHES "_avx2\\.cpp$")
-      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
-    endif()
-  endforeach()
+  stacom_isa_sources(${STACOM_BENCH_SOURCES})
 endif()

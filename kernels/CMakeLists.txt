@@ -11,11 +11,4 @@ target_link_libraries(stacom_kernels PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen)
 
 # Instruction-set-specific files are compiled for their ISA only; callers reach them through
 # run-time dispatch (kernels/cpu.h), so the library as a whole runs on any x86-64.
-foreach(src ${STACOM_KERNEL_SOURCES})
-  if(src MATCHES "_avx512\\.cpp$")
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS
-      "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-mprfchw")
-  elseif(src MATCHES "_avx2\\.cpp$")
-    set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
-  endif()
-endforeach()
+stacom_isa_sources(${STACOM_KERNEL_SOURCES})
