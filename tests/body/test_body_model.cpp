@@ -15,6 +15,7 @@
 #include "engine/body/lbs.h"
 #include "engine/body/rotations.h"
 #include "engine/body/synthetic_body.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 
 using namespace stacom;
@@ -388,14 +389,7 @@ TEST_CASE("FK/LBS backward against central differences (double)") {
     const std::vector<double> b = test::random_doubles(13, 5, -1.5, 1.5);
     for (int i = 0; i < 13; ++i) x[Jr * 9 + i] = b[i];
     const std::vector<double> analytic = loss.grad(x);
-    std::vector<double> numeric(x.size());
-    const double h = 1e-6;
-    for (size_t i = 0; i < x.size(); ++i) {
-      std::vector<double> xp = x, xm = x;
-      xp[i] += h;
-      xm[i] -= h;
-      numeric[i] = (loss.eval(xp) - loss.eval(xm)) / (2 * h);
-    }
+    const std::vector<double> numeric = test::numeric_gradient(x, [&] { return loss.eval(x); }, 1e-6);
     const test::DiffReport r = test::compare(analytic.data(), numeric.data(), static_cast<int64_t>(x.size()));
     CHECK_MESSAGE(r.relative() < 1e-6, "Jr=" << Jr << " " << r.str());
     CHECK(r.max_abs_ref > 1e-2);  // the check is not vacuous

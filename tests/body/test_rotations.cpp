@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/body/rotations.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 
 using namespace stacom;
@@ -26,21 +27,16 @@ double grad_check(const std::function<void(const double*, double*)>& f,
   const std::vector<double> g = test::random_doubles(Out, seed);
   double analytic[In] = {};
   b(x0, g.data(), analytic);
-  double numeric[In];
-  const double h = 1e-6;
-  for (int i = 0; i < In; ++i) {
-    double xp[In], xm[In], yp[Out], ym[Out];
-    std::memcpy(xp, x0, sizeof(xp));
-    std::memcpy(xm, x0, sizeof(xm));
-    xp[i] += h;
-    xm[i] -= h;
-    f(xp, yp);
-    f(xm, ym);
+  std::vector<double> x(x0, x0 + In);
+  const auto loss = [&] {
+    double y[Out];
+    f(x.data(), y);
     double s = 0;
-    for (int o = 0; o < Out; ++o) s += g[o] * (yp[o] - ym[o]);
-    numeric[i] = s / (2 * h);
-  }
-  const test::DiffReport r = test::compare(analytic, numeric, In);
+    for (int o = 0; o < Out; ++o) s += g[o] * y[o];
+    return s;
+  };
+  const std::vector<double> numeric = test::numeric_gradient(x, loss, 1e-6);
+  const test::DiffReport r = test::compare(analytic, numeric.data(), In);
   return r.max_abs_diff / std::max(1.0, r.max_abs_ref);
 }
 

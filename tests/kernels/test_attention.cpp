@@ -15,6 +15,7 @@
 #include "kernels/ops/attention.h"
 #include "kernels/ops/reference/attention_ref.h"
 #include "kernels/tape.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
 
@@ -254,19 +255,9 @@ TEST_CASE("mha reference backward matches central differences in double") {
                                                                  : v.data();
       mha_backward_ref<double>(s, w, q.data(), kp, vp, p.mask_ptr(), r.data(), dq.data(), dkp, dvp);
     }
-    const double h = 1e-6;
+    // x is one of q, k, v; loss reads all three.
     auto numeric = [&](std::vector<double>& x) {
-      std::vector<double> g(x.size());
-      for (size_t i = 0; i < x.size(); ++i) {
-        const double keep = x[i];
-        x[i] = keep + h;
-        const double lp = loss(q, k, v);
-        x[i] = keep - h;
-        const double lm = loss(q, k, v);
-        x[i] = keep;
-        g[i] = (lp - lm) / (2 * h);
-      }
-      return g;
+      return test::numeric_gradient(x, [&] { return loss(q, k, v); }, 1e-6);
     };
     check_close(dq, numeric(q), 1e-7, "dquery vs central differences");
     if (c.inputs != MhaInputs::SelfAttention) check_close(dk, numeric(k), 1e-7, "dkey vs central differences");

@@ -1,6 +1,6 @@
 // tests/kernels/test_dense_support.h — helpers for the dense op tests (test_linear.cpp, test_matmul.cpp,
-// test_elementwise.cpp, ...): fixture loading, the required parity tolerances, central-difference
-// gradient checks in double, and the 1-vs-2-threads bitwise check.
+// test_elementwise.cpp, ...): fixture loading, the required parity tolerances, the 1-vs-2-threads bitwise check,
+// and (from tests/gradient_check.h) the central-difference gradient check in double.
 #pragma once
 
 #include <doctest/doctest.h>
@@ -15,12 +15,13 @@
 
 #include "kernels/tape.h"
 #include "kernels/tensor.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
 
 namespace stacom::test {
 
-// The tolerances issue 2 requires for C++ vs PyTorch (float32): forward max|diff| ≤ 1e-5·max|ref|,
+// The parity tolerances for C++ vs PyTorch (float32): forward max|diff| ≤ 1e-5·max|ref|,
 // input gradients ≤ 1e-4·max|ref|.
 constexpr double kForwardTol = 1e-5;
 constexpr double kGradTol = 1e-4;
@@ -40,28 +41,6 @@ inline void check_close(const Tensor& got, const Tensor& ref, double tol, const 
   const DiffReport d = compare(got, ref);
   INFO(what << ": " << d.str() << " (tolerance " << tol << "·max|ref|)");
   CHECK(d.max_abs_diff <= tol * d.max_abs_ref);
-}
-
-// Central differences in double of loss(x) = Σ f(x)·r, compared with the analytic gradient.
-// f maps x (n) to y (m); grad is the analytic dloss/dx (n). Returns the worst |diff| / max|grad|.
-inline double gradient_check(const std::function<std::vector<double>(const std::vector<double>&)>& f,
-                             const std::vector<double>& x, const std::vector<double>& r,
-                             const std::vector<double>& grad, double h = 1e-6) {
-  std::vector<double> xp = x;
-  double worst = 0, scale = 0;
-  for (double g : grad) scale = std::fmax(scale, std::fabs(g));
-  for (size_t i = 0; i < x.size(); ++i) {
-    xp[i] = x[i] + h;
-    const std::vector<double> yp = f(xp);
-    xp[i] = x[i] - h;
-    const std::vector<double> ym = f(xp);
-    xp[i] = x[i];
-    double lp = 0, lm = 0;
-    for (size_t j = 0; j < yp.size(); ++j) lp += yp[j] * r[j], lm += ym[j] * r[j];
-    const double numeric = (lp - lm) / (2 * h);
-    worst = std::fmax(worst, std::fabs(numeric - grad[i]));
-  }
-  return scale > 0 ? worst / scale : worst;
 }
 
 // Runs `run` (which writes its outputs into out) with 1 and then 2 OpenMP threads and CHECKs that the

@@ -14,6 +14,7 @@
 #include "kernels/ops/layer_norm.h"
 #include "kernels/ops/reference/layer_norm_ref.h"
 #include "kernels/tape.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
 
@@ -118,14 +119,7 @@ TEST_CASE("layer_norm reference backward matches central differences in double")
       std::vector<double> y(x.size()), mean(static_cast<size_t>(rows)), rstd(static_cast<size_t>(rows)), dx(x.size(), 0.0);
       layer_norm_forward_ref<double>(x.data(), rows, d, g, b, eps, y.data(), mean.data(), rstd.data());
       layer_norm_backward_ref<double>(x.data(), mean.data(), rstd.data(), r.data(), rows, d, g, dx.data());
-      std::vector<double> numeric(x.size());
-      const double h = 1e-6;
-      for (size_t i = 0; i < x.size(); ++i) {
-        std::vector<double> xp = x, xm = x;
-        xp[i] += h;
-        xm[i] -= h;
-        numeric[i] = (loss(xp) - loss(xm)) / (2 * h);
-      }
+      const std::vector<double> numeric = test::numeric_gradient(x, [&] { return loss(x); }, 1e-6);
       const auto rep = test::compare(dx.data(), numeric.data(), int64_t(x.size()));
       // d = 1: the output is the constant β, the gradient is exactly 0.
       CHECK_MESSAGE(rep.max_abs_diff <= 1e-7 * rep.max_abs_ref + 1e-8, rep.str());

@@ -15,6 +15,7 @@
 #include "kernels/ops/reference/softmax_ref.h"
 #include "kernels/ops/softmax.h"
 #include "kernels/tape.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
 
@@ -116,16 +117,10 @@ TEST_CASE("softmax reference backward matches central differences in double") {
       for (size_t i = 0; i < y.size(); ++i) l += y[i] * r[i];
       return l;
     };
-    std::vector<double> y(x.size()), dx(x.size(), 0.0), numeric(x.size());
+    std::vector<double> y(x.size()), dx(x.size(), 0.0);
     softmax_forward_ref<double>(x.data(), rows, n, y.data());
     softmax_backward_ref<double>(y.data(), r.data(), rows, n, dx.data());
-    const double h = 1e-6;
-    for (size_t i = 0; i < x.size(); ++i) {
-      std::vector<double> xp = x, xm = x;
-      xp[i] += h;
-      xm[i] -= h;
-      numeric[i] = (loss(xp) - loss(xm)) / (2 * h);
-    }
+    const std::vector<double> numeric = test::numeric_gradient(x, [&] { return loss(x); }, 1e-6);
     const auto rep = test::compare(dx.data(), numeric.data(), int64_t(x.size()));
     CHECK_MESSAGE(rep.max_abs_diff <= 1e-7 * rep.max_abs_ref + 1e-9, rep.str());
   }

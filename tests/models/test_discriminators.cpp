@@ -13,6 +13,7 @@
 
 #include "engine/models/discriminators.h"
 #include "engine/models/test_models.h"
+#include "tests/gradient_check.h"
 #include "tests/test_support.h"
 #include "weights_format/manifest.h"
 #include "weights_format/npy.h"
@@ -45,18 +46,15 @@ double central_difference_error(const Disc& disc, std::vector<double> x, int64_t
   for (double g : grad) scale = std::max(scale, std::fabs(g));
   REQUIRE(scale > 0);
   const double h = 1e-6;
+  std::vector<double> row_log_d(static_cast<size_t>(n));
   for (int p = 0; p < probes; ++p) {
     const size_t i = size_t((int64_t(p) * 7919) % (n * width));  // spread over rows and entries
     const size_t row = i / size_t(width);
-    const double saved = x[i];
-    std::vector<double> up(static_cast<size_t>(n)), down(static_cast<size_t>(n));
-    x[i] = saved + h;
-    disc.template log_d_grad_ref<double>(x.data(), n, up.data(), nullptr);
-    x[i] = saved - h;
-    disc.template log_d_grad_ref<double>(x.data(), n, down.data(), nullptr);
-    x[i] = saved;
-    const double numeric = (up[row] - down[row]) / (2 * h);
-    worst = std::max(worst, std::fabs(numeric - grad[i]));
+    const auto loss = [&] {
+      disc.template log_d_grad_ref<double>(x.data(), n, row_log_d.data(), nullptr);
+      return row_log_d[row];
+    };
+    worst = std::max(worst, std::fabs(test::partial_difference(x, i, loss, h) - grad[i]));
   }
   return worst / scale;
 }

@@ -12,6 +12,7 @@
 #include "engine/body/synthetic_body.h"
 #include "engine/features/features.h"
 #include "engine/sampling/guidance.h"
+#include "tests/gradient_check.h"
 #include "tests/sampling/fixture_arrays.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
@@ -51,15 +52,9 @@ TEST_CASE("guidance: smoothness gradient equals central differences (double)") {
   std::vector<double> grad(x.size(), 0.0);
   smooth_loss_grad<double>(x.data(), S, T, valid, grad.data());
   double worst = 0;
-  for (size_t i = 0; i < x.size(); i += 7) {
-    const double h = 1e-6, keep = x[i];
-    x[i] = keep + h;
-    const double up = smooth_loss_grad<double>(x.data(), S, T, valid, nullptr);
-    x[i] = keep - h;
-    const double down = smooth_loss_grad<double>(x.data(), S, T, valid, nullptr);
-    x[i] = keep;
-    worst = std::max(worst, std::fabs((up - down) / (2 * h) - grad[i]));
-  }
+  const auto loss = [&] { return smooth_loss_grad<double>(x.data(), S, T, valid, nullptr); };
+  for (size_t i = 0; i < x.size(); i += 7)
+    worst = std::max(worst, std::fabs(test::partial_difference(x, i, loss, 1e-6) - grad[i]));
   CHECK(worst < 1e-7);
   // Frame 2 is invalid: its pairs (1,2), (2,3) carry no gradient, and the betas never do.
   CHECK(grad[(2 * 2) * kFeatureDim + 3] == 0.0);
@@ -77,15 +72,11 @@ TEST_CASE("guidance: wrist contact gradient equals central differences (double),
     std::vector<double> g(kp.size(), 0.0);
     wrist_contact_loss_grad<double>(kp.data(), S, T, c.data(), w.data(), order, g.data());
     double worst = 0;
-    for (size_t i = 0; i < kp.size(); ++i) {
-      const double h = 1e-6, keep = kp[i];
-      kp[i] = keep + h;
-      const double up = wrist_contact_loss_grad<double>(kp.data(), S, T, c.data(), w.data(), order, nullptr);
-      kp[i] = keep - h;
-      const double down = wrist_contact_loss_grad<double>(kp.data(), S, T, c.data(), w.data(), order, nullptr);
-      kp[i] = keep;
-      worst = std::max(worst, std::fabs((up - down) / (2 * h) - g[i]));
-    }
+    const auto loss = [&] {
+      return wrist_contact_loss_grad<double>(kp.data(), S, T, c.data(), w.data(), order, nullptr);
+    };
+    const std::vector<double> numeric = test::numeric_gradient(kp, loss, 1e-6);
+    for (size_t i = 0; i < kp.size(); ++i) worst = std::max(worst, std::fabs(numeric[i] - g[i]));
     CHECK(worst < 1e-7);
     // Only the wrists of the mapped slots move: storage slot 0 = Halpe 9 (left).
     const int left = features::halpe_keypoint_for_slot(0, order);
@@ -102,7 +93,7 @@ TEST_CASE("guidance: smoothness gradient at x_1 matches torch (sampler_smooth_re
   Tensor g(x1.shape());
   smooth_loss_grad<float>(x1.data(), 1, 32, {}, g.data());
   const test::DiffReport d = test::compare(g, ref);
-  CHECK_MESSAGE(d.max_abs_diff <= 1e-5 * d.max_abs_ref, d.str());  // issue 4: 1e-3·max|ref|; float sums agree far better
+  CHECK_MESSAGE(d.max_abs_diff <= 1e-5 * d.max_abs_ref, d.str());  // the sampler's tolerance is 1e-3·max|ref|; float sums agree far better
 }
 
 TEST_CASE("guidance: masked contact gradient at x0 matches torch on the synthetic body (sampler_reduced.npz)") {

@@ -13,6 +13,7 @@
 #include "engine/models/test_models.h"
 #include "engine/sampling/prior_guidance.h"
 #include "engine/sampling/sampler.h"
+#include "tests/gradient_check.h"
 #include "tests/sampling/fixture_arrays.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
@@ -91,17 +92,14 @@ TEST_CASE("prior guidance: backward vs central differences (double reference); f
   // Probes in joint 1, joint 21, the betas and the transl of both persons, and in frames 0, 2 (masked), 5.
   double worst = 0;
   const double h = 1e-6;
+  const auto loss = [&] {
+    return prior_log_d_grad_ref<double>(s.discs(), xd.data(), 1, T, s.mean, s.std, valid, nullptr);
+  };
   for (int64_t frame : {0, 2, 5})
     for (int64_t person : {0, 1})
       for (int64_t dim : {6, 10, 125, 131, 144, 150, 154, 156}) {
         const size_t i = size_t((frame * 2 + person) * kFeatureDim + dim);
-        const double saved = xd[i];
-        xd[i] = saved + h;
-        const double up = prior_log_d_grad_ref<double>(s.discs(), xd.data(), 1, T, s.mean, s.std, valid, nullptr);
-        xd[i] = saved - h;
-        const double down = prior_log_d_grad_ref<double>(s.discs(), xd.data(), 1, T, s.mean, s.std, valid, nullptr);
-        xd[i] = saved;
-        worst = std::max(worst, std::fabs((up - down) / (2 * h) - grad[i]));
+        worst = std::max(worst, std::fabs(test::partial_difference(xd, i, loss, h) - grad[i]));
       }
   MESSAGE("central differences: worst |numeric - analytic| / max|grad| = " << worst / scale);
   CHECK(worst / scale < 1e-6);
