@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <fstream>
 
 #include "engine/geometry/mesh.h"
@@ -280,8 +281,14 @@ LoadedMesh load_gltf(const std::string& path, const LoadOptions& options) {
   loader.SetImageLoader(&skip_image, nullptr);
   tinygltf::Model model;
   std::string error, warning;
-  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
-                         : loader.LoadASCIIFromFile(&model, &error, &warning, path);
+  bool ok = false;
+  try {
+    ok = binary ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
+                : loader.LoadASCIIFromFile(&model, &error, &warning, path);
+  } catch (const std::exception& e) {
+    // tinygltf 2.7 throws on some malformed files (std::out_of_range for a GLB buffer of byteLength 0).
+    error = std::string("tinygltf failed: ") + e.what();
+  }
   if (!ok) {
     std::string message = error.empty() ? "tinygltf could not parse the file" : error;
     for (char& c : message)
