@@ -270,12 +270,27 @@ LoadedMesh load_gltf(const std::string& path, const LoadOptions& options) {
     throw FormatError(path, "scale", "must be finite and > 0, got " + std::to_string(options.scale));
   // GLB by its magic, not by its name.
   char magic[4] = {0, 0, 0, 0};
+  bool binary = false;
   {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(path, "file", "cannot open for reading");
     in.read(magic, 4);
+    binary = std::memcmp(magic, "glTF", 4) == 0;
+    // tinygltf 2.7 checks the BIN chunk's length without its 8-byte chunk header, so a BIN chunk running past
+    // the file's length by up to 8 bytes would be read past the end of tinygltf's buffer: refused here.
+    const auto le32 = [](const uint8_t* p) {
+      return uint64_t(p[0]) | uint64_t(p[1]) << 8 | uint64_t(p[2]) << 16 | uint64_t(p[3]) << 24;
+    };
+    uint8_t header[16], bin_length[4];  // after the magic: version, length, JSON chunk length and type
+    if (binary && in.read(reinterpret_cast<char*>(header), 16)) {
+      const uint64_t length = le32(header + 4), bin_chunk = 20 + le32(header + 8);
+      if (bin_chunk + 8 <= length && in.seekg(std::streamoff(bin_chunk)) &&
+          in.read(reinterpret_cast<char*>(bin_length), 4) && bin_chunk + 8 + le32(bin_length) > length)
+        throw FormatError(path, "glb", "BIN chunk of " + std::to_string(le32(bin_length)) + " bytes at offset " +
+                                           std::to_string(bin_chunk) + " runs past the file's declared length " +
+                                           std::to_string(length));
+    }
   }
-  const bool binary = std::memcmp(magic, "glTF", 4) == 0;
 
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&skip_image, nullptr);
