@@ -64,7 +64,7 @@ std::string line_field(int64_t line_number) { return "line " + std::to_string(li
 // (some exporters write faces first), so their upper bound is checked once the file is read.
 int64_t resolve_obj_index(int64_t index, int64_t count) {
   if (index > 0 && index <= INT32_MAX) return index - 1;
-  if (index < 0 && -index <= count) return count + index;
+  if (index < 0 && index >= -count) return count + index;  // not -index: INT64_MIN has no negation
   return -1;
 }
 
