@@ -12,8 +12,7 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
+#include "benchmarks/eigen_peer.h"
 #include "benchmarks/harness.h"
 #include "kernels/arena.h"
 #include "kernels/ops/attention.h"
@@ -63,29 +62,16 @@ Peer eigen_core_peer() {
   Peer p;
   p.name = "eigen";
   p.setup = [](const Context& ctx) {
-    Eigen::setNbThreads(ctx.threads);
+    require_eigen_peer();
+    eigen_peer_set_threads(ctx.threads);
     auto d = std::make_shared<CoreData>();
     return Work([d] {
-      using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-      using Strided = Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>>;
-      const float scale = 1.f / std::sqrt(float(kHeadDim));
-      for (int64_t h = 0; h < kHeads; ++h) {
-        Strided q(d->q.data() + h * kHeadDim, kTokens, kHeadDim, Eigen::OuterStride<>(kEmbed));
-        Strided k(d->k.data() + h * kHeadDim, kTokens, kHeadDim, Eigen::OuterStride<>(kEmbed));
-        Strided v(d->v.data() + h * kHeadDim, kTokens, kHeadDim, Eigen::OuterStride<>(kEmbed));
-        RowMajor logits = (q * k.transpose()) * scale;  // (L, S); the zero key adds logit 0
-        Eigen::VectorXf m = logits.rowwise().maxCoeff().cwiseMax(0.f);
-        RowMajor e = (logits.colwise() - m).array().exp().matrix();
-        Eigen::VectorXf denom = e.rowwise().sum() + (-m).array().exp().matrix();  // + e^(0 − m)
-        e = e.array().colwise() / denom.array();
-        Eigen::Map<RowMajor, 0, Eigen::OuterStride<>> out(d->ctx.data() + h * kHeadDim, kTokens, kHeadDim,
-                                                          Eigen::OuterStride<>(kEmbed));
-        out.noalias() = e * v;
-      }
+      eigen_peer_attention(kTokens, kHeads, kHeadDim, 1.f / std::sqrt(float(kHeadDim)), d->q.data(), d->k.data(),
+                           d->v.data(), d->ctx.data());
       do_not_optimise(d->ctx.data());
     });
   };
-  p.kernel = [] { return std::string("eigen ") + Eigen::SimdInstructionSetsInUse(); };
+  p.kernel = eigen_peer_kernel;
   return p;
 }
 
@@ -195,18 +181,14 @@ STACOM_BENCH_CASE(layer_norm) {
   Peer eigen;
   eigen.name = "eigen";
   eigen.setup = [](const Context&) {
+    require_eigen_peer();
     auto d = std::make_shared<LayerNormData>();
     return Work([d] {
-      using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-      Eigen::Map<const RowMajor> x(d->x.data(), kLnRows, kLnWidth);
-      Eigen::Map<RowMajor> y(d->y.data(), kLnRows, kLnWidth);
-      const Eigen::VectorXf mean = x.rowwise().mean();
-      y = x.colwise() - mean;
-      const Eigen::VectorXf rstd = ((y.rowwise().squaredNorm() / float(kLnWidth)).array() + 1e-6f).rsqrt().matrix();
-      y = y.array().colwise() * rstd.array();
+      eigen_peer_layer_norm(kLnRows, kLnWidth, 1e-6f, d->x.data(), d->y.data());
       do_not_optimise(d->y.data());
     });
   };
+  eigen.kernel = eigen_peer_kernel;
   c.peers = {eigen};
   return c;
 }

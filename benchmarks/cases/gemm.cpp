@@ -12,12 +12,11 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 #ifdef STACOM_HAVE_OPENBLAS
 #include <cblas.h>
 #endif
 
+#include "benchmarks/eigen_peer.h"
 #include "benchmarks/harness.h"
 #include "kernels/cpu.h"
 #include "kernels/gemm.h"
@@ -87,26 +86,16 @@ Peer eigen_peer(const GemmShape& s) {
   Peer p;
   p.name = "eigen";
   p.setup = [s](const Context& ctx) {
-    Eigen::setNbThreads(ctx.threads);
+    require_eigen_peer();
+    eigen_peer_set_threads(ctx.threads);
     auto d = std::make_shared<GemmData>(s);
     return Work([d] {
-      using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
       const GemmShape& g = d->shape;
-      Eigen::Map<const RowMajor> x(d->a.data(), g.M, g.K);
-      Eigen::Map<RowMajor> y(d->c.data(), g.M, g.N);
-      if (g.tb == Trans::Yes) {
-        Eigen::Map<const RowMajor> w(d->b.data(), g.N, g.K);
-        y.noalias() = x * w.transpose();
-      } else {
-        Eigen::Map<const RowMajor> b(d->b.data(), g.K, g.N);
-        y.noalias() = x * b;
-      }
+      eigen_peer_gemm(g.tb == Trans::Yes, g.M, g.N, g.K, d->a.data(), d->b.data(), d->c.data());
       do_not_optimise(d->c.data());
     });
   };
-  p.kernel = [] { return std::string("eigen ") + std::to_string(EIGEN_WORLD_VERSION) + "." +
-                         std::to_string(EIGEN_MAJOR_VERSION) + "." + std::to_string(EIGEN_MINOR_VERSION) + " " +
-                         Eigen::SimdInstructionSetsInUse(); };
+  p.kernel = eigen_peer_kernel;
   return p;
 }
 
