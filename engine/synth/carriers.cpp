@@ -1,0 +1,250 @@
+// engine/synth/carriers.cpp — arrangement, root path, gait and per-frame solve of the carriers (see carriers.h).
+#include "engine/synth/carriers.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace stacom::synth {
+
+namespace {
+
+constexpr int kSwingFrames = 11;      // one step's swing, frames (0.37 s)
+constexpr double kStepTrigger = 0.09; // a planted foot steps when it lags its nominal place by this (m) ...
+constexpr double kTurnTrigger = 0.3;  // ... or its yaw by this (rad)
+constexpr double kStepHeight = 0.07;  // the swing's peak above the floor, m
+constexpr double kLowestPelvis = 0.5;  // m above the floor: a deep squat
+
+double smoother(double e0, double e1, double x) {
+  if (e1 <= e0) return x < e0 ? 0.0 : 1.0;
+  const double u = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+  return u * u * u * (u * (6 * u - 15) + 10);
+}
+
+Vec3 horizontal(const Vec3& v) { return {v.x, 0, v.z}; }
+
+// World point and direction of an object-frame point / direction at frame f of (T, 4, 4) poses.
+Vec3 to_world(const Tensor& poses, int64_t f, const Vec3& p) {
+  const float* m = poses.data() + f * 16;
+  return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+          m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
+}
+Vec3 rotate(const Tensor& poses, int64_t f, const Vec3& d) {
+  const float* m = poses.data() + f * 16;
+  return {m[0] * d.x + m[1] * d.y + m[2] * d.z, m[4] * d.x + m[5] * d.y + m[6] * d.z, m[8] * d.x + m[9] * d.y + m[10] * d.z};
+}
+
+double wrap_angle(double a) {
+  constexpr double kPi = 3.14159265358979323846;
+  while (a > kPi) a -= 2 * kPi;
+  while (a < -kPi) a += 2 * kPi;
+  return a;
+}
+
+}  // namespace
+
+Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDistance& surface, Rng& rng) {
+  Arrangement a;
+  const Vec3 e = object.extent;
+  if (e.x < 0.2) {
+    a.rejected = "the object is shorter than 0.2 m along its carrying axis: no room for two people";
+    return a;
+  }
+  for (int p = 0; p < 2; ++p) {
+    Carrier& c = a.people[size_t(p)];
+    c.end = p == 0 ? 1.0 : -1.0;
+    c.faces_object = true;  // both face the object (the one in front walks backward)
+    const double forward_x = c.faces_object ? -c.end : c.end;  // the person's forward along the object's x
+    const double left_z = -forward_x;                           // up × forward
+    const bool end_face = e.z > 0.6;  // too wide to hold both sides: hold the end face near its corners
+    const double inset = object.carried_at_ends ? rng.uniform(0.04, 0.1) : std::clamp(0.12 * e.x, 0.05, 0.2);
+    const double drop = std::min(0.07, 0.3 * e.y) * rng.uniform(0.6, 1.0);
+    for (int h = 0; h < 2; ++h) {
+      const double lateral = h == 0 ? left_z : -left_z;  // left hand on the person's left
+      // Below the top edge; closer to it where the side is thin (a table's top), until the surface there is a side.
+      geometry::MeshDistance::Closest on;
+      Vec3 n{0, 1, 0};
+      for (double d : {drop, drop / 2, drop / 4, 0.008}) {
+        const Vec3 candidate = end_face ? Vec3{c.end * e.x / 2, e.y / 2 - d, lateral * std::min(0.25, e.z / 2 - 0.06)}
+                                        : Vec3{c.end * (e.x / 2 - inset), e.y / 2 - d, lateral * e.z / 2};
+        on = surface.closest(candidate);
+        // The outward normal: the face's, turned away from the object's centre.
+        const auto& f = object.mesh.faces[size_t(on.face)];
+        const Vec3 v0 = object.mesh.vertices[size_t(f[0])], v1 = object.mesh.vertices[size_t(f[1])], v2 = object.mesh.vertices[size_t(f[2])];
+        n = normalized(geometry::cross(v1 - v0, v2 - v0));
+        if (geometry::dot(n, on.point) < 0) n = -1.0 * n;
+        if (std::fabs(n.y) <= 0.6) break;
+      }
+      if (std::fabs(n.y) > 0.6) {
+        a.rejected = "no graspable side: the surface near the " + std::string(h == 0 ? "left" : "right") +
+                     " hand of the person at the " + (c.end > 0 ? "+x" : "-x") + " end faces up or down";
+        return a;
+      }
+      c.hands[size_t(h)] = {on.point, n};
+    }
+    const double span = geometry::norm(c.hands[0].point - c.hands[1].point);
+    if (span < 0.12 || span > 0.95) {
+      a.rejected = "the hands would be " + std::to_string(span) + " m apart (holdable: 0.12 to 0.95 m)";
+      return a;
+    }
+    c.standoff = c.faces_object ? rng.uniform(0.26, 0.32) : rng.uniform(0.18, 0.22);
+    c.approach = rng.uniform(0.5, 0.9);
+  }
+  return a;
+}
+
+CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPlan& plan, const Tensor& poses) {
+  const int64_t T = plan.frames;
+  CarrierMotion out;
+  const double pelvis_standing = s.rest[joint::kPelvis].y - s.sole_y;
+  const double shoulder_standing = 0.5 * (s.rest[joint::kLeftShoulder].y + s.rest[joint::kRightShoulder].y) - s.sole_y;
+  const double torso = 0.5 * (s.rest[joint::kLeftShoulder].y + s.rest[joint::kRightShoulder].y) - s.rest[joint::kPelvis].y;
+  const double ankle_height = 0.5 * (s.rest[joint::kLeftAnkle].y + s.rest[joint::kRightAnkle].y) - s.sole_y;
+  const double foot_lateral = s.hip_width / 2 + 0.03;
+
+  // 1. Per frame: grasp points, facing, reach, lean and the pelvis's desired place.
+  std::vector<Vec3> pelvis(static_cast<size_t>(T));
+  std::vector<double> yaw(static_cast<size_t>(T)), lean(static_cast<size_t>(T)), reach(static_cast<size_t>(T));
+  std::vector<BodyTargets> targets(static_cast<size_t>(T));
+  out.grasp_world.resize(static_cast<size_t>(T));
+  out.contact.resize(static_cast<size_t>(T));
+  for (int64_t f = 0; f < T; ++f) {
+    BodyTargets& t = targets[size_t(f)];
+    const Vec3 outward = normalized(horizontal(rotate(poses, f, {c.end, 0, 0})));
+    const Vec3 forward = c.faces_object ? -1.0 * outward : outward;
+    yaw[size_t(f)] = std::atan2(forward.x, forward.z);
+    Vec3 mid{0, 0, 0};
+    for (int h = 0; h < 2; ++h) {
+      t.palm_point[size_t(h)] = to_world(poses, f, c.hands[size_t(h)].point);
+      t.palm_normal[size_t(h)] = rotate(poses, f, c.hands[size_t(h)].normal);
+      out.grasp_world[size_t(f)][size_t(h)] = t.palm_point[size_t(h)];
+      mid = mid + 0.5 * t.palm_point[size_t(h)];
+      out.contact[size_t(f)][size_t(h)] = in_contact(plan, f) ? 1 : 0;
+    }
+    const double r = smoother(double(plan.grasp - 10), double(plan.grasp), double(f)) *
+                     (1 - smoother(double(plan.release), double(plan.release + 8), double(f)));
+    reach[size_t(f)] = r;
+    // Hands below a comfortable reach (picking the object up from the floor): bend the knees (up to a squat),
+    // and the spine for what the knees leave and a little more, as people do.
+    const double comfortable = c.faces_object ? 0.42 : 0.5;
+    const double excess = std::max(0.0, shoulder_standing - mid.y - comfortable) * r;
+    const double knees = std::min(0.32, 0.55 * excess);
+    const double rest_drop = std::clamp((excess - knees) / torso, 0.0, 1.0);
+    lean[size_t(f)] = c.faces_object ? std::clamp(std::acos(1 - rest_drop) + 0.4 * excess, 0.0, 1.3) : 0.0;
+    const double away = c.approach * (1 - smoother(0, double(plan.grasp - 3), double(f))) +
+                        c.approach * smoother(double(plan.release + 2), double(T - 1), double(f));
+    // Reaching low, the shoulders come over the hands; the lean carries them forward of the pelvis.
+    const double shoulders_ahead = c.standoff - 0.15 * std::min(1.0, excess / 0.5);
+    const double standoff = shoulders_ahead + 0.85 * torso * std::sin(lean[size_t(f)]) + away;
+    pelvis[size_t(f)] = horizontal(mid) + standoff * outward;
+    pelvis[size_t(f)].y = pelvis_standing - 0.01 - knees;
+    t.look_at = c.faces_object ? to_world(poses, f, {0, 0, 0}) : pelvis[size_t(f)] + 3.0 * forward + Vec3{0, 0.3, 0};
+  }
+
+  // 2. Footsteps: planted until the pelvis has moved or turned away from the footprint, then one swing.
+  const auto nominal = [&](int side, int64_t f) {
+    f = std::clamp<int64_t>(f, 0, T - 1);
+    const double yw = yaw[size_t(f)];
+    const Vec3 left{std::cos(yw), 0, -std::sin(yw)};
+    return horizontal(pelvis[size_t(f)]) + (side == 0 ? foot_lateral : -foot_lateral) * left;
+  };
+  struct Foot {
+    Vec3 at;
+    double yaw = 0;
+    int64_t swing_begin = -1;  // swinging on [swing_begin, swing_begin + kSwingFrames)
+    Vec3 from, to;
+    double from_yaw = 0, to_yaw = 0;
+  };
+  std::array<Foot, 2> feet;
+  for (int side = 0; side < 2; ++side) {
+    feet[size_t(side)].at = nominal(side, 0);
+    feet[size_t(side)].yaw = yaw[0];
+  }
+  std::vector<std::array<Vec3, 2>> foot_pos(static_cast<size_t>(T));
+  std::vector<std::array<double, 2>> foot_yaw(static_cast<size_t>(T)), lift(static_cast<size_t>(T));
+  out.planted.resize(static_cast<size_t>(T));
+  for (int64_t f = 0; f < T; ++f) {
+    const auto swinging = [&](const Foot& ft) { return ft.swing_begin >= 0 && f < ft.swing_begin + kSwingFrames; };
+    if (!swinging(feet[0]) && !swinging(feet[1])) {
+      int best = -1;
+      double worst = 0;
+      for (int side = 0; side < 2; ++side) {
+        const double lag = geometry::norm(nominal(side, f + kSwingFrames) - feet[size_t(side)].at) / kStepTrigger;
+        const double turn = std::fabs(wrap_angle(yaw[size_t(std::min(f + kSwingFrames, T - 1))] - feet[size_t(side)].yaw)) / kTurnTrigger;
+        const double need = std::max(lag, turn);
+        if (need > 1 && need > worst) worst = need, best = side;
+      }
+      if (best >= 0 && f + 2 < T) {
+        Foot& ft = feet[size_t(best)];
+        const int64_t land = f + kSwingFrames + kSwingFrames / 2;  // aim where the pelvis will be, a little ahead
+        ft.swing_begin = f;
+        ft.from = ft.at;
+        ft.to = nominal(best, land);
+        ft.from_yaw = ft.yaw;
+        ft.to_yaw = ft.yaw + wrap_angle(yaw[size_t(std::min(land, T - 1))] - ft.yaw);
+      }
+    }
+    for (int side = 0; side < 2; ++side) {
+      Foot& ft = feet[size_t(side)];
+      double up = 0;
+      if (swinging(ft)) {
+        const double u = double(f - ft.swing_begin + 1) / kSwingFrames;
+        const double w = smoother(0, 1, u);
+        ft.at = (1 - w) * ft.from + w * ft.to;
+        ft.yaw = (1 - w) * ft.from_yaw + w * ft.to_yaw;
+        up = u < 1 ? kStepHeight * std::sin(3.14159265358979323846 * u) : 0.0;
+      }
+      foot_pos[size_t(f)][size_t(side)] = ft.at;
+      foot_yaw[size_t(f)][size_t(side)] = ft.yaw;
+      lift[size_t(f)][size_t(side)] = up;
+      out.planted[size_t(f)][size_t(side)] = swinging(ft) && up > 0 ? 0 : 1;
+    }
+  }
+
+  // 3. The pelvis no higher than both legs reach (walking lowers it between footprints).
+  for (int64_t f = 0; f < T; ++f) {
+    const Mat3 turn = Mat3::axis_angle({0, 1, 0}, yaw[size_t(f)]);
+    double highest = pelvis[size_t(f)].y;
+    for (int side = 0; side < 2; ++side) {
+      const int hip = side == 0 ? joint::kLeftHip : joint::kRightHip;
+      const Vec3 hip_offset = turn * (s.rest[size_t(hip)] - s.rest[joint::kPelvis]);
+      const Vec3 hip_h = horizontal(pelvis[size_t(f)] + hip_offset);
+      const double reach_leg = 0.995 * (s.thigh[size_t(side)] + s.shin[size_t(side)]);
+      const double dh = std::min(geometry::norm(hip_h - foot_pos[size_t(f)][size_t(side)]), 0.99 * reach_leg);
+      const double ankle_y = ankle_height + lift[size_t(f)][size_t(side)];
+      highest = std::min(highest, ankle_y + std::sqrt(reach_leg * reach_leg - dh * dh) - hip_offset.y);
+    }
+    pelvis[size_t(f)].y = highest;
+  }
+
+  // 4. The whole-body solve per frame.
+  out.local.resize(static_cast<size_t>(T));
+  out.transl.resize(static_cast<size_t>(T));
+  for (int64_t f = 0; f < T; ++f) {
+    BodyTargets& t = targets[size_t(f)];
+    t.pelvis = pelvis[size_t(f)];
+    t.yaw = yaw[size_t(f)];
+    t.lean = lean[size_t(f)];
+    for (int h = 0; h < 2; ++h) {
+      t.grasp[size_t(h)] = reach[size_t(f)] > 0;
+      t.reach[size_t(h)] = reach[size_t(f)];
+      t.ankle[size_t(h)] = foot_pos[size_t(f)][size_t(h)] + Vec3{0, ankle_height + lift[size_t(f)][size_t(h)], 0};
+      t.foot_yaw[size_t(h)] = foot_yaw[size_t(f)][size_t(h)];
+    }
+    BodySolve b = solve_body(s, t);
+    // Out of reach: the pelvis follows the hands (the root's part of the IK), a few times.
+    for (int iteration = 0; iteration < 4; ++iteration) {
+      const Vec3 miss = 0.5 * (b.hand_shortfall[0] + b.hand_shortfall[1]);
+      if (geometry::norm(miss) < 1e-4) break;
+      t.pelvis = t.pelvis + 1.1 * miss;
+      t.pelvis.y = std::max(t.pelvis.y, kLowestPelvis);  // a squat, not lower
+      b = solve_body(s, t);
+    }
+    if (in_contact(plan, f))
+      for (int h = 0; h < 2; ++h) out.worst_hand_gap = std::max(out.worst_hand_gap, b.hand_gap[size_t(h)]);
+    out.local[size_t(f)] = std::move(b.local);
+    out.transl[size_t(f)] = b.transl;
+  }
+  return out;
+}
+
+}  // namespace stacom::synth

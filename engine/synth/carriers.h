@@ -1,0 +1,61 @@
+// engine/synth/carriers.h — the two people who carry an object: where they stand and where their hands hold
+// it, and their motion over a carry plan (root path, footsteps with planted feet, reaching, the whole-body
+// solve of body_ik.h per frame).
+//
+// Arrangement: the people stand at the object's two ends along its x axis (the walking direction). A box,
+// crate, table or cylinder is held from both ends facing each other (the one in front walks backward); a long
+// object (SynthObject::carried_at_ends) is held at its ends with both people facing the walking direction (the
+// one in front holds it behind them). Each hand holds a side face (±z) near its person's end, below the top edge;
+// an object too wide for that is held on its end face. Grasp points are the object surface's closest points to
+// these candidates, with the surface normal there.
+//
+// Gait: each foot stays planted on its footprint until the pelvis has moved or turned far enough from it, then
+// swings in 11 frames along an arc to where the pelvis will be, one foot at a time; the pelvis is lowered
+// where needed so that both legs reach their ankles. Turning makes sideways and crossing steps the same way.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "engine/geometry/mesh_distance.h"
+#include "engine/random.h"
+#include "engine/synth/body_ik.h"
+#include "engine/synth/carry_plan.h"
+
+namespace stacom::synth {
+
+struct GraspPoint {
+  Vec3 point;   // object frame, on the surface
+  Vec3 normal;  // outward unit normal there
+};
+
+struct Carrier {
+  double end = 1;              // +1: stands at the object's +x end (in front when walking), −1: at the −x end
+  bool faces_object = true;    // false: faces away from the object (the front person of a long object)
+  std::array<GraspPoint, 2> hands;  // [left, right]
+  double standoff = 0.3;       // pelvis distance beyond the hands' midpoint, along the outward axis, m
+  double approach = 0.7;       // how far away the person starts (and steps back to), m
+};
+
+struct Arrangement {
+  std::array<Carrier, 2> people;
+  std::string rejected;  // why the object cannot be carried this way (empty: it can)
+};
+Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDistance& surface, Rng& rng);
+
+// One person's motion: per frame the local joint rotations (J each) and the SMPL translation, and per hand
+// whether it holds the object and how far the solve left it from its grasp point.
+struct CarrierMotion {
+  std::vector<std::vector<Mat3>> local;  // (T) × (J)
+  std::vector<Vec3> transl;              // (T)
+  std::vector<std::array<Vec3, 2>> grasp_world;  // (T) the grasp points in the world
+  std::vector<std::array<uint8_t, 2>> contact;   // (T) 1 while the hand holds the object
+  std::vector<std::array<uint8_t, 2>> planted;   // (T) 1 while the foot is planted
+  double worst_hand_gap = 0;                     // metres the arms fell short of a grasp point (0: reached)
+};
+// poses: the object's (T, 4, 4) trajectory from plan_trajectory.
+CarrierMotion carrier_motion(const Skeleton& skeleton, const Carrier& carrier, const CarryPlan& plan,
+                             const Tensor& poses);
+
+}  // namespace stacom::synth
