@@ -4,29 +4,16 @@
 // mapped to Halpe keypoints (DESIGN.md §3).
 //
 // Layouts (F = 235, P = 2 persons, T frames, N surface samples):
-//   person vector (F): [0:144] 24 SMPL joints × 6D (first two ROWS of R, joint 0 = global orientation),
-//                      [144:154] betas, [154:157] transl (world), [157:235] 26 Halpe joints × xyz (world).
+//   person vector (F): engine/features/motion_layout.h (its constants are exported from here too).
 //   contact points (T, P, 2, 3), validity (T, P, 2), normals (T, P, 2, 3); hands stored [left, right].
 #pragma once
 #include <cstdint>
 #include <vector>
 
+#include "engine/features/motion_layout.h"
 #include "kernels/tensor.h"
 
 namespace stacom::features {
-
-inline constexpr int kFeatureDim = 235;
-inline constexpr int kPoseJoints = 24;       // SMPL joints in the 6D block
-inline constexpr int kPoseDim = 144;         // 24 × 6
-inline constexpr int kBetasBegin = 144;
-inline constexpr int kNumBetas = 10;
-inline constexpr int kTranslBegin = 154;
-inline constexpr int kHalpeBegin = 157;
-inline constexpr int kHalpeKeypoints = 26;
-inline constexpr int kBodyJointsUsed = 22;   // the release drops SMPL joints 22/23 when calling SMPL-X (§6)
-inline constexpr int kWindowFrames = 128;    // the release's window (demo.main pads/trims to 128, §3)
-inline constexpr int kHalpeLeftWrist = 9;
-inline constexpr int kHalpeRightWrist = 10;
 
 // ---------------------------------------------------------------------------------------------------------
 // Normalisation: xn = (x − mean) / std, elementwise over the last dimension (F). x: (…, F) contiguous.

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "engine/body/rotations.h"
+#include "engine/features/motion_layout.h"
 #include "engine/models/velocity_transformer.h"
 #include "kernels/autodiff/activation.h"
 #include "kernels/autodiff/attention.h"
@@ -34,8 +35,11 @@ namespace stacom::models {
 
 namespace {
 
-constexpr int kPoseDim = 144, kShapeDim = 10, kTransDim = 3, kHalpeDim = 78;  // §1.2
-constexpr int kTransBegin = kPoseDim + kShapeDim;                              // 154
+using features::kHalpeDim;
+using features::kNumBetas;
+using features::kPoseDim;
+using features::kTranslBegin;
+using features::kTranslDim;
 
 // One AdaLN's modulation for every frame, as tape constants: one_plus_scale = 1 + scale and shift, (T, d) each.
 struct Modulation {
@@ -96,8 +100,8 @@ Var VelocityTransformer::velocity_tape(Tape& tape, const Window& w, Var x, float
   // root: (SP·T, 3, 3) rotation_6d_to_matrix of the de-normalised root 6D, rows b1, b2, b3.
   const Var root = reshape(tape, body::rot6d_to_matrix(tape, denormalise(slice(tape, xp, -1, 0, 6), 0, 6)),
                            {SP * T, 3, 3});
-  const Var transl = denormalise(slice(tape, xp, -1, kTransBegin, kTransBegin + kTransDim), kTransBegin,
-                                 kTransBegin + kTransDim);  // transl: (SP, T, 3)
+  const Var transl = denormalise(slice(tape, xp, -1, kTranslBegin, kTranslBegin + kTranslDim), kTranslBegin,
+                                 kTranslBegin + kTranslDim);  // transl: (SP, T, 3)
   Tensor obj_translation = arena.alloc({T, 3});             // obj_translation: (T, 3) = obj_pose[t, :3, 3]
   for (int64_t f = 0; f < T; ++f)
     for (int k = 0; k < 3; ++k) obj_translation.data()[f * 3 + k] = w.obj_pose.data()[f * 16 + k * 4 + 3];
@@ -154,7 +158,7 @@ Var VelocityTransformer::velocity_tape(Tape& tape, const Window& w, Var x, float
     const Var normed = layer_norm(tape, h, p(n + ".0.weight"), p(n + ".0.bias"), cfg_.layer_norm_eps);
     parts.push_back(linear(tape, normed, p(n + ".1.weight"), p(n + ".1.bias")));
   }
-  static_assert(kPoseDim + kShapeDim + kTransDim + kHalpeDim == kFeatureDim, "the heads cover the 235 features");
+  static_assert(kPoseDim + kNumBetas + kTranslDim + kHalpeDim == kFeatureDim, "the heads cover the 235 features");
   const Var out = concat(tape, parts, -1);                                          // out: (SP, T, F)
   return permute(tape, reshape(tape, out, {S, kPersons, T, F}), {0, 2, 1, 3});  // (S, T, P, F)
 }

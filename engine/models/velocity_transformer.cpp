@@ -95,10 +95,13 @@ constexpr int kAdaLnPerBlock = 6;  // sa.norm, ca.norm, ca.xf_norm, oca.norm, oc
 const char* const kAdaLnNames[kAdaLnPerBlock] = {"sa_block.norm",          "ca_block.norm",
                                                  "ca_block.xf_norm",       "object_ca_block.norm",
                                                  "object_ca_block.xf_norm", "ffn.norm"};
-constexpr int kPoseDim = 144, kShapeDim = 10, kTransDim = 3, kHalpeDim = 78;
-constexpr int kTransBegin = kPoseDim + kShapeDim;  // 154
-constexpr int kContactCondDim = 16;                // 12 points + 4 validities
-constexpr int kObjectPoseDim = 12;                 // R row-major (9) + translation (3)
+using features::kHalpeDim;
+using features::kNumBetas;
+using features::kPoseDim;
+using features::kTranslBegin;
+using features::kTranslDim;
+constexpr int kContactCondDim = 16;  // 12 points + 4 validities
+constexpr int kObjectPoseDim = 12;   // R row-major (9) + translation (3)
 
 std::string block_key(int i, const std::string& rest) { return "blocks." + std::to_string(i) + "." + rest; }
 
@@ -388,9 +391,9 @@ std::vector<wf::TensorSpec> velocity_tensor_specs(const VelocityConfig& cfg) {
   add_layer_norm(s, "head.0", d);
   add_linear(s, "head.1", d, kPoseDim);
   add_layer_norm(s, "cam_head.0", d);
-  add_linear(s, "cam_head.1", d, kTransDim);
+  add_linear(s, "cam_head.1", d, kTranslDim);
   add_layer_norm(s, "shape_head.0", d);
-  add_linear(s, "shape_head.1", d, kShapeDim);
+  add_linear(s, "shape_head.1", d, kNumBetas);
   add_layer_norm(s, "joints_head.0", d);
   add_linear(s, "joints_head.1", d, kHalpeDim);
   return s;
@@ -686,7 +689,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
         const float* m = w.obj_pose.data() + f * 16;
         float off[3];
         for (int k = 0; k < 3; ++k)
-          off[k] = m[k * 4 + 3] - (xp[kTransBegin + k] * std_[kTransBegin + k] + mean[kTransBegin + k]);
+          off[k] = m[k * 4 + 3] - (xp[kTranslBegin + k] * std_[kTranslBegin + k] + mean[kTranslBegin + k]);
         // Rᵀ·off with R's rows b1, b2, b3: component k = Σ_r R[r][k]·off[r].
         for (int k = 0; k < 3; ++k) row[F + k] = b1[k] * off[0] + b2[k] * off[1] + b3[k] * off[2];
         if (trace)

@@ -26,6 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/features/motion_layout.h"
 #include "kernels/arena.h"
 #include "kernels/tape.h"
 #include "kernels/tensor.h"
@@ -33,8 +34,8 @@
 
 namespace stacom::models {
 
-inline constexpr int kFeatureDim = 235;  // 144 pose6d + 10 betas + 3 transl + 78 Halpe (§1.2)
-inline constexpr int kPersons = 2;
+using features::kFeatureDim;  // 144 pose6d + 10 betas + 3 transl + 78 Halpe (motion_layout.h)
+using features::kPersons;
 inline constexpr const char* kVelocityArchitecture = "stacom-release-velocity";
 
 struct VelocityConfig {

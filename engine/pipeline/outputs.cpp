@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "engine/body/synthetic_body.h"
+#include "engine/features/motion_layout.h"
 #include "engine/output/gltf_scene.h"
 #include "engine/output/motion_npz.h"
 #include "engine/output/palette.h"
@@ -21,7 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int64_t kPersons = 2;
+using features::kPersons;
 constexpr int64_t kPredictedJoints = body::kSmplxBodyJoints;  // 22: the rest take the body's default rotations
 
 // The body's rest mesh and joints for one person's mean betas (betas (10,)): v_template + shapedirs·β.

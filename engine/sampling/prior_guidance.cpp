@@ -10,16 +10,16 @@
 #include <string>
 
 #include "engine/body/rotations.h"
-#include "engine/features/features.h"
+#include "engine/features/motion_layout.h"
 
 namespace stacom::sampling {
 
 namespace {
 
 using features::kFeatureDim;
+using features::kPersons;
 using models::kBodyDiscJoints;
 using models::kRotationEntries;
-constexpr int64_t kPersons = 2;
 constexpr int64_t kRotDim = int64_t(kBodyDiscJoints) * kRotationEntries;  // 189
 constexpr int64_t kPersonFeature = models::kInteractionPersonDim;          // 202 = 189 + 10 betas + 3 transl
 
@@ -99,7 +99,7 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
         const T* xs = x + r * kFeatureDim;
         T* f = &feats[size_t((p * 2 + a) * kPersonFeature)];
         std::copy(&rot[size_t(r * kRotDim)], &rot[size_t(r * kRotDim)] + kRotDim, f);
-        for (int i = 0; i < features::kNumBetas + 3; ++i) f[kRotDim + i] = real(xs, features::kBetasBegin + i);
+        for (int i = 0; i < features::kNumBetas + features::kTranslDim; ++i) f[kRotDim + i] = real(xs, features::kBetasBegin + i);
       }
     std::vector<T> log_d(static_cast<size_t>(pairs));
     if (grad) dpair.assign(feats.size(), T(0));
@@ -136,7 +136,7 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
     }
     if (discs.interaction) {
       const T* df = &dpair[size_t(r * kPersonFeature + kRotDim)];  // row r = (pair p, person a) in that order
-      for (int i = 0; i < features::kNumBetas + 3; ++i)
+      for (int i = 0; i < features::kNumBetas + features::kTranslDim; ++i)
         gx[features::kBetasBegin + i] = df[i] * T(sigma[features::kBetasBegin + i]);
     }
   }
