@@ -7,6 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "engine/models/weights_spec.h"
 #include "kernels/arena.h"
 #include "kernels/ops/activation.h"
 #include "kernels/ops/attention.h"
@@ -20,21 +21,6 @@ namespace {
 constexpr int kQueries = 4;  // person·2 + hand
 constexpr int kObjectPoseDim = 12;
 
-void add_linear(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t in, int64_t out) {
-  s.push_back({prefix + ".weight", {out, in}});
-  s.push_back({prefix + ".bias", {out}});
-}
-void add_norm(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t d) {
-  s.push_back({prefix + ".weight", {d}});
-  s.push_back({prefix + ".bias", {d}});
-}
-int json_int(const nlohmann::json& c, const char* key, int fallback, const std::string& file) {
-  if (!c.contains(key)) return fallback;
-  const auto& v = c.at(key);
-  if (!v.is_number_integer() || v.get<int64_t>() <= 0 || v.get<int64_t>() > (1 << 24))
-    throw wf::FormatError(file, std::string("config.") + key, "expected a positive integer, got " + v.dump());
-  return v.get<int>();
-}
 void gelu(float* x, int64_t n) { activation_forward_f32(Activation::GeluErf, x, n, x); }
 
 }  // namespace
@@ -52,13 +38,13 @@ ContactConfig ContactConfig::reduced() {
 ContactConfig ContactConfig::from_json(const nlohmann::json& config, const std::string& file) {
   if (!config.is_object()) throw wf::FormatError(file, "config", "expected an object");
   ContactConfig c;
-  c.hidden_dim = json_int(config, "hidden_dim", c.hidden_dim, file);
-  c.num_heads = json_int(config, "num_heads", c.num_heads, file);
-  c.num_layers = json_int(config, "num_layers", c.num_layers, file);
-  c.ff_size = json_int(config, "ff_size", c.ff_size, file);
-  c.point_feat_dim = json_int(config, "point_feat_dim", c.point_feat_dim, file);
-  c.point_input_dim = json_int(config, "point_input_dim", c.point_input_dim, file);
-  c.bps_dim = json_int(config, "bps_dim", c.bps_dim, file);
+  c.hidden_dim = config_int(config, "hidden_dim", c.hidden_dim, file);
+  c.num_heads = config_int(config, "num_heads", c.num_heads, file);
+  c.num_layers = config_int(config, "num_layers", c.num_layers, file);
+  c.ff_size = config_int(config, "ff_size", c.ff_size, file);
+  c.point_feat_dim = config_int(config, "point_feat_dim", c.point_feat_dim, file);
+  c.point_input_dim = config_int(config, "point_input_dim", c.point_input_dim, file);
+  c.bps_dim = config_int(config, "bps_dim", c.bps_dim, file);
   if (c.point_input_dim != 7) throw wf::FormatError(file, "config.point_input_dim", "expected 7");
   if (c.hidden_dim % c.num_heads != 0)
     throw wf::FormatError(file, "config.num_heads", "hidden_dim is not divisible by num_heads");
@@ -71,9 +57,9 @@ std::vector<wf::TensorSpec> contact_tensor_specs(const ContactConfig& cfg) {
   std::vector<wf::TensorSpec> s;
   // state_dict order: query_embed is the root's own parameter and comes first.
   s.push_back({"query_embed", {kQueries, h}});
-  add_norm(s, "pose_proj.0", kObjectPoseDim);
+  add_layer_norm(s, "pose_proj.0", kObjectPoseDim);
   add_linear(s, "pose_proj.1", kObjectPoseDim, h);
-  add_norm(s, "bps_proj.0", cfg.bps_dim);
+  add_layer_norm(s, "bps_proj.0", cfg.bps_dim);
   add_linear(s, "bps_proj.1", cfg.bps_dim, h);
   add_linear(s, "point_mlp.0", cfg.point_input_dim, pf);
   add_linear(s, "point_mlp.2", pf, pf);
@@ -81,13 +67,11 @@ std::vector<wf::TensorSpec> contact_tensor_specs(const ContactConfig& cfg) {
   add_linear(s, "affordance_context.0", pf, h);
   for (int i = 0; i < cfg.num_layers; ++i) {
     const std::string l = "temporal_encoder.layers." + std::to_string(i) + ".";
-    s.push_back({l + "self_attn.in_proj_weight", {3 * h, h}});
-    s.push_back({l + "self_attn.in_proj_bias", {3 * h}});
-    add_linear(s, l + "self_attn.out_proj", h, h);
+    add_mha(s, l + "self_attn", h);
     add_linear(s, l + "linear1", h, cfg.ff_size);
     add_linear(s, l + "linear2", cfg.ff_size, h);
-    add_norm(s, l + "norm1", h);
-    add_norm(s, l + "norm2", h);
+    add_layer_norm(s, l + "norm1", h);
+    add_layer_norm(s, l + "norm2", h);
   }
   add_linear(s, "query_mlp.0", 2 * h, h);
   add_linear(s, "query_mlp.2", h, h);
@@ -96,34 +80,19 @@ std::vector<wf::TensorSpec> contact_tensor_specs(const ContactConfig& cfg) {
   return s;
 }
 
-ContactRegressor::ContactRegressor(const ContactConfig& cfg, const TensorSource& source) : cfg_(cfg) {
-  for (const auto& spec : contact_tensor_specs(cfg)) {
-    Shape shape;
-    shape.nd = int(spec.shape.size());
-    for (int i = 0; i < shape.nd; ++i) shape.d[i] = spec.shape[i];
-    Tensor t = source(spec.name, shape).contiguous();
-    if (t.shape() != shape)
-      throw std::invalid_argument("contact regressor: tensor " + spec.name + ": expected " + shape.str() + ", got " +
-                                  t.shape().str());
-    params_[spec.name] = t.clone();
-  }
-}
+ContactRegressor::ContactRegressor(const ContactConfig& cfg, const TensorSource& source)
+    : cfg_(cfg), params_(take_params(contact_tensor_specs(cfg), source, "contact regressor")) {}
 
 ContactRegressor ContactRegressor::load(const wf::WeightsFile& file) {
-  const auto& m = file.manifest();
-  if (m.architecture != kContactArchitecture)
-    throw wf::FormatError(file.path(), "architecture",
-                          std::string("expected \"") + kContactArchitecture + "\", got \"" + m.architecture + "\"");
-  const ContactConfig cfg = ContactConfig::from_json(m.config, file.path());
+  check_architecture(file, kContactArchitecture);
+  const ContactConfig cfg = ContactConfig::from_json(file.manifest().config, file.path());
   file.validate(contact_tensor_specs(cfg));
-  return ContactRegressor(cfg, [&](const std::string& name, const Shape&) { return file.load(name); });
+  return ContactRegressor(cfg, file_tensors(file));
 }
 ContactRegressor ContactRegressor::load(const std::string& path) { return load(wf::WeightsFile::open(path)); }
 
 const Tensor& ContactRegressor::param(const std::string& name) const {
-  auto it = params_.find(name);
-  if (it == params_.end()) throw std::out_of_range("contact regressor: no tensor named " + name);
-  return it->second;
+  return find_param(params_, name, "contact regressor");
 }
 
 ContactRegressor::Output ContactRegressor::forward(const Tensor& obj_bps_in, const Tensor& obj_pose_in,

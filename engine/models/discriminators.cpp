@@ -9,6 +9,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "engine/models/weights_spec.h"
 #include "kernels/ops/activation.h"
 #include "kernels/ops/linear.h"
 #include "kernels/ops/reference/activation_ref.h"
@@ -17,49 +18,9 @@ namespace stacom::models {
 
 namespace {
 
-void add_linear(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t in, int64_t out) {
-  s.push_back({prefix + ".weight", {out, in}});
-  s.push_back({prefix + ".bias", {out}});
-}
-
-int config_int(const nlohmann::json& c, const char* key, int value, const std::string& file) {
-  if (c.contains(key)) {
-    const auto& v = c.at(key);
-    if (!v.is_number_integer() || v.get<int64_t>() < 1 || v.get<int64_t>() > (1 << 20))
-      throw wf::FormatError(file, std::string("config.") + key, "expected an integer in [1, 2^20], got " + v.dump());
-    value = v.get<int>();
-  }
-  return value;
-}
-
-// Every tensor of `specs` from `source`, shape-checked, as owned contiguous copies.
-std::map<std::string, Tensor> take_params(const std::vector<wf::TensorSpec>& specs, const TensorSource& source,
-                                          const char* model) {
-  std::map<std::string, Tensor> params;
-  for (const auto& spec : specs) {
-    Shape shape;
-    shape.nd = int(spec.shape.size());
-    for (int i = 0; i < shape.nd; ++i) shape.d[i] = spec.shape[i];
-    Tensor t = source(spec.name, shape).contiguous();
-    if (t.shape() != shape)
-      throw std::invalid_argument(std::string(model) + ": tensor " + spec.name + ": expected " + shape.str() +
-                                  ", got " + t.shape().str());
-    params[spec.name] = t.clone();
-  }
-  return params;
-}
-
-const Tensor& find_param(const std::map<std::string, Tensor>& params, const std::string& name, const char* model) {
-  auto it = params.find(name);
-  if (it == params.end()) throw std::out_of_range(std::string(model) + ": no tensor named " + name);
-  return it->second;
-}
-
-void check_architecture(const wf::WeightsFile& file, const char* expected) {
-  const std::string& got = file.manifest().architecture;
-  if (got != expected)
-    throw wf::FormatError(file.path(), "architecture",
-                          std::string("expected \"") + expected + "\", got \"" + got + "\"");
+// The discriminators' sizes: integers in [1, 2^20].
+int config_size(const nlohmann::json& c, const char* key, int fallback, const std::string& file) {
+  return config_int(c, key, fallback, file, 1 << 20, "expected an integer in [1, 2^20]");
 }
 
 // A parameter widened to T (the reference path).
@@ -141,12 +102,12 @@ BodyDiscConfig BodyDiscConfig::reduced() {
 BodyDiscConfig BodyDiscConfig::from_json(const nlohmann::json& config, const std::string& file) {
   if (!config.is_object()) throw wf::FormatError(file, "config", "expected an object");
   BodyDiscConfig c;
-  c.num_joints = config_int(config, "num_joints", c.num_joints, file);
+  c.num_joints = config_size(config, "num_joints", c.num_joints, file);
   if (c.num_joints != kBodyDiscJoints)
     throw wf::FormatError(file, "config.num_joints", "expected 21 (SMPL joints 1..21), got " +
                                                          std::to_string(c.num_joints));
-  c.channels = config_int(config, "channels", c.channels, file);
-  c.hidden_dim = config_int(config, "hidden_dim", c.hidden_dim, file);
+  c.channels = config_size(config, "channels", c.channels, file);
+  c.hidden_dim = config_size(config, "hidden_dim", c.hidden_dim, file);
   if (config.contains("joint_weights")) {
     const auto& w = config.at("joint_weights");
     if (!w.is_array() || w.size() != size_t(c.num_joints + 1))
@@ -174,9 +135,9 @@ InteractionDiscConfig InteractionDiscConfig::reduced() {
 InteractionDiscConfig InteractionDiscConfig::from_json(const nlohmann::json& config, const std::string& file) {
   if (!config.is_object()) throw wf::FormatError(file, "config", "expected an object");
   InteractionDiscConfig c;
-  c.input_dim = config_int(config, "input_dim", c.input_dim, file);
-  c.hidden1 = config_int(config, "hidden1", c.hidden1, file);
-  c.hidden2 = config_int(config, "hidden2", c.hidden2, file);
+  c.input_dim = config_size(config, "input_dim", c.input_dim, file);
+  c.hidden1 = config_size(config, "hidden1", c.hidden1, file);
+  c.hidden2 = config_size(config, "hidden2", c.hidden2, file);
   if (config.contains("negative_slope")) {
     const auto& v = config.at("negative_slope");
     // A positive slope keeps the sign of the output equal to the sign of the input (the backward relies on it).
@@ -231,7 +192,7 @@ AMPDiscriminator AMPDiscriminator::load(const wf::WeightsFile& file) {
   check_architecture(file, kBodyDiscArchitecture);
   const BodyDiscConfig cfg = BodyDiscConfig::from_json(file.manifest().config, file.path());
   file.validate(body_disc_tensor_specs(cfg));
-  return AMPDiscriminator(cfg, [&](const std::string& name, const Shape&) { return file.load(name); });
+  return AMPDiscriminator(cfg, file_tensors(file));
 }
 AMPDiscriminator AMPDiscriminator::load(const std::string& path) { return load(wf::WeightsFile::open(path)); }
 
@@ -408,7 +369,7 @@ InteractionAMPDiscriminator InteractionAMPDiscriminator::load(const wf::WeightsF
   check_architecture(file, kInteractionDiscArchitecture);
   const InteractionDiscConfig cfg = InteractionDiscConfig::from_json(file.manifest().config, file.path());
   file.validate(interaction_disc_tensor_specs(cfg));
-  return InteractionAMPDiscriminator(cfg, [&](const std::string& name, const Shape&) { return file.load(name); });
+  return InteractionAMPDiscriminator(cfg, file_tensors(file));
 }
 InteractionAMPDiscriminator InteractionAMPDiscriminator::load(const std::string& path) {
   return load(wf::WeightsFile::open(path));

@@ -26,6 +26,7 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "engine/models/weights_spec.h"
 #include "kernels/gemm.h"
 #include "kernels/gemm/gemm_prepacked.h"
 #include "kernels/ops/activation.h"
@@ -104,35 +105,6 @@ constexpr int kContactCondDim = 16;  // 12 points + 4 validities
 constexpr int kObjectPoseDim = 12;   // R row-major (9) + translation (3)
 
 std::string block_key(int i, const std::string& rest) { return "blocks." + std::to_string(i) + "." + rest; }
-
-void add_linear(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t in, int64_t out) {
-  s.push_back({prefix + ".weight", {out, in}});
-  s.push_back({prefix + ".bias", {out}});
-}
-void add_layer_norm(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t d) {
-  s.push_back({prefix + ".weight", {d}});
-  s.push_back({prefix + ".bias", {d}});
-}
-void add_mha(std::vector<wf::TensorSpec>& s, const std::string& prefix, int64_t d) {
-  s.push_back({prefix + ".in_proj_weight", {3 * d, d}});
-  s.push_back({prefix + ".in_proj_bias", {3 * d}});
-  add_linear(s, prefix + ".out_proj", d, d);
-}
-
-int json_int(const nlohmann::json& c, const char* key, int fallback, const std::string& file) {
-  if (!c.contains(key)) return fallback;
-  const auto& v = c.at(key);
-  if (!v.is_number_integer() || v.get<int64_t>() <= 0 || v.get<int64_t>() > (1 << 24))
-    throw wf::FormatError(file, std::string("config.") + key, "expected a positive integer, got " + v.dump());
-  return v.get<int>();
-}
-float json_float(const nlohmann::json& c, const char* key, float fallback, const std::string& file) {
-  if (!c.contains(key)) return fallback;
-  const auto& v = c.at(key);
-  if (!v.is_number() || !(v.get<double>() > 0))
-    throw wf::FormatError(file, std::string("config.") + key, "expected a positive number, got " + v.dump());
-  return v.get<float>();
-}
 
 // y (rows, d) = LN(x)·(1 + scale[t]) + shift[t], the release's AdaLN (non-affine LN). Row r of x
 // belongs to frame r % T (x starts at a sequence boundary). mod: (T, 2d) [1 + scale | shift] with row
@@ -301,16 +273,16 @@ VelocityConfig VelocityConfig::reduced() {
 VelocityConfig VelocityConfig::from_json(const nlohmann::json& config, const std::string& file) {
   if (!config.is_object()) throw wf::FormatError(file, "config", "expected an object");
   VelocityConfig c;
-  c.d_model = json_int(config, "d_model", c.d_model, file);
-  c.num_heads = json_int(config, "num_heads", c.num_heads, file);
-  c.num_layers = json_int(config, "num_layers", c.num_layers, file);
-  c.ff_size = json_int(config, "ff_size", c.ff_size, file);
-  c.cond_dim = json_int(config, "cond_dim", c.cond_dim, file);
-  c.time_fourier_dim = json_int(config, "time_fourier_dim", c.time_fourier_dim, file);
-  c.bps_dim = json_int(config, "bps_dim", c.bps_dim, file);
-  c.max_len = json_int(config, "max_len", c.max_len, file);
-  c.layer_norm_eps = json_float(config, "layer_norm_eps", c.layer_norm_eps, file);
-  c.adaln_eps = json_float(config, "adaln_eps", c.adaln_eps, file);
+  c.d_model = config_int(config, "d_model", c.d_model, file);
+  c.num_heads = config_int(config, "num_heads", c.num_heads, file);
+  c.num_layers = config_int(config, "num_layers", c.num_layers, file);
+  c.ff_size = config_int(config, "ff_size", c.ff_size, file);
+  c.cond_dim = config_int(config, "cond_dim", c.cond_dim, file);
+  c.time_fourier_dim = config_int(config, "time_fourier_dim", c.time_fourier_dim, file);
+  c.bps_dim = config_int(config, "bps_dim", c.bps_dim, file);
+  c.max_len = config_int(config, "max_len", c.max_len, file);
+  c.layer_norm_eps = config_positive_float(config, "layer_norm_eps", c.layer_norm_eps, file);
+  c.adaln_eps = config_positive_float(config, "adaln_eps", c.adaln_eps, file);
   if (c.d_model % c.num_heads != 0)
     throw wf::FormatError(file, "config.num_heads", "d_model " + std::to_string(c.d_model) + " is not divisible by " +
                                                         std::to_string(c.num_heads) + " heads");
@@ -399,36 +371,22 @@ std::vector<wf::TensorSpec> velocity_tensor_specs(const VelocityConfig& cfg) {
   return s;
 }
 
-VelocityTransformer::VelocityTransformer(const VelocityConfig& cfg, const TensorSource& source) : cfg_(cfg) {
-  for (const auto& spec : velocity_tensor_specs(cfg)) {
-    Shape shape;
-    shape.nd = int(spec.shape.size());
-    for (int i = 0; i < shape.nd; ++i) shape.d[i] = spec.shape[i];
-    Tensor t = source(spec.name, shape).contiguous();
-    if (t.shape() != shape)
-      throw std::invalid_argument("velocity transformer: tensor " + spec.name + ": expected " + shape.str() +
-                                  ", got " + t.shape().str());
-    params_[spec.name] = t.clone();
-  }
+VelocityTransformer::VelocityTransformer(const VelocityConfig& cfg, const TensorSource& source)
+    : cfg_(cfg), params_(take_params(velocity_tensor_specs(cfg), source, "velocity transformer")) {
   packed_ = std::make_shared<const Packed>(cfg, *this);
 }
 
 VelocityTransformer VelocityTransformer::load(const wf::WeightsFile& file) {
-  const auto& m = file.manifest();
-  if (m.architecture != kVelocityArchitecture)
-    throw wf::FormatError(file.path(), "architecture",
-                          std::string("expected \"") + kVelocityArchitecture + "\", got \"" + m.architecture + "\"");
-  const VelocityConfig cfg = VelocityConfig::from_json(m.config, file.path());
+  check_architecture(file, kVelocityArchitecture);
+  const VelocityConfig cfg = VelocityConfig::from_json(file.manifest().config, file.path());
   file.validate(velocity_tensor_specs(cfg));
-  return VelocityTransformer(cfg, [&](const std::string& name, const Shape&) { return file.load(name); });
+  return VelocityTransformer(cfg, file_tensors(file));
 }
 
 VelocityTransformer VelocityTransformer::load(const std::string& path) { return load(wf::WeightsFile::open(path)); }
 
 const Tensor& VelocityTransformer::param(const std::string& name) const {
-  auto it = params_.find(name);
-  if (it == params_.end()) throw std::out_of_range("velocity transformer: no tensor named " + name);
-  return it->second;
+  return find_param(params_, name, "velocity transformer");
 }
 const Tensor& VelocityTransformer::global_mean() const { return param("global_mean"); }
 const Tensor& VelocityTransformer::global_std() const { return param("global_std"); }

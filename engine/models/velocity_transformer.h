@@ -18,7 +18,6 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -27,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/features/motion_layout.h"
+#include "engine/models/weights_spec.h"  // TensorSource
 #include "kernels/arena.h"
 #include "kernels/tape.h"
 #include "kernels/tensor.h"
@@ -73,9 +73,6 @@ struct VelocityConfig {
 // Every tensor of the release's state_dict for `cfg`, in state_dict order, with its exact shape
 // (parameters and the buffers global_mean, global_std, sequence_pos_encoder.pe).
 std::vector<wf::TensorSpec> velocity_tensor_specs(const VelocityConfig& cfg);
-
-// Supplies tensor `name` of shape `shape` (e.g. from a WeightsFile or the test-weight generator).
-using TensorSource = std::function<Tensor(const std::string& name, const Shape& shape)>;
 
 class VelocityTransformer {
  public:
