@@ -6,25 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <sstream>
 
+#include "engine/geometry/nearest_rotation.h"
 #include "weights_format/npy.h"
 
 namespace stacom::geometry {
 
 using wf::FormatError;
-
-double orthonormality_error(const double* r) {
-  double worst = 0;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      double dot = 0;  // (RᵀR)_ij = Σ_k R_ki R_kj
-      for (int k = 0; k < 3; ++k) dot += r[k * 3 + i] * r[k * 3 + j];
-      worst = std::max(worst, std::fabs(dot - (i == j ? 1.0 : 0.0)));
-    }
-  return worst;
-}
 
 namespace {
 
@@ -56,10 +45,6 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
       if (!std::isfinite(m[k]))
         throw FormatError(source, frame_field(t), "non-finite value at [" + std::to_string(k / 4) + "][" +
                                                       std::to_string(k % 4) + "]");
-      // The poses are stored as float32: a larger float64 would become infinite there.
-      if (std::fabs(m[k]) > std::numeric_limits<float>::max())
-        throw FormatError(source, frame_field(t), "value " + format_number(m[k]) + " at [" + std::to_string(k / 4) +
-                                                      "][" + std::to_string(k % 4) + "] is beyond float32's range");
       all_zero = all_zero && m[k] == 0.0;
     }
     if (all_zero) {  // the release's padding: stays zeros, marked invalid
@@ -85,16 +70,15 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
       throw FormatError(source, frame_field(t), "rotation block has determinant " +
                                                     format_number(rotation.determinant()) + " (a reflection, not a rotation)");
     if (error > limits.warn_above) {
-      // Nearest rotation in the Frobenius norm: U Vᵀ from R = U Σ Vᵀ (det > 0 was checked, and with
-      // e ≤ 0.1 the singular values are near 1, so U Vᵀ is a proper rotation).
-      Eigen::JacobiSVD<Eigen::Matrix3d> svd(rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      rotation = svd.matrixU() * svd.matrixV().transpose();
+      // Nearest rotation in the Frobenius norm (det > 0 was checked, and with e ≤ 0.1 the singular values
+      // are near 1, so U Vᵀ is a proper rotation and needs no reflection fix).
+      nearest_rotation(r, r);
       ++repaired;
       if (first_repaired < 0) first_repaired = t;
       worst_repaired = std::max(worst_repaired, error);
     }
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) out.poses.at(t, i, j) = float(rotation(i, j));
+      for (int j = 0; j < 3; ++j) out.poses.at(t, i, j) = float(r[i * 3 + j]);
       out.poses.at(t, i, 3) = float(m[i * 4 + 3]);
     }
     out.poses.at(t, 3, 3) = 1.0f;  // the rest of the last row stays exactly 0

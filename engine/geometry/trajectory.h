@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/geometry/nearest_rotation.h"  // orthonormality_error
 #include "kernels/tensor.h"
 
 namespace stacom::geometry {
@@ -37,9 +38,6 @@ Trajectory load_trajectory(const std::string& path, const std::string& key = "",
 // The same validation on poses already in memory: data holds frames·16 values, row-major 4×4 each.
 Trajectory validate_trajectory(const double* data, int64_t frames, const std::string& source,
                                const TrajectoryLimits& limits = {});
-
-// Orthonormality error of a row-major 3×3 matrix: max |RᵀR − I|.
-double orthonormality_error(const double* r3x3);
 
 // The release's padding: frames [0, T) copied, frames [T, length) all zeros and invalid. T > length is
 // an error here (the release trims; stacom.cpp covers long trajectories with overlapping windows, see

@@ -14,7 +14,6 @@
 //   - without a NORMAL attribute viewers compute flat normals (§3.7.2.1), which is what a box wants.
 #include "engine/output/gltf_scene.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -23,6 +22,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "engine/geometry/nearest_rotation.h"
 #include "engine/output/atomic_file.h"
 #include "engine/output/palette.h"
 
@@ -89,21 +89,14 @@ std::array<float, 4> quaternion_from_matrix_d(const double m[9]) {
   return {float(sign * q[0] / norm), float(sign * q[1] / norm), float(sign * q[2] / norm), float(sign * q[3] / norm)};
 }
 
-// Nearest rotation to the 3×3 block of a 4×4 pose (polar decomposition through the SVD), and how far
-// the block was from orthonormal: max |MᵀM − I|.
-double nearest_rotation(const float* pose4x4, double rotation[9]) {
-  Eigen::Matrix3d m;
+// The rotation nearest to the 3×3 block of a 4×4 pose (geometry::nearest_rotation), and how far the block
+// was from orthonormal: max |MᵀM − I|.
+double pose_rotation(const float* pose4x4, double rotation[9]) {
+  double m[9];
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) m(r, c) = pose4x4[r * 4 + c];
-  const double error = (m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d u = svd.matrixU();
-  const Eigen::Matrix3d v = svd.matrixV();
-  if ((u * v.transpose()).determinant() < 0) u.col(2) *= -1.0;  // a reflection is not a rotation
-  const Eigen::Matrix3d r = u * v.transpose();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) rotation[i * 3 + j] = r(i, j);
-  return error;
+    for (int c = 0; c < 3; ++c) m[r * 3 + c] = pose4x4[r * 4 + c];
+  geometry::nearest_rotation(m, rotation);
+  return geometry::orthonormality_error(m);
 }
 
 // Makes consecutive quaternions of one track lie in the same hemisphere, so that the viewer's slerp
@@ -365,7 +358,7 @@ void object_tracks(const AnimatedObject& object, int64_t frames, std::vector<flo
     if (m[12] != 0.f || m[13] != 0.f || m[14] != 0.f || m[15] != 1.f)
       fail(who, "poses", "frame " + std::to_string(t) + ": the last row must be (0, 0, 0, 1)");
     double r[9];
-    const double error = nearest_rotation(m, r);
+    const double error = pose_rotation(m, r);
     if (error > 0.1)
       fail(who, "poses", "frame " + std::to_string(t) + ": the rotation block is " + std::to_string(error) +
                              " from orthonormal (at most 0.1 is re-orthonormalised)");
