@@ -129,13 +129,13 @@ class VelocityTransformer {
   VelocityConfig cfg_;
   std::map<std::string, Tensor> params_;  // state_dict key → tensor (contiguous, owned)
   // The fused path's weights, packed once at construction for the GEMM micro-kernel (every Linear,
-  // all AdaLN modulation layers stacked into one, the four heads folded into one); defined in
-  // velocity_transformer.cpp. Immutable; copies of the network share it.
+  // each block's AdaLN modulation layers, the four heads folded into one); defined in
+  // velocity_packing.h. Immutable; copies of the network share it.
   struct Packed;
   std::shared_ptr<const Packed> packed_;
   const Tensor& p(const std::string& name) const { return param(name); }
-  // The fused forward: out gets (S, T, 2, 235) (reused when it already has that shape); every
-  // temporary from `arena`; trace (optional) receives the intermediates.
+  // The fused forward (velocity_fused_forward.cpp): out gets (S, T, 2, 235) (reused when it already has
+  // that shape); every temporary from `arena`; trace (optional) receives the intermediates.
   void run(const Window& w, const Tensor& x, float t, Tensor& out, Arena& arena, Trace* trace) const;
 };
 
