@@ -146,11 +146,8 @@ struct BodyVars {
 BodyVars body_forward(Tape& tape, const BodyModel& model, Var rotations, Var betas, Var transl,
                       const BodyRequest& request);
 
-// Naive reference of the whole forward for one body, following smplx's structure literally (dense weights,
-// joints regressed from the shaped vertices, 4×4 transforms): used by the tests against the optimised path.
-// rotations: (J, 9) all joints; betas: (nb); transl: (3) → vertices: (V, 3), joints: (J, 3).
-template <class T>
-void lbs_reference(const BodyModel& model, const T* rotations, const T* betas, int nb, const T* transl, T* vertices,
-                   T* joints);
-
 }  // namespace stacom::body
+
+// The naive reference of the forward, lbs_reference<T>, beside it as kernels/ops/reference does; included here
+// so that every user of body_model.h keeps it.
+#include "engine/body/reference/body_model_ref.h"
