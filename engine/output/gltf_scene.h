@@ -17,10 +17,11 @@
 // Linear blend skinning only: pose-dependent blend shapes are not exported (viewers do not evaluate them).
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "engine/output/quaternion.h"  // local_rotations from matrices or axis-angles
 
 namespace stacom::output {
 
@@ -74,12 +75,5 @@ struct SceneInput {
 std::vector<uint8_t> build_scene_glb(const SceneInput& scene);
 // build_scene_glb, written atomically (temporary name + rename). Throws std::runtime_error on I/O failure.
 void write_scene_glb(const std::string& path, const SceneInput& scene);
-
-// Rotation helpers for callers whose poses are matrices or axis-angles. Quaternions are (x, y, z, w), w ≥ 0.
-std::array<float, 4> quaternion_from_matrix(const float* rotation /* (3, 3) row-major */);
-std::array<float, 4> quaternion_from_axis_angle(const float* axis_angle /* (3,) */);
-// Converts (N, 3, 3) matrices or (N, 3) axis-angles into (N, 4) quaternions, e.g. N = T·J.
-std::vector<float> quaternions_from_matrices(const float* rotations, int64_t count);
-std::vector<float> quaternions_from_axis_angles(const float* axis_angles, int64_t count);
 
 }  // namespace stacom::output
