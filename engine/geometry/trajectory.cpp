@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "engine/geometry/nearest_rotation.h"
@@ -45,6 +46,10 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
       if (!std::isfinite(m[k]))
         throw FormatError(source, frame_field(t), "non-finite value at [" + std::to_string(k / 4) + "][" +
                                                       std::to_string(k % 4) + "]");
+      // The poses are stored as float32: a larger float64 would become infinite there.
+      if (std::fabs(m[k]) > std::numeric_limits<float>::max())
+        throw FormatError(source, frame_field(t), "value " + format_number(m[k]) + " at [" + std::to_string(k / 4) +
+                                                      "][" + std::to_string(k % 4) + "] is beyond float32's range");
       all_zero = all_zero && m[k] == 0.0;
     }
     if (all_zero) {  // the release's padding: stays zeros, marked invalid
