@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   add_make_test_weights_command(app);
   add_generate_command(app);
   add_eval_command(app);
+  add_synth_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

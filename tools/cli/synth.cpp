@@ -1,0 +1,142 @@
+// tools/cli/synth.cpp — `stacom synth`: a procedural data set of two-person carrying sequences (engine/synth) on
+// the body model, written to --out as the files of engine/synth/dataset.h with index.json. Candidates are made in
+// parallel and are independent: the same seed gives the same files at any thread count, and --shard i/n makes
+// every n-th candidate from i so that processes or cluster array jobs split a job without coordination.
+// Candidates that break a quality bound are not written; index.json and the summary say why.
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/body/body_model.h"
+#include "engine/body/synthetic_body.h"
+#include "engine/errors.h"
+#include "engine/output/atomic_file.h"
+#include "engine/synth/dataset.h"
+#include "tools/cli/commands.h"
+#include "tools/cli/progress.h"
+
+namespace stacom::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct SynthArgs {
+  synth::DatasetJob job;
+  std::string split = "train", shard = "0/1", out, body_model;
+  int threads = 0;
+  bool quiet = false, report = false;
+};
+
+void parse_shard(const std::string& text, synth::DatasetJob& job) {
+  long long i = -1, n = -1;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lld/%lld%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n)
+    throw InputError("--shard: expected i/n with 0 <= i < n, got \"" + text + "\"");
+  job.shard = i;
+  job.shards = n;
+}
+
+void run_synth(SynthArgs& a) {
+  if (a.job.count < 1 || a.job.count > 10'000'000) throw InputError("--count: expected 1..10000000 candidates");
+  if (a.job.frames < 128 || a.job.frames > 100'000) throw InputError("--frames: expected 128..100000 frames");
+  a.job.split = a.split == "test" ? synth::Split::Test : synth::Split::Train;
+  parse_shard(a.shard, a.job);
+  if (a.threads < 0) throw InputError("--threads: expected >= 0 (0 = all cores)");
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+  std::error_code ec;
+  fs::create_directories(a.out, ec);
+  if (ec || !fs::is_directory(a.out)) throw OutputError(a.out + ": cannot create the output folder");
+
+  const bool terminal = ::isatty(::fileno(stderr)) == 1;
+  ProgressReporter reporter(terminal, a.quiet);
+  std::unique_ptr<body::BodyModel> loaded;
+  if (!a.body_model.empty()) loaded = std::make_unique<body::BodyModel>(body::load_body_model(a.body_model));
+  const body::BodyModel& body = loaded ? *loaded : body::default_body_model();
+  reporter.log(std::string("body model: ") + (loaded ? a.body_model : "the synthetic stand-in (not SMPL-X)"));
+
+  const std::vector<synth::Candidate> candidates = synth::job_candidates(a.job);
+  const int64_t n = int64_t(candidates.size());
+  std::vector<nlohmann::json> entries(static_cast<size_t>(n));
+  synth::SequenceOptions options;
+  options.frames = a.job.frames;
+  int done = 0;
+  std::string failure;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t k = 0; k < n; ++k) {
+    const synth::Candidate& c = candidates[size_t(k)];
+    try {
+      const synth::Sequence s = synth::make_sequence(body, synth::catalogue_object(a.job.seed, c.object_index), c.type,
+                                                     a.job.seed, c.number, options);
+      entries[size_t(k)] = s.rejected.empty() ? synth::write_sequence(a.out, s, a.job, c) : synth::rejected_entry(s, a.job, c);
+    } catch (const std::exception& e) {
+#pragma omp critical(synth_failure)
+      if (failure.empty()) failure = e.what();
+    }
+#pragma omp critical(synth_progress)
+    reporter.update(Progress{"synth", ++done, int(n)});
+  }
+  reporter.finish();
+  if (!failure.empty()) throw OutputError(failure);
+
+  nlohmann::json index = {{"source", "stacom synth"}, {"seed", a.job.seed}, {"split", a.split},
+                          {"count", a.job.count},     {"shard", a.shard},   {"frames", a.job.frames},
+                          {"sequences", entries}};
+  const std::string index_name = a.job.shards > 1 ? "index_shard" + std::to_string(a.job.shard) + ".json" : "index.json";
+  const std::string text = index.dump(1);
+  output::write_file_atomically((fs::path(a.out) / index_name).string(), std::vector<uint8_t>(text.begin(), text.end()));
+
+  int64_t written = 0;
+  std::map<std::string, int64_t> reasons;
+  double drift = 0, sliding = 0;
+  for (const nlohmann::json& e : entries) {
+    if (e["written"].get<bool>()) {
+      ++written;
+      drift = std::max(drift, e["quality"]["hand_drift_max_m"].get<double>());
+      sliding = std::max(sliding, e["quality"]["foot_sliding_m_per_s"].get<double>());
+    } else {
+      std::string why = e["rejected"].get<std::string>();
+      ++reasons[why.substr(0, why.find_first_of("0123456789"))];
+    }
+  }
+  char line[200];
+  std::snprintf(line, sizeof line, "wrote %lld of %lld candidates to %s in %s (max hand drift %.3f m, max foot sliding %.3f m/s)",
+                static_cast<long long>(written), static_cast<long long>(n), a.out.c_str(),
+                format_duration(reporter.elapsed_seconds()).c_str(), drift, sliding);
+  reporter.log(line);
+  if (a.report)
+    for (const auto& [why, count] : reasons) reporter.log("  rejected " + std::to_string(count) + ": " + why);
+}
+
+}  // namespace
+
+void add_synth_command(CLI::App& app) {
+  CLI::App* c = app.add_subcommand("synth", "Make a procedural data set of two people carrying objects (engine/synth)");
+  auto a = std::make_shared<SynthArgs>();
+  c->add_option("--count", a->job.count, "candidate sequences to make (those that break a quality bound are not written)")
+      ->capture_default_str();
+  c->add_option("--seed", a->job.seed, "data set seed (objects, plans, shapes)")->capture_default_str();
+  c->add_option("--split", a->split, "train or test: the split is by object, one in five held out")
+      ->check(CLI::IsMember({"train", "test"}))
+      ->capture_default_str();
+  c->add_option("--out", a->out, "output folder")->required();
+  c->add_option("--frames", a->job.frames, "frames per sequence (30 fps, >= 128)")->capture_default_str();
+  c->add_option("--shard", a->shard, "i/n: make every n-th candidate from i (index_shard<i>.json)")->capture_default_str();
+  c->add_option("--body-model", a->body_model, "SMPL-X .npz (default: the synthetic stand-in body)");
+  c->add_option("--threads", a->threads, "worker threads (0 = all cores; the files do not depend on it)")
+      ->capture_default_str();
+  c->add_flag("--report", a->report, "list the rejected candidates by reason");
+  c->add_flag("--quiet", a->quiet, "print nothing but errors");
+  c->callback([a] { run_synth(*a); });
+}
+
+}  // namespace stacom::cli
