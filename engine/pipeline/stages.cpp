@@ -258,7 +258,7 @@ sampling::SampleResult run_sampler(const Models& models, const ObjectInput& obje
 void decode_motion(const body::BodyModel& body, const Tensor& out, const std::vector<uint8_t>& frame_valid,
                    output::MotionFile& motion, std::vector<float>& rotations) {
   const int64_t S = out.dim(0), T = out.dim(1);
-  constexpr int64_t P = 2, J = body::kSmplxBodyJoints;
+  constexpr int64_t P = features::kPersons, J = body::kSmplxBodyJoints;
   rotations.assign(size_t(S * P * T * J * 9), 0.f);
   for (int64_t s = 0; s < S; ++s)
     for (int64_t p = 0; p < P; ++p) {
