@@ -10,7 +10,7 @@
 // (no torch): the peer then throws PeerSkipped and stacom-bench reports the case without it.
 //
 // The child's environment lacks OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE (so torch's OpenBLAS picks its best
-// kernel, as the foundation issue asks) and has OPENBLAS_NUM_THREADS = N (torch.set_num_threads does not
+// kernel: a peer runs at its best) and has OPENBLAS_NUM_THREADS = N (torch.set_num_threads does not
 // reach OpenBLAS's own pool; without it a "1-thread" torch run would do its GEMMs on every core).
 #pragma once
 

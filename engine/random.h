@@ -1,4 +1,4 @@
-// engine/random.h — the engine's one seedable random generator (DESIGN.md §3 "Randomness").
+// engine/random.h — the engine's one seedable random generator (docs/ARCHITECTURE.md §3 "Randomness").
 //
 // xoshiro256** (Blackman & Vigna, 2018) seeded through splitmix64, so that any 64-bit seed, even 0,
 // gives a well-mixed state. A (seed, stream) pair names an independent sequence: sample i of a batch

@@ -86,7 +86,7 @@ struct GenerateOptions {
   uint64_t seed = 1;      // the noise x0 (sample i uses stream i: sample i of a batch = the same seed alone)
   int samples = 1;        // S samples of the same input
   int steps = 0;          // Euler steps K; 0 = the motion weights' manifest (the release: 30)
-  // Guidance weights (DESIGN.md §3); negative = the manifest's value (release 200 / 400 / 0: the prior, the
+  // Guidance weights (docs/ARCHITECTURE.md §3); negative = the manifest's value (release 200 / 400 / 0: the prior, the
   // paper's η, is off for release weights; > 0 needs discriminator weights); 0 = off.
   float contact_guidance = -1.f;
   float smooth_guidance = -1.f;

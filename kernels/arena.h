@@ -1,7 +1,7 @@
 // kernels/arena.h — a bump allocator for per-step scratch tensors.
 //
 // A sampling loop runs the same ops every step; allocating fresh heap buffers each time costs
-// first-touch page faults (≈14 µs a page on the VMs we measured, DESIGN.md §10). An Arena hands out
+// first-touch page faults (docs/ARCHITECTURE.md §10). An Arena hands out
 // 64-byte aligned slices of large blocks and reset() makes all of them free again without returning
 // memory to the system. After the first step the arena has grown to the step's high-water mark and
 // later steps allocate nothing. Tensors from an Arena do not own their memory: they are valid until

@@ -1,5 +1,5 @@
-# physics/ — ODE worlds, humanoids from plain data, PD control, CMA-ES, the stability stage.
-# Knows nothing of engine/ (DESIGN.md §2): it takes bodies and targets as plain data.
+# physics/ — ODE set-up (ode_runtime); the stability stage (worlds, humanoids, PD control, CMA-ES) is not built yet.
+# Knows nothing of engine/ (docs/ARCHITECTURE.md §2): it takes bodies and targets as plain data.
 file(GLOB STACOM_PHYSICS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(stacom_physics STATIC ${STACOM_PHYSICS_SOURCES})
 target_include_directories(stacom_physics PUBLIC ${PROJECT_SOURCE_DIR})

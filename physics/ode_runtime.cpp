@@ -1,4 +1,4 @@
-// physics/ode_runtime.cpp — one-time ODE set-up and configuration checks (DESIGN.md §7).
+// physics/ode_runtime.cpp — one-time ODE set-up and configuration checks (docs/ARCHITECTURE.md §7).
 #include "physics/ode_runtime.h"
 
 #include <ode/ode.h>

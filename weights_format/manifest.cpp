@@ -20,7 +20,7 @@ constexpr uint64_t kMaxManifestBytes = 16u << 20;  // a manifest is a few kB; 16
 constexpr int kMaxJsonDepth = 64;
 
 bool dtype_compatible(DType expected, DType stored) {
-  // float32 is the reference dtype; half-precision storage is widened on load (DESIGN.md §4).
+  // float32 is the reference dtype; half-precision storage is widened on load (docs/ARCHITECTURE.md §4).
   return expected == stored || (expected == DType::f32 && (stored == DType::f16 || stored == DType::bf16));
 }
 

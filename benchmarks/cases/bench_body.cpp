@@ -2,7 +2,7 @@
 // (256 bodies), as the guidance uses it:
 //   body_joints_fwd_bwd_256      6D (256, 22, 6) → matrices → joints + Halpe-26 keypoints by skinning only the
 //                                regressor's vertices, then the backward to 6D, betas and translation (one
-//                                guidance step's body work, DESIGN.md §10);
+//                                guidance step's body work, docs/ARCHITECTURE.md §10);
 //   body_fullmesh_fwd_bwd_256    the same gradient by skinning the full mesh first (the release's algorithm);
 //   body_fullmesh_fwd_256        full-mesh forward (vertices + joints + keypoints), no tape.
 //   *_posedirs                   the same on the synthetic body with seeded non-zero pose correctives (the real

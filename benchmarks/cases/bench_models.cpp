@@ -1,13 +1,13 @@
 // benchmarks/cases/bench_models.cpp — `velocity_forward`: one full-size velocity-network evaluation
 // (release sizes 512 / 8 heads / 8 blocks / 1024, T = 128, 2 persons, 1 sample) through the fused
-// inference path, random test weights from the model zoo (seed 1), the window conditioned once in setup;
+// inference path, random test weights from the test models (seed 1), the window conditioned once in setup;
 // peer "torch": the same forward in torch eager (benchmarks/peers/torch_velocity.py).
 #include <memory>
 #include <string>
 
 #include "benchmarks/harness.h"
 #include "benchmarks/python_peer.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/models/velocity_transformer.h"
 #include "kernels/arena.h"
 #include "kernels/tensor.h"
@@ -68,7 +68,7 @@ STACOM_BENCH_CASE(velocity_forward) {
   Case c;
   c.name = "velocity_forward";
   c.description = "velocity network forward, full size (512/8/8/1024), T = 128, 2 persons, 1 sample";
-  // The network's nominal work as the reference computes it (DESIGN.md §10: 31.85 GFLOP, including the ≈24 %
+  // The network's nominal work as the reference computes it (docs/ARCHITECTURE.md §10: 31.85 GFLOP, including the ≈24 %
   // we compute once for both persons), so gflops reads as "reference FLOP per second".
   c.flops = 31.85e9;
   c.setup = [](const Context&) {

@@ -14,7 +14,7 @@
 #include "benchmarks/harness.h"
 #include "benchmarks/python_peer.h"
 #include "engine/body/synthetic_body.h"
-#include "engine/models/model_zoo.h"
+#include "engine/models/test_models.h"
 #include "engine/sampling/sampler.h"
 #include "kernels/arena.h"
 

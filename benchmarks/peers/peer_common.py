@@ -42,7 +42,7 @@ def parse_args(description, add_arguments=None):
 # glibc malloc for the torch peers (read by the dynamic loader, so it must be in the environment at exec): keep
 # freed blocks for reuse instead of returning them to the system (mmap / trim thresholds 4 GiB) and back the heap
 # with transparent huge pages. Torch eager allocates fresh tensors for every op and this VM pays ~14 µs per
-# first-touch page fault (DESIGN.md §10): measured here on the full-mesh guidance step, 1 thread (loaded
+# first-touch page fault (docs/ARCHITECTURE.md §10): measured here on the full-mesh guidance step, 1 thread (loaded
 # machine), 4.7-6.4 s with glibc's defaults, 1.5-1.7 s with these; no loss seen on the other peers.
 MALLOC_TUNABLES = ("glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=4294967296:"
                    "glibc.malloc.trim_threshold=4294967296")
@@ -197,7 +197,7 @@ def load_inputs(folder):
 
 def test_velocity_model(size, seed, cache, mean=None, std=None):
     """The release-architecture velocity network with the test weights of make_random_weights (the generator the
-    C++ model zoo implements). Generating the 61 M full-size values takes ~10 s, so the parameters are cached
+    C++ test models implement). Generating the 61 M full-size values takes ~10 s, so the parameters are cached
     under `cache` for the rest of the stacom-bench run: one flat float32 file read back one tensor at a time, so
     that loading holds no second copy of the weights (it would show in the peer's peak memory)."""
     import numpy as np

@@ -3,7 +3,7 @@
 
 The reference sampler of tools/reference/release_models.py (guidance_step / guided_sample: network velocity under
 torch.no_grad(), contact and smoothness gradients w.r.t. the state by torch.autograd, 200 / 400·k/K weights, the
-contact gradient mask) with the full-size velocity network and the C++ model zoo's test weights (seed 1), on the
+contact gradient mask) with the full-size velocity network and the C++ test models' weights (seed 1), on the
 inputs stacom-bench wrote: inputs.npz (obj_pose (T,4,4), obj_bps (1024,), contact_points (T,2,2,3), contact_valid
 (T,2,2), x0 (1,T,2,235) normalised, global_mean / global_std (235,), k (1,), steps (1,)) and the project's synthetic
 body (synthetic_smplx.npz in the SMPL-X layout, synthetic_halpe.npy its dense (26,V) Halpe regressor).

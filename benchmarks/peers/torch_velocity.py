@@ -2,7 +2,7 @@
 """benchmarks/peers/torch_velocity.py — the torch eager peer of stacom-bench's `velocity_forward`.
 
 The full-size reference velocity network (tools/reference/release_models.py, the release's module tree) with the
-same random test weights as the C++ model zoo (seed 1), the window stacom-bench wrote (obj_pose (T,4,4), obj_bps
+same random test weights as the C++ test models (seed 1), the window stacom-bench wrote (obj_pose (T,4,4), obj_bps
 (1024,), contact_points (T,2,2,3), contact_valid (T,2,2), x (1,T,2,235), t (1,)) conditioned once; the timed work
 is one `model.inference` under torch.no_grad(), torch.set_num_threads equal to ours. stacom-bench runs it (see
 benchmarks/python_peer.h for the protocol); by hand:

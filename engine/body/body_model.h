@@ -7,7 +7,7 @@
 // layout (posedirs reshaped to (P, V·3), pose feature = (R_j − I) for j ≥ 1 flattened row-major, the
 // rel-joint transform chain, A_j = [G_j | t_j − G_j·J_j], translation added last) were read from vchoutas/smplx
 // lbs.py and body_models.py. The release calls SMPL-X with use_pca=True, flat_hand_mean=False (so the hands
-// take hands_mean) and, as loaded, zero PCA coefficients, jaw/eye poses and expression (RELEASE_ARCHITECTURE.md
+// take hands_mean) and, as loaded, zero PCA coefficients, jaw/eye poses and expression (docs/RELEASE_NETWORKS.md
 // §6): joints a caller does not give take those defaults here, or the state a release checkpoint carries once
 // apply_smplx_module_state has made it the defaults.
 //
@@ -51,7 +51,7 @@ struct BodyModelOptions {
 struct BodyModel {
   std::string source;  // file path, or "synthetic"
   int num_vertices = 0, num_joints = 0, num_betas = 0;
-  int shape_coeffs_in_file = 0, expression_coeffs_in_file = 0;  // the file's split (DESIGN.md §4)
+  int shape_coeffs_in_file = 0, expression_coeffs_in_file = 0;  // the file's split (docs/ARCHITECTURE.md §4)
   int num_pose_features = 0;                                    // 9·(J − 1)
   bool posedirs_all_zero = false;                               // lets the forward skip pose correctives
 

@@ -1,7 +1,7 @@
 // engine/body/rotations.h — rotation representations and their derivatives: 6D ↔ matrix, axis-angle ↔
 // matrix, matrix ↔ quaternion, quaternion → axis-angle.
 //
-// Conventions (DESIGN.md §3, RELEASE_ARCHITECTURE.md §5):
+// Conventions (docs/ARCHITECTURE.md §3, docs/RELEASE_NETWORKS.md §5):
 //   - a rotation matrix is row-major 3×3, stored as 9 values [R00 R01 R02 R10 ... R22];
 //   - 6D is the first two ROWS of the matrix [R00 R01 R02 R10 R11 R12] (pytorch3d's convention); the inverse is
 //     Gram–Schmidt with F.normalize semantics (divide by max(‖x‖, 1e-12)), b3 = b1 × b2, stacked as rows;

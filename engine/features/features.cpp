@@ -1,5 +1,5 @@
 // engine/features/features.cpp — 235-d person vectors, object features, windows and the hand-order mapping
-// (see features.h; facts from RELEASE_ARCHITECTURE.md §1.2, §1.3, §1.5, §3, §5).
+// (see features.h; facts from docs/RELEASE_NETWORKS.md §1.2, §1.3, §1.5, §3, §5).
 #include "engine/features/features.h"
 
 #include <stdexcept>

@@ -1,7 +1,7 @@
-// engine/features/features.h — the release's per-person 235-d motion vector (RELEASE_ARCHITECTURE.md §1.2), its
+// engine/features/features.h — the release's per-person 235-d motion vector (docs/RELEASE_NETWORKS.md §1.2), its
 // normalisation, decoding back to SMPL-X parameters, the object-side inputs of the motion and contact models
 // (§1.3, §3), window padding/trimming with a validity mask, and the ONE place where contact hand slots are
-// mapped to Halpe keypoints (DESIGN.md §3).
+// mapped to Halpe keypoints (docs/ARCHITECTURE.md §3).
 //
 // Layouts (F = 235, P = 2 persons, T frames, N surface samples):
 //   person vector (F): engine/features/motion_layout.h (its constants are exported from here too).
@@ -76,7 +76,7 @@ ObjectWindow object_window(const Tensor& poses, const std::vector<uint8_t>& fram
                            int64_t length = kWindowFrames);
 
 // ---------------------------------------------------------------------------------------------------------
-// Hand order: storage slot 0 is the LEFT hand, slot 1 the right (DESIGN.md §3). The release's guidance pulls
+// Hand order: storage slot 0 is the LEFT hand, slot 1 the right (docs/ARCHITECTURE.md §3). The release's guidance pulls
 // Halpe 10 (right wrist) to slot 0 (§7.10); `release_hand_order` reproduces that. This is the only mapping.
 enum class HandOrder { Storage, Release };
 // Halpe keypoint pulled towards storage slot `slot` (0 or 1).

@@ -1,5 +1,5 @@
 // engine/features/motion_layout.h — the layout of the release's per-person 235-d motion vector
-// (RELEASE_ARCHITECTURE.md §1.2) and of the motion state, the one place these numbers are defined.
+// (docs/RELEASE_NETWORKS.md §1.2) and of the motion state, the one place these numbers are defined.
 //
 //   person vector (F = 235): [0:144] 24 SMPL joints × 6D (first two ROWS of R, joint 0 = global orientation),
 //                            [144:154] betas, [154:157] transl (world), [157:235] 26 Halpe joints × xyz (world).

@@ -1,7 +1,7 @@
 // engine/geometry/bps.cpp — BPS basis loading/generation, object normalisation, and the nearest-point
 // search behind the features: a naive reference and blocked AVX2 / AVX-512 brute-force kernels
 // (4 basis points × 8 or 16 sample points per step, samples in structure-of-arrays layout).
-// The release's recipe (normalisation, basis generation) is summarised in RELEASE_ARCHITECTURE.md §5;
+// The release's recipe (normalisation, basis generation) is summarised in docs/RELEASE_NETWORKS.md §5;
 // the deltas convention (nearest point − basis point) is that of sergeyprokudin/bps (bps.encode).
 #include "engine/geometry/bps.h"
 

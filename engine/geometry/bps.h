@@ -1,5 +1,5 @@
 // engine/geometry/bps.h — basis point sets (Prokopenko et al. 2019) as the StaCOM release uses them
-// (RELEASE_ARCHITECTURE.md §5): a fixed basis of N points in the unit ball; the object's surface samples
+// (docs/RELEASE_NETWORKS.md §5): a fixed basis of N points in the unit ball; the object's surface samples
 // are centred on their mean and divided by their largest norm; the feature is, per basis point, the
 // distance to the nearest normalised sample (or, in the "deltas" variant, the vector to it).
 #pragma once
@@ -48,7 +48,7 @@ Tensor bps_deltas(const Tensor& basis, const Tensor& points, BpsKernel kernel = 
 void bps_nearest(const Tensor& basis, const Tensor& points, BpsKernel kernel, Tensor* distances, Tensor* deltas,
                  std::vector<int32_t>* nearest);
 
-// The release's object feature (RELEASE_ARCHITECTURE.md §3 _compute_obj_bps, §5): `samples` fresh
+// The release's object feature (docs/RELEASE_NETWORKS.md §3 _compute_obj_bps, §5): `samples` fresh
 // surface samples drawn from `rng`, normalised, then the distance from each basis point → (N,).
 Tensor object_bps(const TriMesh& mesh, const Tensor& basis, Rng& rng, int64_t samples = 4096);
 

@@ -1,4 +1,4 @@
-// engine/geometry/trajectory.cpp — see trajectory.h. The release's loader (RELEASE_ARCHITECTURE.md §3,
+// engine/geometry/trajectory.cpp — see trajectory.h. The release's loader (docs/RELEASE_NETWORKS.md §3,
 // utils/imutils.py:load_trajectory): .npy, or .npz key obj_pose else the first key; (T, 16) reshaped.
 #include "engine/geometry/trajectory.h"
 

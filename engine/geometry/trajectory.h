@@ -1,5 +1,5 @@
 // engine/geometry/trajectory.h — object trajectories: T world-from-object 4×4 poses, loaded,
-// validated and repaired as DESIGN.md §3 requires, and padded to the networks' 128-frame windows.
+// validated and repaired as docs/ARCHITECTURE.md §3 requires, and padded to the networks' 128-frame windows.
 //
 // Checks per frame: finite; last row (0, 0, 0, 1) within 1e-6 (then set exactly); rotation block with
 // orthonormality error e = max |RᵀR − I| and det R > 0. e > 0.1, or det ≤ 0: rejected (a clear error

@@ -327,8 +327,7 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
                                                      g.valid.data(), opt.diversity_joints),
               "m", std::to_string(g.samples * (g.samples - 1) / 2) + " sample pairs, " +
                        std::to_string(opt.diversity_joints) + " joints");
-  r.skipped.push_back({"fid", "needs a motion feature extractor (a trained network); its weights come with the "
-                              "training issue"});
+  r.skipped.push_back({"fid", "needs a motion feature extractor (a trained network); none is shipped yet"});
   return r;
 }
 

@@ -7,8 +7,8 @@
 //     motion.npz's contact_valid, or the release's gt_contact.npz);
 //   penetration: the object mesh;  IDF: the object mesh and ground-truth bodies (a motion.npz);
 //   hand drift: planned contacts in the generated file (contact_valid = 1 somewhere);
-//   foot sliding: nothing more;  diversity: at least 2 samples;  FID: a feature extractor (frechet.h; its
-//     weights come with the training issue, so it is always skipped for now).
+//   foot sliding: nothing more;  diversity: at least 2 samples;  FID: a feature extractor (frechet.h; no
+//     trained extractor is shipped yet, so it is always skipped).
 // Frames: metrics of the generated motion alone use its valid frames; metrics that compare with the ground
 // truth use the frames both have (the shorter length when they differ) and are valid in both.
 #pragma once

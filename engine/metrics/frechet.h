@@ -4,9 +4,9 @@
 // FID compares the distributions of features of generated and reference motions: fit a Gaussian to each
 // set of feature vectors and take
 //   d² = ‖μ₁ − μ₂‖² + Tr(Σ₁ + Σ₂ − 2·(Σ₁Σ₂)^½).
-// The extractor is a trained network (text-to-motion work trains a motion encoder for it); its weights come
-// with the training issue. Until then `stacom eval` reports FID as skipped and says why; the distance itself
-// is implemented and tested here on Gaussians whose answer is known in closed form.
+// The extractor is a trained network (text-to-motion work trains a motion encoder for it); the project ships
+// none yet, so `stacom eval` reports FID as skipped and says why; the distance itself is implemented and tested
+// here on Gaussians whose answer is known in closed form.
 #pragma once
 
 #include <cstdint>

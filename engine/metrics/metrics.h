@@ -1,4 +1,4 @@
-// engine/metrics/metrics.h — the evaluation metrics of DESIGN.md §5b as plain functions over arrays:
+// engine/metrics/metrics.h — the evaluation metrics of docs/ARCHITECTURE.md §5b as plain functions over arrays:
 // hand–object contact (accuracy, precision, recall, F1), penetration, the interaction distance field (IDF),
 // hand drift, foot sliding and diversity. `stacom eval` (tools/cli/eval.cpp, through evaluate.h) poses the
 // bodies and calls these; the Fréchet distance for FID is in frechet.h.
@@ -22,7 +22,7 @@
 
 namespace stacom::metrics {
 
-// The thresholds of DESIGN.md §5b.
+// The thresholds of docs/ARCHITECTURE.md §5b.
 inline constexpr double kContactDistance = 0.05;     // a hand vertex within 5 cm of the surface: contact
 inline constexpr double kDeepPenetration = 0.04;     // a frame with a vertex deeper than 4 cm
 inline constexpr double kFootFloorDistance = 0.02;   // a foot within 2 cm of the floor is planted

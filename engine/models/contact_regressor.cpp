@@ -1,5 +1,5 @@
 // engine/models/contact_regressor.cpp — see contact_regressor.h. Module tree and forward from
-// tools/reference/release_models.py ContactPointGenerator (RELEASE_ARCHITECTURE.md §2): the temporal
+// tools/reference/release_models.py ContactPointGenerator (docs/RELEASE_NETWORKS.md §2): the temporal
 // encoder is torch's nn.TransformerEncoderLayer, post-norm, GELU (erf), no positional encoding, no mask.
 #include "engine/models/contact_regressor.h"
 

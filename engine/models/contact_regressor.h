@@ -1,5 +1,5 @@
 // engine/models/contact_regressor.h — the release's contact-point regressor (contact_point_generator,
-// RELEASE_ARCHITECTURE.md §2; PyTorch reference tools/reference/release_models.py ContactPointGenerator):
+// docs/RELEASE_NETWORKS.md §2; PyTorch reference tools/reference/release_models.py ContactPointGenerator):
 // per frame, the object pose, its BPS and the affordance-weighted surface points → for each of the 4
 // (person, hand) queries a contact point and a validity logit (sigmoid → probability; no threshold).
 #pragma once

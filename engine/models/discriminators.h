@@ -1,6 +1,6 @@
 // engine/models/discriminators.h — the release's two motion discriminators (model/amp_discriminator.py,
-// RELEASE_ARCHITECTURE.md §4; PyTorch reference tools/reference/release_models.py AMPDiscriminator and
-// InteractionAMPDiscriminator) and the realism score the paper's prior guidance raises (DESIGN.md §5):
+// docs/RELEASE_NETWORKS.md §4; PyTorch reference tools/reference/release_models.py AMPDiscriminator and
+// InteractionAMPDiscriminator) and the realism score the paper's prior guidance raises (docs/ARCHITECTURE.md §5):
 //
 //   AMPDiscriminator (body):  21 rotation matrices (SMPL joints 1..21, row-major) → 21 per-joint logits + 1
 //     global logit; score s = Σ_j w_j·logit_j / Σ_j w_j with the AMPTrainer weights (16 × 1, 4 × 1.5, 2, 1;

@@ -1,10 +1,10 @@
 // engine/models/velocity_fused_forward.cpp — VelocityTransformer::run, the velocity network's fused
-// inference forward (facts from RELEASE_ARCHITECTURE.md §1.4 and tools/reference/release_models.py
+// inference forward (facts from docs/RELEASE_NETWORKS.md §1.4 and tools/reference/release_models.py
 // VelocityTransformer.inference), as a queue of units that free threads take in turn.
 //
 // Internally the motion tokens are kept person-major, h: (S, P, T, d), so that each (sample, person)
 // sequence is one contiguous attention batch item; the output is written back in the release's (S, T, P, F)
-// order. Work shared per call (DESIGN.md §10): the time embedding and every block's six AdaLN modulations
+// order. Work shared per call (docs/ARCHITECTURE.md §10): the time embedding and every block's six AdaLN modulations
 // (six GEMMs of width 2d per block on the T per-frame embeddings, used by both persons and all samples); the
 // object tokens' OCA keys/values per block (one (T, 2d) projection, read by every sample and person through a
 // zero batch stride); CA keys/values are projected once per row, from the other person's tokens written into

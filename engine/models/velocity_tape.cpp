@@ -1,8 +1,8 @@
 // engine/models/velocity_tape.cpp — the release's velocity network on the autodiff tape
 // (VelocityTransformer::velocity_tape, declared in velocity_transformer.h), for guidance whose loss depends on
-// the network's output: the predicted clean sample x̂₁ = x + (1 − t)·f(x) (DESIGN.md §6).
+// the network's output: the predicted clean sample x̂₁ = x + (1 − t)·f(x) (docs/ARCHITECTURE.md §6).
 //
-// The same network as the fused inference path (velocity_fused_forward.cpp; facts from RELEASE_ARCHITECTURE.md
+// The same network as the fused inference path (velocity_fused_forward.cpp; facts from docs/RELEASE_NETWORKS.md
 // §1.4 and tools/reference/release_models.py VelocityTransformer.inference), built from the tape ops of
 // kernels/autodiff (linear, layer norm, fused MHA, GELU, broadcasting arithmetic, shape ops) and the 6D → matrix
 // op of engine/body/rotations.h, so that every backward used here is one that is already checked against central

@@ -2,7 +2,7 @@
 // state_dict tensor list, loading, the conditioning of a window (§1.3), the time embedding and the entry
 // points of the fused forward.
 //
-// Facts from RELEASE_ARCHITECTURE.md §1.1–1.4 and the PyTorch reference tools/reference/release_models.py
+// Facts from docs/RELEASE_NETWORKS.md §1.1–1.4 and the PyTorch reference tools/reference/release_models.py
 // (VelocityTransformer.condition_process / inference). The rest of the network lives beside it:
 // velocity_config.cpp (VelocityConfig), velocity_packing.cpp (the packed weights), velocity_fused_forward.cpp
 // (the fused forward, VelocityTransformer::run), velocity_tape.cpp (the forward on the autodiff tape).

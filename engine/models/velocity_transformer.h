@@ -1,5 +1,5 @@
 // engine/models/velocity_transformer.h — the release's flow-matching velocity network
-// (InterhumanFlow_BPS_DualDisc, RELEASE_ARCHITECTURE.md §1.1–1.4; PyTorch reference:
+// (InterhumanFlow_BPS_DualDisc, docs/RELEASE_NETWORKS.md §1.1–1.4; PyTorch reference:
 // tools/reference/release_models.py VelocityTransformer).
 //
 // Window-based API: the conditioning of one window (object pose, BPS, contact points) is computed once
@@ -89,7 +89,7 @@ class VelocityTransformer {
   // named in the wf::FormatError). The configuration comes from the manifest's "config".
   static VelocityTransformer load(const wf::WeightsFile& file);
   static VelocityTransformer load(const std::string& path);
-  // From any tensor source (the model zoo uses the test-weight generator).
+  // From any tensor source (the test models use the test-weight generator).
   VelocityTransformer(const VelocityConfig& cfg, const TensorSource& source);
 
   const VelocityConfig& config() const { return cfg_; }
@@ -112,7 +112,7 @@ class VelocityTransformer {
 
   // §1.4 on the tape (defined in velocity_tape.cpp): x a Var (S, T, 2, 235) normalised → the velocity Var
   // (S, T, 2, 235), so that the gradient of any function of f(x) reaches x (guidance on the predicted clean
-  // sample x̂₁ = x + (1 − t)·f(x), DESIGN.md §6). The window's conditioning, the time embedding and the AdaLN
+  // sample x̂₁ = x + (1 − t)·f(x), docs/ARCHITECTURE.md §6). The window's conditioning, the time embedding and the AdaLN
   // modulations are constants (no gradient flows into them). Every buffer comes from tape.arena(): the
   // returned Var and its gradients are valid until that arena is reset.
   Var velocity_tape(Tape& tape, const Window& w, Var x, float t) const;

@@ -2,7 +2,7 @@
 //
 // Every output of `stacom generate` (motion.npz, scene.glb, preview.png) goes through here: the bytes
 // are written to a temporary name in the same folder and renamed into place, so a reader never sees a
-// partial file and a failed run leaves no file behind (DESIGN.md §3, "Errors").
+// partial file and a failed run leaves no file behind (docs/ARCHITECTURE.md §3, "Errors").
 #pragma once
 
 #include <cstdint>

@@ -25,7 +25,7 @@
 
 namespace stacom::output {
 
-// Frames per second of every exported animation (DESIGN.md §3).
+// Frames per second of every exported animation (docs/ARCHITECTURE.md §3).
 inline constexpr double kSceneFps = 30.0;
 
 // The four largest skinning influences per vertex.

@@ -27,7 +27,7 @@ int64_t product(const Shape& s) {
   return n;
 }
 
-// The expected shape of every float array for S samples and T frames, in the order of DESIGN.md §5b.
+// The expected shape of every float array for S samples and T frames, in the order of docs/ARCHITECTURE.md §5b.
 struct FloatField {
   const char* key;
   std::vector<float> MotionFile::*member;
@@ -126,7 +126,7 @@ void write_motion_npz(const std::string& path, const MotionFile& m) {
 MotionFile read_motion_npz(const std::string& path) {
   const wf::NpzReader npz(path);
   auto require = [&](const char* key) {
-    if (!npz.has(key)) throw wf::FormatError(path, key, "missing (motion.npz needs it, see DESIGN.md §5b)");
+    if (!npz.has(key)) throw wf::FormatError(path, key, "missing (motion.npz needs it, see docs/ARCHITECTURE.md §5b)");
     return npz.read(key);
   };
 

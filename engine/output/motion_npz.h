@@ -1,4 +1,4 @@
-// engine/output/motion_npz.h — motion.npz, the generated motion as arrays (DESIGN.md §5b): SMPL-X
+// engine/output/motion_npz.h — motion.npz, the generated motion as arrays (docs/ARCHITECTURE.md §5b): SMPL-X
 // parameters stacked as samples × persons × frames, the joints, frame validity, the object's poses, the
 // hand contacts in [left, right] order and a JSON metadata record. Written by `stacom generate`, read by
 // `stacom eval` (also for ground truth in the same layout) and by anyone with NumPy (np.load).

@@ -31,7 +31,7 @@ Injection read_injection(const std::string& path) {
                                               "bps_motion", "contact_points", "contact_valid", "affordance",
                                               "probe_x", "probe_t"};
   for (const std::string& k : z.keys())
-    if (!known.count(k)) throw wf::FormatError(path, k, "is not an inject key (see DESIGN.md §3)");
+    if (!known.count(k)) throw wf::FormatError(path, k, "is not an inject key (see docs/ARCHITECTURE.md §3)");
   Injection in;
   const auto get = [&](const char* key, const std::vector<int64_t>& dims, Tensor& out) {
     if (z.has(key)) out = read_checked(z, key, dims);

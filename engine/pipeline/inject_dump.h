@@ -1,4 +1,4 @@
-// engine/pipeline/inject_dump.h — the `--inject FILE` / `--dump FILE` .npz files of DESIGN.md §3: every random or
+// engine/pipeline/inject_dump.h — the `--inject FILE` / `--dump FILE` .npz files of docs/ARCHITECTURE.md §3: every random or
 // sampled input can be given from a file, and the intermediate results can be written out, so that parity can be
 // tested against any reference. All keys are optional on input; arrays are float32.
 //

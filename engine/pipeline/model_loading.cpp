@@ -20,19 +20,21 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void require_finite(const Tensor& t, const std::string& what) {
-  for (int64_t i = 0; i < t.numel(); ++i)
-    if (!std::isfinite(t.data()[i])) throw InputError(what + ": non-finite value at flat index " + std::to_string(i));
-}
-
-// The BPS basis a weights file carries (manifest "bps": {"basis": name}), or nullopt.
-std::optional<Tensor> manifest_bps_basis(const wf::WeightsFile& file) {
+// The BPS basis a weights file carries (manifest "bps": {"basis": name}) for a network of `points` basis points,
+// or nullopt.
+std::optional<Tensor> manifest_bps_basis(const wf::WeightsFile& file, int64_t points) {
   const nlohmann::json& bps = file.manifest().bps;
   if (!bps.is_object() || !bps.contains("basis") || !bps["basis"].is_string()) return std::nullopt;
-  Tensor basis = file.load(bps["basis"].get<std::string>());
+  const std::string name = bps["basis"].get<std::string>();
+  Tensor basis = file.load(name);
   if (basis.ndim() != 2 || basis.dim(1) != 3)
-    throw wf::FormatError(file.path(), bps["basis"].get<std::string>(), "BPS basis must be (N, 3), got " + basis.shape().str());
-  require_finite(basis, file.path() + ": " + bps["basis"].get<std::string>());
+    throw wf::FormatError(file.path(), name, "BPS basis must be (N, 3), got " + basis.shape().str());
+  if (basis.dim(0) != points)
+    throw wf::FormatError(file.path(), name, "has " + std::to_string(basis.dim(0)) + " points, the network expects " +
+                                                 std::to_string(points));
+  for (int64_t i = 0; i < basis.numel(); ++i)
+    if (!std::isfinite(basis.data()[i]))
+      throw wf::FormatError(file.path(), name, "non-finite value at flat index " + std::to_string(i));
   return basis;
 }
 
@@ -62,7 +64,7 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
   }
   const wf::WeightsFile file = wf::WeightsFile::open(path);
   model.emplace(Model::load(file));
-  if (auto b = manifest_bps_basis(file)) basis = *b;
+  if (auto b = manifest_bps_basis(file, model->config().bps_dim)) basis = *b;
   provenance = provenance_of(file.manifest().provenance);
   const bool is_trained = trained(file.manifest().provenance);
   untrained = untrained || !is_trained;
@@ -171,13 +173,9 @@ Models load_models(const EngineOptions& options) {
   // A basis the weights do not carry: ours, uniform in the unit ball (geometry/bps.h; not numpy's basis).
   for (auto [basis, dim] : {std::pair{&e.motion_basis, e.velocity->config().bps_dim},
                             std::pair{&e.contact_basis, e.contact->config().bps_dim}}) {
-    if (basis->empty()) {
-      Rng rng(kBpsBasisSeed);
-      *basis = geometry::generate_bps_basis(dim, rng);
-    } else if (basis->dim(0) != dim) {
-      throw wf::FormatError("weights", "bps_basis", "has " + std::to_string(basis->dim(0)) + " points, the network expects " +
-                                                        std::to_string(dim));
-    }
+    if (!basis->empty()) continue;
+    Rng rng(kBpsBasisSeed);
+    *basis = geometry::generate_bps_basis(dim, rng);
   }
 
   if (options.body_model.empty()) {

@@ -57,7 +57,9 @@ Request resolve_request(const ObjectInput& object, const GenerateOptions& option
     throw InputError("--batch: expected 1..1024 samples, got " + std::to_string(options.samples));
   r.samples = options.samples;
   r.steps = options.steps > 0 ? options.steps : velocity.config().sampler.steps;
-  if (r.steps < 2 || r.steps > 10000) throw InputError("--steps: expected 2..10000 Euler steps, got " + std::to_string(r.steps));
+  if (r.steps < 2 || r.steps > 10000)
+    throw InputError(std::string(options.steps > 0 ? "--steps" : "the motion weights' config.sampler.steps") +
+                     ": expected 2..10000 Euler steps, got " + std::to_string(r.steps));
   for (float w : {options.contact_guidance, options.smooth_guidance, options.prior_guidance})
     if (!std::isfinite(w)) throw InputError("guidance weights must be finite");
   r.prior = options.prior_guidance >= 0 ? options.prior_guidance : velocity.config().sampler.prior_guidance;

@@ -1,4 +1,4 @@
-// engine/pipeline/stages.h — the generation pipeline as typed stages (docs/ARCHITECTURE.md §2). Engine::generate
+// engine/pipeline/stages.h — the generation pipeline as typed stages (docs/ARCHITECTURE.md §1). Engine::generate
 // runs them in this order; each can be called and tested alone:
 //   resolve_request (object_input.h) → overrides_from_injection → object_features → hand_contacts →
 //   setup_sampling → run_sampler → decode_generation → generation_record (→ write_intermediates for --dump).

@@ -1,8 +1,8 @@
 // engine/sampling/guidance.h — the release's guidance losses and their gradients w.r.t. the current normalised
-// state x_k (RELEASE_ARCHITECTURE.md §1.5; PyTorch reference tools/reference/release_models.py contact_loss,
+// state x_k (docs/RELEASE_NETWORKS.md §1.5; PyTorch reference tools/reference/release_models.py contact_loss,
 // smooth_loss, contact_gradient_mask).
 //
-// Both losses are per sample and summed over samples, so sample i's gradient is its own (DESIGN.md §3: guidance
+// Both losses are per sample and summed over samples, so sample i's gradient is its own (docs/ARCHITECTURE.md §3: guidance
 // normalised per sample, not over the batch as the release does; with one sample the two agree).
 //
 // Shapes: x, grad (S, T, P, F) with P = 2, F = 235; contact points (T, P, 2, 3); validity (T, P, 2) soft weights.

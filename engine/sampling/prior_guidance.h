@@ -1,4 +1,4 @@
-// engine/sampling/prior_guidance.h — the paper's discriminator prior on the sampler state (η ∇ log D, DESIGN.md §5;
+// engine/sampling/prior_guidance.h — the paper's discriminator prior on the sampler state (η ∇ log D, docs/ARCHITECTURE.md §5;
 // not in the release). PyTorch reference: tools/reference/release_models.py prior_log_d.
 //
 // For a normalised state x (S, T, P = 2, 235), per sample s with frame weights v_t (frame_valid, all 1 when
@@ -9,7 +9,7 @@
 //       + Σ_t v_t·log D_inter([R_{t,0}, β_{t,0}, τ_{t,0} | R_{t,1}, β_{t,1}, τ_{t,1}]) / F_s
 // with β the de-normalised betas (dims 144..153) and τ the de-normalised transl (154..156). Either
 // discriminator may be absent (its term is dropped). The value returned is Σ_s L_s, so sample s's gradient is
-// ∂L_s/∂x_s alone (DESIGN.md §3: per sample, summed over samples); guidance RAISES it (v += η·∂L/∂x).
+// ∂L_s/∂x_s alone (docs/ARCHITECTURE.md §3: per sample, summed over samples); guidance RAISES it (v += η·∂L/∂x).
 #pragma once
 #include <cstdint>
 #include <vector>

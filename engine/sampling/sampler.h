@@ -1,5 +1,5 @@
 // engine/sampling/sampler.h — the release's guided flow sampler (`sample_with_condition`,
-// RELEASE_ARCHITECTURE.md §1.5; PyTorch reference tools/reference/release_models.py guided_sample):
+// docs/RELEASE_NETWORKS.md §1.5; PyTorch reference tools/reference/release_models.py guided_sample):
 // K Euler steps x_{k+1} = x_k + s·v·dt with t_k = float32(k)·float32(1/K), where v is the network velocity minus
 // 200·mask⊙∂L_c/∂x_k (contact) minus 400·k/K·∂L_s/∂x_k for 0 < k < K−2 (smoothness), both gradients w.r.t. the
 // current state. A stage hook runs after the update at k = K−2 (the release's physics slot).

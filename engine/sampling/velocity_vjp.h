@@ -1,5 +1,5 @@
 // engine/sampling/velocity_vjp.h — the velocity network linearised at (x, t), for guidance whose losses are
-// evaluated on the predicted clean sample x̂₁ = x + (1 − t)·f(x) (DESIGN.md §6; tools/reference/release_models.py
+// evaluated on the predicted clean sample x̂₁ = x + (1 − t)·f(x) (docs/ARCHITECTURE.md §6; tools/reference/release_models.py
 // guidance_step with guidance_target="x1_hat"): the chain rule then needs u ↦ (∂f/∂x)ᵀ·u, a vector-Jacobian
 // product through the network.
 //

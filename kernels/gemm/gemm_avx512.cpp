@@ -59,11 +59,9 @@ template <int MR, int NV, bool kStridedA>
     for (int v = 0; v < NV; ++v) acc[i][v] = _mm512_setzero_ps();
 
   // Bring the C tile toward L1 while the k loop runs (it is read for beta ≠ 0 and written at the end),
-  // with write intent (PREFETCHW, -mprfchw; every AVX-512 CPU has it): on the development machine (AMD
-  // Zen 5) a plain T0 prefetch left the classic 128-row products writing a C that is not in cache
-  // 15-19 % slower (128x1024x512 into fresh C: 184 against 219 GFLOP/s) and the Strassen ones about 5 %
-  // (212 against 224), and the one-thread velocity forward ran 117.4 against 113.9 ms (medians of 8
-  // interleaved runs). The AVX2 kernels showed no difference beyond the noise and have no C prefetch.
+  // with write intent (PREFETCHW, -mprfchw; every AVX-512 CPU has it): a plain T0 prefetch left products
+  // into a C that is not in cache clearly slower (benchmarks/README.md). The AVX2 kernels showed no
+  // difference and have no C prefetch.
   const auto prefetch_tile = [&](const float* Cd) {
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
@@ -90,10 +88,9 @@ template <int MR, int NV, bool kStridedA>
   };
   // Groups of 4 k steps with one prefetched line each (gemm_internal.h); without a prefetch target the
   // line is the current B row (already on its way: a no-op, cheaper than a branch in the loop).
-  // The non-temporal hint: on the development machine (AMD Zen 5) the cold-weight 128-row products ran
-  // about 2 % faster with it than with T1 (12 interleaved runs each, 128x1024x512 median 195.2 against
-  // 191.3 GFLOP/s), and the one-thread velocity forward 131.0 against 133.4 ms (median of 10 round
-  // medians). Not measured on other AVX-512 CPUs; the AVX2 kernels keep T1.
+  // The non-temporal hint: the cold-weight 128-row products ran a little faster with it than with T1 on
+  // the development machine (benchmarks/README.md); not measured on other AVX-512 CPUs, so the AVX2
+  // kernels keep T1.
   static_assert(kPrefetchFloatsPerK * 4 == 16, "one 64-byte line per 4 k steps");
   const char* pf = reinterpret_cast<const char*>(prefetch ? prefetch : bp);
   const int64_t pf_step = prefetch ? 64 : 0;

@@ -36,7 +36,7 @@ namespace {
 
 // A grow-only, 64-byte aligned scratch buffer. One per thread (thread_local below): after the
 // first calls it has reached the largest size needed and later GEMMs touch no fresh pages
-// (DESIGN.md §10: first-touch page faults are expensive here).
+// (docs/ARCHITECTURE.md §10: first-touch page faults are expensive here).
 class PackBuffer {
  public:
   PackBuffer() = default;

@@ -18,13 +18,10 @@
 // arrangement of Huang, Smith, Henry & van de Geijn, "Strassen's Algorithm Reloaded" (SC16): the
 // additions folded into packing and the micro-kernel rather than done as separate matrix passes.
 //
-// On the development machine (AMD Zen 5, one thread, cold weights, 128 rows as the velocity network
-// runs them), stacom-bench strassen_* against its classic peer: 1.05-1.08x before the micro-kernels
-// prefetched C with write intent (gemm_avx512.cpp), 1.01-1.04x since (that prefetch helped the
-// classic products more); the one-thread velocity forward, the same binary with STACOM_STRASSEN=1/0
-// alternated 10 times: median 118.2 against 122.3 ms (-3.4 %). Short of the 8/7 the multiply-adds
-// promise by the A sums, the second C update and the half as deep k loops. Only those shapes were
-// measured, so PrepackedB::fastest_algorithm takes Strassen for K and N of 512 and more.
+// The gain falls short of the 8/7 the multiply-adds promise by the A sums, the second C update and the
+// half as deep k loops; it was measured for the velocity network's shapes only (stacom-bench strassen_*
+// and velocity_forward, figures in benchmarks/README.md), so PrepackedB::fastest_algorithm takes
+// Strassen for K and N of 512 and more.
 //
 // Accuracy: each element of C is a signed sum of up to four of the products, themselves k-sums of
 // rounded sums of A and B entries, so the error grows with those sums' magnitudes (Higham, Accuracy

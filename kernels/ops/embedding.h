@@ -1,5 +1,5 @@
 // kernels/ops/embedding.h — the two sinusoidal embeddings of the velocity network
-// (RELEASE_ARCHITECTURE.md §1.4), float32, computed the way the release's PyTorch modules compute
+// (docs/RELEASE_NETWORKS.md §1.4), float32, computed the way the release's PyTorch modules compute
 // them in float32 (naive templates in reference/embedding_ref.h).
 //
 // Positional encoding (model/utils.py PositionalEncoding), interleaved, a constant table:

@@ -126,8 +126,7 @@ void layer_norm_modulated_forward_f32(const float* x, int64_t rows, int64_t d, f
   const RowForward forward = row_forward();
   // Each row first asks for the row two ahead (its x, γ and β), so that it arrives while this one is
   // normalised: in the velocity network the modulation table was written long before and x was
-  // pushed out of L2 by the weights of the GEMM that produced it (the AdaLN passes of a forward took
-  // 3.9–5.3 ms without this and 2.7–3.2 ms with it, calling-thread time of the stage profile).
+  // pushed out of L2 by the weights of the GEMM that produced it (figures: benchmarks/README.md).
   const auto prefetch = [&](const float* p) {
     for (int64_t j = 0; j < d; j += 16) __builtin_prefetch(p + j);
   };

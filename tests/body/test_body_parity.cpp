@@ -1,5 +1,5 @@
 // tests/body/test_body_parity.cpp — the body forward and its gradients against PyTorch (fixtures written by
-// tools/reference/fixtures_body.py from tools/reference/lbs_reference.py). Tolerances (issue 3): float32 forward
+// tools/reference/fixtures_body.py from tools/reference/lbs_reference.py). Tolerances: float32 forward
 // ≤ 1e-5·max|ref|, gradients ≤ 1e-4·max|ref|.
 #include <doctest/doctest.h>
 

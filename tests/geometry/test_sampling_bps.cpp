@@ -224,7 +224,7 @@ TEST_CASE("bps: the release basis on box001 against a double brute force; thread
   if (!basis_path || !mesh_path) return;
   const Tensor basis = load_bps_basis(*basis_path);
   REQUIRE(basis.dim(0) == 1024);
-  // RELEASE_ARCHITECTURE.md §5: basis[0] = (0.2086255, −0.7120282, 0.5137987).
+  // docs/RELEASE_NETWORKS.md §5: basis[0] = (0.2086255, −0.7120282, 0.5137987).
   CHECK(basis.at(0, 0) == doctest::Approx(0.2086255).epsilon(1e-6));
   CHECK(basis.at(0, 1) == doctest::Approx(-0.7120282).epsilon(1e-6));
   CHECK(basis.at(0, 2) == doctest::Approx(0.5137987).epsilon(1e-6));

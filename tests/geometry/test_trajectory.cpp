@@ -1,5 +1,5 @@
 // tests/geometry/test_trajectory.cpp — trajectory loading (.npy/.npz, shapes, dtypes, keys), the
-// orthonormality thresholds of DESIGN.md §3, padding frames, and one test per error.
+// orthonormality thresholds of docs/ARCHITECTURE.md §3, padding frames, and one test per error.
 #include <doctest/doctest.h>
 
 #include <algorithm>

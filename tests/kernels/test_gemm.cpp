@@ -2,7 +2,7 @@
 // against the naive gemm_ref<double>, its independence of the thread count, and its argument checks.
 //
 // Tolerances (both must hold):
-//  1. the issue's float32 forward requirement, max|diff| ≤ 1e-5 · max|ref| over the output;
+//  1. the parity tolerance for a float32 forward, max|diff| ≤ 1e-5 · max|ref| over the output;
 //  2. per element, the classic worst-case bound for a float32 sum of K products (Higham, "Accuracy
 //     and Stability of Numerical Algorithms", §3.1): |ĉ − c| ≤ γ_n · (|α|·Σ_k|a_ik·b_kj| + |β|·|c0|)
 //     with γ_n = n·u/(1 − n·u), u = 2⁻²⁴ and n = K + 3 (K products and sums, then α·, β·, +).

@@ -100,7 +100,7 @@ TEST_CASE("stacom eval --json equals evaluate() on the same files; the table lis
   const test::CliRun table = run_stacom("eval --generated " + dir + "/gen.npz", dir);
   REQUIRE(table.exit_code == 0);
   for (const char* part : {"foot sliding", "diversity", "skipped:", "contact", "needs the object mesh (--object)",
-                           "fid", "training issue", "synthetic stand-in body"})
+                           "fid", "none is shipped yet", "synthetic stand-in body"})
     CHECK_MESSAGE(table.out.find(part) != std::string::npos, part);
 }
 

@@ -1,6 +1,6 @@
 // tests/models/test_contact_regressor.cpp — the contact-point regressor against the PyTorch
 // reference's own modules (tools/reference/fixtures_release.py contact_case, seed 2, reduced and
-// full size; the issue's ≤ 1e-4·max|ref|), bad input shapes, 1 vs 2 threads bit for bit, loading errors naming
+// full size; parity within 1e-4·max|ref|), bad input shapes, 1 vs 2 threads bit for bit, loading errors naming
 // the first mismatching tensor.
 #include <doctest/doctest.h>
 #include <omp.h>

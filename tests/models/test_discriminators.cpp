@@ -79,7 +79,7 @@ std::string format_error_of(const std::function<void()>& load) {
 }  // namespace
 
 TEST_CASE("discriminators: tensor lists match the release's counts and parameter totals") {
-  // RELEASE_ARCHITECTURE.md §4: AMPDiscriminator 1,741,846 parameters in 52 entries; the interaction
+  // docs/RELEASE_NETWORKS.md §4: AMPDiscriminator 1,741,846 parameters in 52 entries; the interaction
   // discriminator 338,945 in 6.
   auto total = [](const std::vector<wf::TensorSpec>& specs) {
     int64_t n = 0;

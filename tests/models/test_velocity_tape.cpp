@@ -1,7 +1,7 @@
 // tests/models/test_velocity_tape.cpp — the velocity network on the autodiff tape
 // (VelocityTransformer::velocity_tape): its forward against the fused inference path and the PyTorch fixtures
 // (reduced and full size), its input gradient against PyTorch's autograd (velocity_reduced.npz dx_half_sq =
-// ∂(½Σ f(x)²)/∂x, tools/reference/fixtures_release.py velocity_case; issue 4's 1e-4·max|ref|) and against a
+// ∂(½Σ f(x)²)/∂x, tools/reference/fixtures_release.py velocity_case; within 1e-4·max|ref|) and against a
 // directional central difference; samples are independent on the tape; 1 vs 2 threads give the same bits.
 #include <doctest/doctest.h>
 #include <omp.h>

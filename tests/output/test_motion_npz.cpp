@@ -26,7 +26,7 @@ output::MotionFile random_motion(int64_t S, int64_t T, uint64_t seed) {
     for (float& x : *v) x = u(rng);
   for (float& x : m.contact_valid) x = u(rng) > 0 ? 1.f : 0.f;
   for (size_t t = 0; t < m.valid.size(); ++t) m.valid[t] = t + 2 < m.valid.size() ? 1 : 0;  // two padded frames
-  m.meta_json = output::make_motion_meta({42, 10, "paper", {{"source", "test weights"}, {"seed", 3}}});
+  m.meta_json = output::make_motion_meta({42, 10, "paper", {{"source", "test weights"}, {"seed", 3}}, std::nullopt});
   return m;
 }
 
@@ -65,7 +65,7 @@ TEST_CASE("motion.npz round trip keeps every array bit for bit") {
   CHECK(meta["weights_provenance"]["seed"] == 3);  // the provenance object, not a string of it
   CHECK(meta.contains("stacom_version"));
 
-  // The layout on disk: the keys and shapes of DESIGN.md §5b, in the documented dtypes.
+  // The layout on disk: the keys and shapes of docs/ARCHITECTURE.md §5b, in the documented dtypes.
   wf::NpzReader npz(path);
   CHECK(npz.read("body_pose").shape == std::vector<int64_t>{3, 2, 17, 21, 3});
   CHECK(npz.read("joints").shape == std::vector<int64_t>{3, 2, 17, 55, 3});

@@ -1,5 +1,5 @@
 // tests/pipeline/test_inject_dump.cpp — `--inject` reading (shapes, unknown keys, probe) and `--dump` writing with
-// the keys of DESIGN.md §3.
+// the keys of docs/ARCHITECTURE.md §3.
 #include <doctest/doctest.h>
 
 #include "engine/pipeline/inject_dump.h"

@@ -3,7 +3,7 @@
 // manifest (defaults_for(VelocityConfig)).
 //   - parity with torch: guidance_step_reduced.npz smooth_loss_x1hat / smooth_grad_x1hat / v_guided_x1hat
 //     (release_models.guidance_step with guidance_target="x1_hat", REDUCED net seed 1, state x0 of
-//     sampler_inputs.npz, k = 10 of 30; issue 4's 1e-3·max|ref|);
+//     sampler_inputs.npz, k = 10 of 30; within 1e-3·max|ref|);
 //   - the contact term at x̂₁ against a central difference of L_c(x̂₁(x)) (no torch fixture holds it);
 //   - both terms on at once (two pullbacks of one linearisation) equal the terms computed alone;
 //   - a short x̂₁-guided run is bitwise the same with 1 and 2 threads;

@@ -1,7 +1,7 @@
 // tests/sampling/test_sampler_release.cpp — the complete 30-step guided runs of the REDUCED velocity network
 // (test weights, seed 1) against the PyTorch reference sampler (tools/reference/release_models.guided_sample):
 // smoothness only (sampler_smooth_reduced.npz) and contact + smoothness on the synthetic body
-// (sampler_reduced.npz). Issue 4's requirement: final output within 1e-3·max|ref|.
+// (sampler_reduced.npz). The tolerance: final output within 1e-3·max|ref|.
 #include <doctest/doctest.h>
 
 #include <string>

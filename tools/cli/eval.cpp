@@ -1,4 +1,4 @@
-// tools/cli/eval.cpp — `stacom eval`: the metrics of DESIGN.md §5b between a generated motion.npz and a
+// tools/cli/eval.cpp — `stacom eval`: the metrics of docs/ARCHITECTURE.md §5b between a generated motion.npz and a
 // ground truth (a motion.npz, or the release's gt_contact.npz for contacts only), printed as a table or
 // as one JSON object. The work is engine/metrics/evaluate.h; this file loads the inputs and formats.
 //
@@ -158,7 +158,7 @@ void run_eval(const EvalArgs& a) {
 void add_eval_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "eval", "Metrics of a generated motion.npz against a ground truth: contact accuracy/precision/recall/F1, "
-              "penetration, IDF, hand drift, foot sliding, diversity (DESIGN.md section 5b)");
+              "penetration, IDF, hand drift, foot sliding, diversity (docs/ARCHITECTURE.md §5b)");
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("--generated", a->generated, "the generated motion.npz")->required();
   cmd->add_option("--ground-truth", a->ground_truth,

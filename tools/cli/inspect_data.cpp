@@ -202,7 +202,7 @@ void inspect_motion(const std::string& path) {
   for (int64_t t = 0; t < T; ++t)
     if (m.valid[size_t(t)] && !traj.valid[size_t(t)])
       throw wf::FormatError(path, "object_poses", "frame " + std::to_string(t) + " is all zeros but marked valid");
-  std::printf("%s: motion.npz (DESIGN.md section 5b; every key, dtype and shape checked), %lld samples x %lld persons "
+  std::printf("%s: motion.npz (docs/ARCHITECTURE.md §5b; every key, dtype and shape checked), %lld samples x %lld persons "
               "x %lld frames (%lld valid)\n",
               path.c_str(), static_cast<long long>(S), static_cast<long long>(P), static_cast<long long>(T),
               static_cast<long long>(valid));
@@ -233,7 +233,7 @@ void inspect_motion(const std::string& path) {
     std::printf("\n");
   }
   if (S > 8) std::printf("contacts: (%lld more samples)\n", static_cast<long long>(S - 8));
-  std::printf("valid: the motion.npz layout of DESIGN.md section 5b\n");
+  std::printf("valid: the motion.npz layout of docs/ARCHITECTURE.md §5b\n");
 }
 
 // ---------------------------------------------------------------------------------------------

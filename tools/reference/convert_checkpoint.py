@@ -14,7 +14,7 @@ reference modules of tools/reference/release_models.py (sizes are read from the 
 visible in shapes and come from --motion-heads / --contact-heads, default the release's 8); a missing tensor is an
 error, an unexpected one too for the discriminators and left out with a warning for the motion and contact models,
 as the release loads them (see validate); the 26
-`smpl.model.*` SMPL-X entries of the motion checkpoint are kept (RELEASE_ARCHITECTURE.md §1.1, §8). Output:
+`smpl.model.*` SMPL-X entries of the motion checkpoint are kept (docs/RELEASE_NETWORKS.md §1.1, §8). Output:
 DIR/motion, DIR/contact, DIR/body_disc, DIR/interaction_disc (folders of manifest.json + one .npy per tensor, or
 DIR/<name>.npz with --npz), each with the architecture name, its configuration (sizes, eps, steps 30,
 guidance weights 200/400, ...), the 235-d normalisation statistics (motion model) and the BPS basis
@@ -63,7 +63,7 @@ class ConversionError(Exception):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# BPS basis (RELEASE_ARCHITECTURE.md §5)
+# BPS basis (docs/RELEASE_NETWORKS.md §5)
 # ---------------------------------------------------------------------------------------------------------
 def bps_basis(num_points: int = 1024, seed: int = 42) -> np.ndarray:
     """(num_points, 3) float32, uniform in the unit ball: unit normal directions × radius U^(1/3), drawn from

@@ -3,7 +3,7 @@
 Writes tests/fixtures/geometry/:
   bps_torch.npz       the release's BPS recipe computed with torch's own functions:
                         basis (256, 3)     numpy default_rng(42): normal directions normalised (norm floored
-                                           at 1e-8), radii random()^(1/3) — the recipe of RELEASE_ARCHITECTURE.md §5
+                                           at 1e-8), radii random()^(1/3) — the recipe of docs/RELEASE_NETWORKS.md §5
                                            at a reduced size
                         points (1000, 3)   raw object points: an anisotropic, off-centre box surface sample
                         normalised (1000, 3)  (points − mean) / max norm   (torch.mean, torch.linalg.norm)

@@ -127,7 +127,7 @@ def _conv1d_case(out_dir, name, n, cin, length, cout, k, stride, padding, dilati
     _save(out_dir, name, **_with_r(arrays, r))
 
 
-# --- sinusoidal embeddings (RELEASE_ARCHITECTURE.md §1.4) ------------------------------------------------
+# --- sinusoidal embeddings (docs/RELEASE_NETWORKS.md §1.4) ------------------------------------------------
 
 def _positional_encoding(max_len, d):
     # model/utils.py PositionalEncoding: interleaved sin/cos, float32.

@@ -2,9 +2,9 @@
 """tools/reference/fixtures_release.py — PyTorch parity fixtures for the release's networks and sampler.
 
 generate(fixtures_root) writes tests/fixtures/release/*.npz (make_fixtures.py calls it). All network
-weights come from the deterministic test-weight generator (make_random_weights.test_weight, DESIGN.md §4),
+weights come from the deterministic test-weight generator (make_random_weights.test_weight, docs/ARCHITECTURE.md §4),
 so the C++ tests regenerate them from (seed, config); only inputs and outputs are committed. Every case
-file holds `config_json` (uint8 UTF-8 JSON: architecture, config, seed, notes, the tolerance the issue
+file holds `config_json` (uint8 UTF-8 JSON: architecture, config, seed, notes, the tolerance the test
 states). Arrays are float32 with a leading batch dimension B = 1.
 
   window_inputs.npz     shared inputs of one 128-frame window (synthetic, seeded): obj_pose (1,128,4,4),
@@ -170,7 +170,7 @@ def velocity_case(out_dir, window, size: str):
         block0_head16 = torch.stack(seen["block0"], dim=2)[:, :16]                         # (1,16,2,d)
     config = _case_config("velocity", cfg, VELOCITY_SEED, inputs="window_inputs.npz (x, t, obj_pose, obj_bps, contact_*, "
                           "global_mean/global_std as the model's buffers)",
-                          tolerance="max|diff| <= 1e-4 * max|ref| (issue 4)")
+                          tolerance="max|diff| <= 1e-4 * max|ref|")
     if size == "reduced":
         (dx,) = torch.autograd.grad(0.5 * (velocity ** 2).sum(), x)
         _save(out_dir, "velocity_reduced", config, cond=cond, obj_tokens=obj_tokens, time_embedding=temb, rel=rel,
@@ -303,7 +303,7 @@ def sampler_case(out_dir, window, keypoints_fn, with_contact: bool, fingerprint=
                                       "tools/reference/lbs_reference.py; keypoints = dense Halpe regressor @ posed "
                                       "vertices; pose via axis-angle and batch_rodrigues") if with_contact
                           else "none (contact off)",
-                          tolerance="out: max|diff| <= 1e-3 * max|ref| (issue 4)")
+                          tolerance="out: max|diff| <= 1e-3 * max|ref|")
     arrays = dict(out=res.out, x_step1=res.x_steps[1], v_step0=res.v_steps[0])
     if with_contact:
         arrays["contact_grad_step0"] = res.contact_grads[0]

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """tools/reference/fixtures_weights_format.py — small .npy/.npz files written by NumPy itself, for
-the weights_format reader tests (tests/weights_format/test_numpy_files.cpp).
+the weights_format reader tests (tests/weights_format/test_npy.cpp and test_npz.cpp).
 
 Every array's values follow a formula of its flat C-order index i that the C++ test recomputes, so
 the test checks the reader against NumPy's writer, never against our own output:

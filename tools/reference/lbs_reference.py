@@ -7,7 +7,7 @@ Sources of facts (no code copied):
   - vchoutas/smplx lbs.py / body_models.py: posedirs reshaped to (P, V·3), the relative-joint transform chain,
     A_j = G_j with its translation reduced by G_j·J_j, batch_rodrigues' angle = ‖v + 1e-8‖, translation
     added to joints and vertices, hands_mean added (flat_hand_mean=False);
-  - the StaCOM release's rotation conversions (RELEASE_ARCHITECTURE.md §5): 6D = first two rows with
+  - the StaCOM release's rotation conversions (docs/RELEASE_NETWORKS.md §5): 6D = first two rows with
     F.normalize Gram–Schmidt; matrix → quaternion of old PyTorch3D (argmax candidate, floor 0.1, no sign
     standardisation); quaternion → axis-angle with the small-angle series below 1e-6.
 

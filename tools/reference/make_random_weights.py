@@ -1,12 +1,12 @@
 #!/usr/bin/python3
 """tools/reference/make_random_weights.py — writes random-weight release-architecture models for tests.
 
-Every parameter comes from the deterministic test-weight generator of DESIGN.md §4 (a counter-based hash
+Every parameter comes from the deterministic test-weight generator of docs/ARCHITECTURE.md §4 (a counter-based hash
 of (seed, tensor name, element index) to a uniform value, scaled), which the C++ engine implements
 identically, so that full-size weights never need to be committed: C++ tests regenerate them and compare
 against fixtures that hold only inputs and outputs. Buffers are filled by the architecture: global_mean /
 global_std from the release's statistics (../shared/data/stacom_test01/global_*_235.npy) when asked, else
-mean 0 / std 1; sequence_pos_encoder.pe as RELEASE_ARCHITECTURE.md §1.4.3.
+mean 0 / std 1; sequence_pos_encoder.pe as docs/RELEASE_NETWORKS.md §1.4.3.
 
     /usr/bin/python3 tools/reference/make_random_weights.py --model velocity --size reduced --seed 1 --out DIR [--npz]
     /usr/bin/python3 tools/reference/make_random_weights.py --model all --size full --seed 1 --out DIR --release-stats

@@ -89,7 +89,7 @@ def self_test(listing_path) -> int:
         same = all(k in full_keys for k in reduced.state_dict().keys())
         print(f"{'ok  ' if same else 'FAIL'} reduced {name}: {len(reduced.state_dict())} keys, all full-size key names")
         failures += not same
-    # Parameter counts stated in RELEASE_ARCHITECTURE.md §1.1, §2, §4.
+    # Parameter counts stated in docs/RELEASE_NETWORKS.md §1.1, §2, §4.
     for name, module, expected in [("velocity", VelocityTransformer(FULL_VELOCITY), 61_003_358),
                                    ("contact", ContactPointGenerator(FULL_CONTACT), 3_676_828),
                                    ("body disc", AMPDiscriminator(FULL_BODY_DISC), 1_741_846),

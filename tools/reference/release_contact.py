@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """tools/reference/release_contact.py — the release's contact-point regressor (release class
-contact_point_generator, RELEASE_ARCHITECTURE.md §2) and the per-frame point input the demo builds for it (§3).
+contact_point_generator, docs/RELEASE_NETWORKS.md §2) and the per-frame point input the demo builds for it (§3).
 
 Part of the PyTorch reference of the release (release_models.py imports every module).
 """

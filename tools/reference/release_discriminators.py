@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """tools/reference/release_discriminators.py — the release's two motion discriminators (model/amp_discriminator.py,
-RELEASE_ARCHITECTURE.md §4): AMPDiscriminator (per-joint body pose) and InteractionAMPDiscriminator (the
+docs/RELEASE_NETWORKS.md §4): AMPDiscriminator (per-joint body pose) and InteractionAMPDiscriminator (the
 two-person pair feature).
 
 Part of the PyTorch reference of the release (release_models.py imports every module).

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """tools/reference/release_layers.py — what the reference modules of the release's networks share: the 235-d
-per-person feature layout (RELEASE_ARCHITECTURE.md §1.2, mirrored by engine/features/motion_layout.h), the
+per-person feature layout (docs/RELEASE_NETWORKS.md §1.2, mirrored by engine/features/motion_layout.h), the
 rotation conversions with pytorch3d's conventions (§5) and the object-pose feature (§1.3).
 
 Part of the PyTorch reference of the release (release_models.py imports every module).
@@ -14,7 +14,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parent.parent
 
 # ---------------------------------------------------------------------------------------------------------
-# The 235-d per-person feature vector (RELEASE_ARCHITECTURE.md §1.2)
+# The 235-d per-person feature vector (docs/RELEASE_NETWORKS.md §1.2)
 # ---------------------------------------------------------------------------------------------------------
 POSE_DIM = 144          # 24 SMPL joints × 6D (first two rows of each rotation matrix)
 SHAPE_DIM = 10          # betas
@@ -28,13 +28,13 @@ NUM_PERSONS = 2
 NUM_HANDS = 2
 OBJECT_POSE_DIM = 12    # rotation (9, row-major) + translation (3)
 
-# Halpe-26 wrist indices (RELEASE_ARCHITECTURE.md §6): 9 = LWrist, 10 = RWrist.
+# Halpe-26 wrist indices (docs/RELEASE_NETWORKS.md §6): 9 = LWrist, 10 = RWrist.
 HALPE_LEFT_WRIST = 9
 HALPE_RIGHT_WRIST = 10
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Rotations (pytorch3d conventions, RELEASE_ARCHITECTURE.md §5; DESIGN.md §3: 6D = first two ROWS)
+# Rotations (pytorch3d conventions, docs/RELEASE_NETWORKS.md §5; docs/ARCHITECTURE.md §3: 6D = first two ROWS)
 # ---------------------------------------------------------------------------------------------------------
 def rotation_6d_to_matrix(d6: torch.Tensor) -> torch.Tensor:
     """(..., 6) → (..., 3, 3): Gram–Schmidt on the two rows, third row b1 × b2, stacked as rows."""

@@ -2,7 +2,7 @@
 """tools/reference/release_models.py — PyTorch reference of the public StaCOM release's networks and sampler.
 
 The modules have exactly the module tree, state_dict key names and shapes of the release
-(boycehbz/StaCOM 8d00563, facts in ../shared/RELEASE_ARCHITECTURE.md §1–5), so that a release
+(boycehbz/StaCOM 8d00563, facts in docs/RELEASE_NETWORKS.md §1–5), so that a release
 checkpoint loads 1:1 and so that the C++ engine can be compared against PyTorch's own modules
 (nn.Linear, nn.LayerNorm, nn.MultiheadAttention, nn.TransformerEncoderLayer, F.gelu, autograd).
 They are written from the architecture description, not copied from the release. One module a network:

@@ -29,7 +29,7 @@ def contact_gradient_mask(dtype=torch.bool) -> torch.Tensor:
 
 
 def hand_keypoint_indices(release_hand_order: bool) -> List[int]:
-    """Halpe index of hand slot 0 and 1. Storage is [left, right] (DESIGN.md §3): by default slot 0 is the left
+    """Halpe index of hand slot 0 and 1. Storage is [left, right] (docs/ARCHITECTURE.md §3): by default slot 0 is the left
     wrist (Halpe 9); the release's inference pulls the right wrist (Halpe 10) to slot 0 (§7.10)."""
     if release_hand_order:
         return [HALPE_RIGHT_WRIST, HALPE_LEFT_WRIST]
@@ -44,7 +44,7 @@ KeypointsFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 
 def contact_loss(x, model, contact_points, contact_valid, keypoints_fn: KeypointsFn, release_hand_order=False,
                  pose_format="axis_angle"):
-    """L_c summed over samples of the per-sample release loss (so each sample's gradient is its own, DESIGN.md §3).
+    """L_c summed over samples of the per-sample release loss (so each sample's gradient is its own, docs/ARCHITECTURE.md §3).
     x (B,T,2,235) normalised; contact_points (B,T,2,2,3) world; contact_valid (B,T,2,2) soft weights."""
     B, T, A, _ = x.shape
     mean, std = model.global_mean, model.global_std
@@ -84,7 +84,7 @@ def smooth_loss(x, valid=None):
 
 def prior_log_d(x, model, body_disc: Optional[AMPDiscriminator], interaction_disc: Optional[InteractionAMPDiscriminator],
                 valid=None):
-    """The paper's discriminator prior (not in the release; our definition, DESIGN.md §5), summed over samples:
+    """The paper's discriminator prior (not in the release; our definition, docs/ARCHITECTURE.md §5), summed over samples:
     L_p = mean over valid frames and persons of the body log D + mean over valid frames of the interaction log D.
     Both discriminators see de-normalised values: the rotation matrices of SMPL joints 1..21 (from the 6D),
     and for the interaction feature also betas and transl. x (B,T,2,235) normalised; valid (B,T) or None."""

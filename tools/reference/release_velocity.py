@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """tools/reference/release_velocity.py — the release's flow-matching velocity network (release class
-InterhumanFlow_BPS_DualDisc, RELEASE_ARCHITECTURE.md §1.1, §1.3, §1.4): module tree, state_dict keys and
+InterhumanFlow_BPS_DualDisc, docs/RELEASE_NETWORKS.md §1.1, §1.3, §1.4): module tree, state_dict keys and
 shapes exactly the release's, every size configurable (VelocityConfig) so that reduced test models exist.
 
 Part of the PyTorch reference of the release (release_models.py imports every module).
