@@ -108,9 +108,11 @@ AccessorView checked_view(const tinygltf::Model& model, int accessor_index, int 
   const size_t view_end = view.byteOffset + view.byteLength;
   if (view_end < view.byteOffset || view_end > buffer.data.size())
     throw FormatError(file, where, "bufferView extends past the end of its buffer");
+  // byteOffset is checked on its own: added to the rest, a huge one wraps the sum round to a small end.
+  if (acc.byteOffset > view.byteLength) throw FormatError(file, where, "accessor starts past the end of its bufferView");
   if (count > 0) {
-    const size_t last_end = acc.byteOffset + stride * (count - 1) + element_size;
-    if ((count - 1) > (SIZE_MAX - element_size) / stride || last_end > view.byteLength)
+    if ((count - 1) > (SIZE_MAX - element_size) / stride ||
+        stride * (count - 1) + element_size > view.byteLength - acc.byteOffset)
       throw FormatError(file, where, "accessor extends past the end of its bufferView");
   }
   return {buffer.data.data() + view.byteOffset + acc.byteOffset, stride, count};
