@@ -13,6 +13,7 @@
 #include "engine/models/test_models.h"
 #include "engine/models/velocity_transformer.h"
 #include "kernels/tape.h"
+#include "tests/gradient_check.h"
 #include "tests/sampling/fixture_arrays.h"
 #include "tests/test_support.h"
 #include "weights_format/npy.h"
@@ -124,7 +125,7 @@ TEST_CASE("velocity tape: gradient agrees with a directional central difference 
     return l;
   };
   const float eps = 1e-2f;
-  const double numeric = (loss(eps) - loss(-eps)) / (2.0 * eps);
+  const double numeric = test::central_difference([&](double step) { return loss(float(step)); }, eps);
   double analytic = 0;
   for (int64_t i = 0; i < dx.numel(); ++i) analytic += double(dx.data()[i]) * double(u.data()[i]);
   MESSAGE("directional derivative: tape " << analytic << ", central difference " << numeric);

@@ -19,6 +19,7 @@
 #include "engine/models/test_models.h"
 #include "engine/sampling/sampler.h"
 #include "engine/sampling/velocity_vjp.h"
+#include "tests/gradient_check.h"
 #include "tests/sampling/fixture_arrays.h"
 #include "tests/test_support.h"
 #include "weights_format/manifest.h"
@@ -121,7 +122,7 @@ TEST_CASE("x1_hat guidance: the contact term agrees with a central difference of
                                     unused));
   };
   const float eps = 2e-3f;
-  const double numeric = (loss_at(eps) - loss_at(-eps)) / (2.0 * eps);
+  const double numeric = test::central_difference([&](double step) { return loss_at(float(step)); }, eps);
   double analytic = 0;
   for (int64_t i = 0; i < u.numel(); ++i) analytic += double(g_c.data()[i]) * double(u.data()[i]);
   MESSAGE("directional derivative of L_c(x1_hat): sampler " << analytic << ", central difference " << numeric);
