@@ -147,7 +147,3 @@ BodyVars body_forward(Tape& tape, const BodyModel& model, Var rotations, Var bet
                       const BodyRequest& request);
 
 }  // namespace stacom::body
-
-// The naive reference of the forward, lbs_reference<T>, beside it as kernels/ops/reference does; included here
-// so that every user of body_model.h keeps it.
-#include "engine/body/reference/body_model_ref.h"

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/body/body_model.h"
+#include "engine/body/reference/body_model_ref.h"
 #include "engine/body/lbs.h"
 #include "engine/body/rotations.h"
 #include "engine/body/synthetic_body.h"
