@@ -97,7 +97,7 @@ wf::NamedArrays release_test_tensors(const std::string& arch, const std::string&
     throw std::invalid_argument("--arch must be velocity, contact, body-disc or interaction-disc, got " + arch);
   }
   m.provenance = {{"source", "random test weights"},
-                  {"generator", "stacom test-weight hash (DESIGN.md §4)"},
+                  {"generator", "stacom test-weight hash (weights_format/SPEC.md section 8)"},
                   {"seed", seed},
                   {"script", "stacom make-test-weights"},
                   {"statistics", "mean 0, std 1"},

@@ -56,7 +56,7 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
                   MakeDefault make_default) {
   if (path.empty()) {
     model.emplace(make_default());
-    provenance = {{"source", "random test weights"}, {"generator", "stacom test-weight hash (DESIGN.md §4)"},
+    provenance = {{"source", "random test weights"}, {"generator", "stacom test-weight hash (weights_format/SPEC.md section 8)"},
                   {"seed", kDefaultWeightsSeed}, {"trained", false}};
     untrained = true;
     description.push_back(std::string(label) + " weights: embedded default = seeded RANDOM full-size weights (not a trained model)");

@@ -166,7 +166,7 @@ def main(argv=None) -> int:
     for kind in kinds:
         module = build_test_model(kind, args.size, args.seed, mean, std)
         target = out / f"{kind}-{args.size}" if len(kinds) > 1 else out
-        provenance = {"source": "random test weights", "generator": "stacom test-weight hash (DESIGN.md §4)",
+        provenance = {"source": "random test weights", "generator": "stacom test-weight hash (weights_format/SPEC.md section 8)",
                       "seed": args.seed, "script": "tools/reference/make_random_weights.py",
                       "statistics": "release global_*_235.npy" if mean is not None else "mean 0, std 1",
                       "trained": False}
