@@ -35,8 +35,8 @@ void eigen_peer_gemm(bool b_transposed, int64_t M, int64_t N, int64_t K, const f
 
 // The attention core with one zero key: per head h, ctx_h = softmax([q_h·k_hᵀ·scale, 0])·[v_h; 0]. q, k, v and
 // ctx are (tokens, heads·head_dim) row-major; head h is columns h·head_dim ... (h + 1)·head_dim − 1.
-void eigen_peer_attention(int64_t tokens, int64_t heads, int64_t head_dim, float scale, const float* q,
-                          const float* k, const float* v, float* ctx);
+void eigen_peer_attention(int64_t tokens, int64_t heads, int64_t head_dim, float scale, const float* q, const float* k,
+                          const float* v, float* ctx);
 
 // Non-affine layer norm of the rows of x (rows, width) into y.
 void eigen_peer_layer_norm(int64_t rows, int64_t width, float eps, const float* x, float* y);

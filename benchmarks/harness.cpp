@@ -15,8 +15,8 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <nlohmann/json.hpp>
 #include <omp.h>
+#include <nlohmann/json.hpp>
 
 #include "benchmarks/runner.h"
 
@@ -144,8 +144,8 @@ ChildResult run_child(const std::vector<std::string>& args, const std::vector<st
   for (char** e = environ; *e; ++e) {
     const std::string key = key_of(*e);
     const bool unset = std::find(unset_env.begin(), unset_env.end(), key) != unset_env.end();
-    const bool replaced = std::any_of(set_env.begin(), set_env.end(),
-                                      [&](const std::string& s) { return key_of(s) == key; });
+    const bool replaced =
+        std::any_of(set_env.begin(), set_env.end(), [&](const std::string& s) { return key_of(s) == key; });
     if (!unset && !replaced) env_storage.push_back(*e);
   }
   env_storage.insert(env_storage.end(), set_env.begin(), set_env.end());
@@ -173,8 +173,7 @@ ChildResult run_child(const std::vector<std::string>& args, const std::vector<st
   for (ssize_t got; (got = read(out_pipe[0], buffer, sizeof buffer)) > 0;) result.out.append(buffer, size_t(got));
   close(out_pipe[0]);
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
 }

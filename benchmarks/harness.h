@@ -48,10 +48,10 @@ struct Context {
 // How a case and its peers are timed (main.cpp fills it from the command line; a Python peer gets the same
 // numbers so that both sides run the same loop).
 struct Options {
-  int min_reps = 5;          // timed repetitions at least
-  int max_reps = 1000;       // and at most
-  double min_time_s = 0.5;   // keep repeating until this much time is spent in timed repetitions
-  double warmup_s = 0.05;    // untimed repetitions (at least one) for this long
+  int min_reps = 5;         // timed repetitions at least
+  int max_reps = 1000;      // and at most
+  double min_time_s = 0.5;  // keep repeating until this much time is spent in timed repetitions
+  double warmup_s = 0.05;   // untimed repetitions (at least one) for this long
 };
 
 struct Stats {
@@ -114,14 +114,14 @@ void do_not_optimise(const void* p);
 #define STACOM_BENCH_CONCAT_INNER(a, b) a##b
 #define STACOM_BENCH_CONCAT(a, b) STACOM_BENCH_CONCAT_INNER(a, b)
 // Defines a function returning a Case and registers it at static-initialisation time.
-#define STACOM_BENCH_CASE(ident)                                                                      \
-  static ::stacom::bench::Case STACOM_BENCH_CONCAT(stacom_bench_make_, ident)();                      \
-  [[maybe_unused]] static const int STACOM_BENCH_CONCAT(stacom_bench_registered_, ident) =           \
-      ::stacom::bench::register_case(&STACOM_BENCH_CONCAT(stacom_bench_make_, ident));               \
+#define STACOM_BENCH_CASE(ident)                                                           \
+  static ::stacom::bench::Case STACOM_BENCH_CONCAT(stacom_bench_make_, ident)();           \
+  [[maybe_unused]] static const int STACOM_BENCH_CONCAT(stacom_bench_registered_, ident) = \
+      ::stacom::bench::register_case(&STACOM_BENCH_CONCAT(stacom_bench_make_, ident));     \
   static ::stacom::bench::Case STACOM_BENCH_CONCAT(stacom_bench_make_, ident)()
 // The same for a function returning several cases (e.g. one per shape).
-#define STACOM_BENCH_CASES(ident)                                                                     \
-  static std::vector<::stacom::bench::Case> STACOM_BENCH_CONCAT(stacom_bench_make_, ident)();         \
-  [[maybe_unused]] static const int STACOM_BENCH_CONCAT(stacom_bench_registered_, ident) =           \
-      ::stacom::bench::register_cases(&STACOM_BENCH_CONCAT(stacom_bench_make_, ident));              \
+#define STACOM_BENCH_CASES(ident)                                                             \
+  static std::vector<::stacom::bench::Case> STACOM_BENCH_CONCAT(stacom_bench_make_, ident)(); \
+  [[maybe_unused]] static const int STACOM_BENCH_CONCAT(stacom_bench_registered_, ident) =    \
+      ::stacom::bench::register_cases(&STACOM_BENCH_CONCAT(stacom_bench_make_, ident));       \
   static std::vector<::stacom::bench::Case> STACOM_BENCH_CONCAT(stacom_bench_make_, ident)()

@@ -11,8 +11,8 @@
 // "peer <name> skipped: <why>" on stderr. rounds: how many times ours and the peers were run in turn
 // (--rounds); with more than one, medians are the median of the rounds' medians, min/max over all rounds.
 #include <algorithm>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -20,9 +20,9 @@
 #include <string>
 #include <vector>
 
+#include <omp.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <omp.h>
 
 #include "benchmarks/harness.h"
 #include "benchmarks/runner.h"
@@ -118,7 +118,6 @@ Stats combine_rounds(const std::vector<Stats>& rounds) {
 
 // A measured figure or null when unknown (negative).
 nlohmann::json mb_or_null(double mb) { return mb >= 0 ? nlohmann::json(mb) : nlohmann::json(); }
-
 
 void print_table_header() {
   std::printf("%-28s %3s %-24s %10s %10s %10s %8s %6s %7s | %-15s %10s %8s %7s %7s  %s\n", "case", "thr", "kernel",
@@ -294,8 +293,8 @@ int main(int argc, char** argv) {
               std::printf(" | %-15s error: %s\n", r->name.c_str(), r->error.c_str());
             } else {
               std::printf(" | %-15s %10.3f %8.1f %6.2fx %7.0f  %s\n", r->name.c_str(), r->stats.median_s * 1e3,
-                          gflops_of(flops, r->stats.median_s), r->stats.median_s / ours.median_s,
-                          r->stats.peak_rss_mb, r->kernel.c_str());
+                          gflops_of(flops, r->stats.median_s), r->stats.median_s / ours.median_s, r->stats.peak_rss_mb,
+                          r->kernel.c_str());
             }
           };
           if (peers.empty()) print_row(nullptr);

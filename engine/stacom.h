@@ -49,21 +49,21 @@ struct EngineOptions {
 // One object and its motion, validated. Build it with load_object() or default_object(), or fill it in code.
 struct ObjectInput {
   std::string name = "object";
-  geometry::TriMesh mesh;              // object frame, metres
-  Tensor poses;                        // poses: (T, 4, 4) world-from-object, validated (geometry/trajectory.h)
+  geometry::TriMesh mesh;  // object frame, metres
+  Tensor poses;            // poses: (T, 4, 4) world-from-object, validated (geometry/trajectory.h)
   // given_poses: (T, 4, 4) the matrices as the file gave them, before any re-orthonormalisation: what the
   // networks read (the release feeds its networks the raw matrices); empty: the networks read `poses`. Code that
   // changes `poses` after load_object must change or clear this too (only the shapes are checked).
   Tensor given_poses;
-  std::vector<uint8_t> frame_valid;    // frame_valid: (T,) 0 on the release's all-zero padding frames
-  Tensor affordance;                   // affordance: (N,) scores per surface sample, or empty: the heuristic
-  Tensor contact_points;               // contact_points: (T, 2, 2, 3) world [person][left, right], or empty
-  Tensor contact_valid;                // contact_valid: (T, 2, 2) in [0, 1], or empty: the contact model
-  std::vector<std::string> notes;      // what was loaded or repaired, one line each (for the log)
+  std::vector<uint8_t> frame_valid;  // frame_valid: (T,) 0 on the release's all-zero padding frames
+  Tensor affordance;                 // affordance: (N,) scores per surface sample, or empty: the heuristic
+  Tensor contact_points;             // contact_points: (T, 2, 2, 3) world [person][left, right], or empty
+  Tensor contact_valid;              // contact_valid: (T, 2, 2) in [0, 1], or empty: the contact model
+  std::vector<std::string> notes;    // what was loaded or repaired, one line each (for the log)
 };
 
 struct ObjectFiles {
-  std::string mesh;        // .obj / .gltf / .glb
+  std::string mesh;  // .obj / .gltf / .glb
   double mesh_scale = 1.0;
   std::string trajectory;  // (T, 4, 4) or (T, 16) .npy / .npz
   std::string affordance;  // .npz with `sampled_scores` (N,), optional
@@ -83,9 +83,9 @@ struct Progress {
 };
 
 struct GenerateOptions {
-  uint64_t seed = 1;      // the noise x0 (sample i uses stream i: sample i of a batch = the same seed alone)
-  int samples = 1;        // S samples of the same input
-  int steps = 0;          // Euler steps K; 0 = the motion weights' manifest (the release: 30)
+  uint64_t seed = 1;  // the noise x0 (sample i uses stream i: sample i of a batch = the same seed alone)
+  int samples = 1;    // S samples of the same input
+  int steps = 0;      // Euler steps K; 0 = the motion weights' manifest (the release: 30)
   // Guidance weights (docs/ARCHITECTURE.md §3); negative = the manifest's value (release 200 / 400 / 0: the prior, the
   // paper's η, is off for release weights; > 0 needs discriminator weights); 0 = off.
   float contact_guidance = -1.f;
@@ -96,19 +96,19 @@ struct GenerateOptions {
   // left out of the smoothness term. Off: they are conditioned and guided by those terms like real frames, as the
   // release does. (The discriminator prior, the paper's term, weights padded frames 0 either way.)
   bool mask_padded_frames = false;
-  bool physics = false;             // the stability stage (not built: the identity stage runs, with a warning)
-  std::string inject;               // .npz of inputs to use instead of sampling them (pipeline/inject_dump.h)
-  std::string dump;                 // .npz to write intermediates to
+  bool physics = false;  // the stability stage (not built: the identity stage runs, with a warning)
+  std::string inject;    // .npz of inputs to use instead of sampling them (pipeline/inject_dump.h)
+  std::string dump;      // .npz to write intermediates to
   std::function<void(const Progress&)> progress;  // called from the generating thread; may be empty
-  std::function<void(const std::string&)> log;   // each line of Generation::log as it happens; may be empty
+  std::function<void(const std::string&)> log;    // each line of Generation::log as it happens; may be empty
 };
 
 struct Generation {
-  output::MotionFile motion;           // every array of motion.npz (README: motion.npz); meta_json = meta serialised
-  output::MotionMeta meta;             // the record motion.npz's meta_json holds, as fields
-  std::vector<float> rotations;        // rotations: (S, P, T, 22, 9) local joint rotation matrices (row-major)
-  int64_t real_frames = 0;             // frames of the input inside the window (the rest is padding)
-  std::vector<std::string> log;        // what was used and what happened, one line each
+  output::MotionFile motion;     // every array of motion.npz (README: motion.npz); meta_json = meta serialised
+  output::MotionMeta meta;       // the record motion.npz's meta_json holds, as fields
+  std::vector<float> rotations;  // rotations: (S, P, T, 22, 9) local joint rotation matrices (row-major)
+  int64_t real_frames = 0;       // frames of the input inside the window (the rest is padding)
+  std::vector<std::string> log;  // what was used and what happened, one line each
 };
 
 class Engine {

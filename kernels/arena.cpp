@@ -20,8 +20,7 @@ Arena::Arena(size_t initial_bytes) {
   if (initial_bytes) add_block(initial_bytes);
 }
 
-Arena::Arena(Arena&& o) noexcept
-    : blocks_(std::move(o.blocks_)), in_use_(o.in_use_), high_water_(o.high_water_) {
+Arena::Arena(Arena&& o) noexcept : blocks_(std::move(o.blocks_)), in_use_(o.in_use_), high_water_(o.high_water_) {
   o.blocks_.clear();
   o.in_use_ = o.high_water_ = 0;
 }

@@ -129,8 +129,7 @@ Isa resolve_isa(const char* env_value, const CpuFeatures& features, std::string*
   const std::optional<Isa> asked = parse_isa(env_value);
   if (!asked) {
     if (warning)
-      *warning = std::string("STACOM_ISA=") + env_value + " is not one of generic|avx2|avx512; using " +
-                 isa_name(best);
+      *warning = std::string("STACOM_ISA=") + env_value + " is not one of generic|avx2|avx512; using " + isa_name(best);
     return best;
   }
   if (!isa_supported(*asked, features)) {

@@ -41,8 +41,8 @@ bool isa_supported(Isa isa, const CpuFeatures& features);
 bool isa_supported(Isa isa);  // on this CPU
 Isa best_supported_isa(const CpuFeatures& features);
 
-const char* isa_name(Isa isa);                           // "generic", "avx2", "avx512"
-std::optional<Isa> parse_isa(std::string_view name);     // the names above, case-sensitive
+const char* isa_name(Isa isa);                        // "generic", "avx2", "avx512"
+std::optional<Isa> parse_isa(std::string_view name);  // the names above, case-sensitive
 
 // What STACOM_ISA = env_value (nullptr when unset) selects on a CPU with these features. A
 // warning, when there is one, is written to *warning (unknown name, or an ISA the CPU lacks).

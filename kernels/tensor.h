@@ -72,13 +72,13 @@ class Tensor {
   // Views. reshape requires a contiguous tensor (one extent may be -1); the others work on any strides.
   Tensor reshape(const Shape& shape) const;
   Tensor slice(int dim, int64_t begin, int64_t end) const;  // [begin, end) along dim
-  Tensor select(int dim, int64_t index) const;             // drops dim
+  Tensor select(int dim, int64_t index) const;              // drops dim
   Tensor transpose(int a, int b) const;
   Tensor permute(std::initializer_list<int> order) const;
 
   // Copies.
-  Tensor clone() const;       // contiguous owned copy
-  Tensor contiguous() const;  // *this if already contiguous, else clone()
+  Tensor clone() const;               // contiguous owned copy
+  Tensor contiguous() const;          // *this if already contiguous, else clone()
   void copy_from(const Tensor& src);  // same shape, any strides on both sides
   void fill(float value);
 

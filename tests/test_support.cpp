@@ -1,13 +1,13 @@
 // tests/test_support.cpp — see test_support.h.
 #include "tests/test_support.h"
 
+#include <unistd.h>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace stacom::test {
 

@@ -32,9 +32,9 @@ struct DTypeInfo {
   size_t size;
 };
 constexpr DTypeInfo kDTypes[] = {
-    {DType::f32, "float32", "<f4", 4}, {DType::f64, "float64", "<f8", 8}, {DType::f16, "float16", "<f2", 2},
-    {DType::bf16, "bfloat16", "<u2", 2}, {DType::i32, "int32", "<i4", 4}, {DType::i64, "int64", "<i8", 8},
-    {DType::u8, "uint8", "|u1", 1},      {DType::u16, "uint16", "<u2", 2}, {DType::b1, "bool", "|b1", 1},
+    {DType::f32, "float32", "<f4", 4},   {DType::f64, "float64", "<f8", 8}, {DType::f16, "float16", "<f2", 2},
+    {DType::bf16, "bfloat16", "<u2", 2}, {DType::i32, "int32", "<i4", 4},   {DType::i64, "int64", "<i8", 8},
+    {DType::u8, "uint8", "|u1", 1},      {DType::u16, "uint16", "<u2", 2},  {DType::b1, "bool", "|b1", 1},
     {DType::u32, "uint32", "<u4", 4},  // faces/kintree of SMPL-X files converted from pickles
 };
 const DTypeInfo& info(DType t) {

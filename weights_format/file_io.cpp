@@ -21,15 +21,15 @@ std::vector<uint8_t> read_file(const std::string& path, uint64_t max_bytes) {
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (ec) throw FormatError(path, "file", "cannot get its size: " + ec.message());
   if (size > max_bytes)
-    throw FormatError(path, "file", "is " + std::to_string(size) + " bytes, more than the limit of " +
-                                        std::to_string(max_bytes));
+    throw FormatError(path, "file",
+                      "is " + std::to_string(size) + " bytes, more than the limit of " + std::to_string(max_bytes));
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw FormatError(path, "file", std::string("cannot open: ") + std::strerror(errno));
   std::vector<uint8_t> bytes(size);
   const size_t got = size ? std::fread(bytes.data(), 1, size, f) : 0;
   std::fclose(f);
-  if (got != size) throw FormatError(path, "file", "short read (" + std::to_string(got) + " of " +
-                                                       std::to_string(size) + " bytes)");
+  if (got != size)
+    throw FormatError(path, "file", "short read (" + std::to_string(got) + " of " + std::to_string(size) + " bytes)");
   return bytes;
 }
 
@@ -53,8 +53,8 @@ void write_file_atomic(const std::string& path, const uint8_t* data, size_t size
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     saved_errno = errno;
     std::remove(tmp.c_str());
-    throw FormatError(path, "write", std::string("cannot rename the temporary into place: ") +
-                                         std::strerror(saved_errno));
+    throw FormatError(path, "write",
+                      std::string("cannot rename the temporary into place: ") + std::strerror(saved_errno));
   }
 }
 

@@ -32,8 +32,10 @@ int json_depth(const std::string& text) {
   for (size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
-      if (c == '\\') ++i;
-      else if (c == '"') in_string = false;
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
     } else if (c == '"') {
       in_string = true;
     } else if (c == '{' || c == '[') {
@@ -52,7 +54,8 @@ std::vector<int64_t> parse_shape(const json& j, const std::string& file, const s
   uint64_t numel = 1;
   for (const json& d : j) {
     if (!d.is_number_integer()) throw FormatError(file, field, "expected integers, got " + d.dump());
-    if (d.is_number_unsigned() ? d.get<uint64_t>() > (uint64_t(1) << 62) : (d.get<int64_t>() < 0 || d.get<int64_t>() > (int64_t(1) << 62)))
+    if (d.is_number_unsigned() ? d.get<uint64_t>() > (uint64_t(1) << 62)
+                               : (d.get<int64_t>() < 0 || d.get<int64_t>() > (int64_t(1) << 62)))
       throw FormatError(file, field, "extent " + d.dump() + " is negative or larger than 2^62");
     shape.push_back(d.get<int64_t>());
     if (__builtin_mul_overflow(numel, uint64_t(shape.back()), &numel) || numel > (uint64_t(1) << 62))
@@ -86,7 +89,8 @@ void check_tensor_name(const std::string& name, const std::string& file) {
   const std::string field = "tensors[" + name + "].name";
   if (name.empty()) throw FormatError(file, "tensors[].name", "empty tensor name");
   if (name.size() > 1000) throw FormatError(file, field, "longer than 1000 bytes");
-  if (name.find('/') != std::string::npos || name.find('\\') != std::string::npos || name.find('\0') != std::string::npos)
+  if (name.find('/') != std::string::npos || name.find('\\') != std::string::npos ||
+      name.find('\0') != std::string::npos)
     throw FormatError(file, field, "a tensor name cannot contain '/', '\\' or NUL (it is a file name)");
   if (name[0] == '.') throw FormatError(file, field, "a tensor name cannot start with '.'");
   if (name == kManifestEntry) throw FormatError(file, field, "'manifest.json' is reserved for the manifest");
@@ -102,23 +106,28 @@ Manifest parse_manifest(const std::string& text, const std::string& file) {
     throw FormatError(file, "manifest.json", std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) throw FormatError(file, "manifest.json", "the top level must be a JSON object");
-  static const char* const kKeys[] = {"format", "format_version", "architecture", "config",
-                                      "normalisation", "bps", "tensors", "provenance"};
+  static const char* const kKeys[] = {"format", "format_version", "architecture", "config", "normalisation",
+                                      "bps",    "tensors",        "provenance"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool known = false;
     for (const char* k : kKeys) known = known || it.key() == k;
-    if (!known) throw FormatError(file, it.key(), "unknown manifest key (expected one of format, format_version, architecture, config, normalisation, bps, tensors, provenance)");
+    if (!known)
+      throw FormatError(file, it.key(),
+                        "unknown manifest key (expected one of format, format_version, architecture, config, "
+                        "normalisation, bps, tensors, provenance)");
   }
   Manifest m;
   const json* format = member(j, "format");
-  if (!format || !format->is_string()) throw FormatError(file, "format", std::string("missing or not a string (expected \"") + kFormatName + "\")");
+  if (!format || !format->is_string())
+    throw FormatError(file, "format", std::string("missing or not a string (expected \"") + kFormatName + "\")");
   if (format->get<std::string>() != kFormatName)
     throw FormatError(file, "format", "is \"" + format->get<std::string>() + "\", expected \"" + kFormatName + "\"");
   m.format = format->get<std::string>();
   const json* version = member(j, "format_version");
   if (!version || !version->is_number_integer()) throw FormatError(file, "format_version", "missing or not an integer");
   if (version->get<int64_t>() < 1 || version->get<int64_t>() > kFormatVersion)
-    throw FormatError(file, "format_version", "is " + version->dump() + ", this build reads version 1 to " + std::to_string(kFormatVersion));
+    throw FormatError(file, "format_version",
+                      "is " + version->dump() + ", this build reads version 1 to " + std::to_string(kFormatVersion));
   m.format_version = int(version->get<int64_t>());
   const json* arch = member(j, "architecture");
   if (!arch || !arch->is_string() || arch->get<std::string>().empty())
@@ -150,12 +159,14 @@ Manifest parse_manifest(const std::string& text, const std::string& file) {
     if (!shape) throw FormatError(file, "tensors[" + s.name + "].shape", "missing");
     s.shape = parse_shape(*shape, file, "tensors[" + s.name + "].shape");
     const json* dtype = member(t, "dtype");
-    if (!dtype || !dtype->is_string()) throw FormatError(file, "tensors[" + s.name + "].dtype", "missing or not a string");
+    if (!dtype || !dtype->is_string())
+      throw FormatError(file, "tensors[" + s.name + "].dtype", "missing or not a string");
     try {
       s.dtype = dtype_from_name(dtype->get<std::string>());
     } catch (const std::invalid_argument&) {
-      throw FormatError(file, "tensors[" + s.name + "].dtype", "unknown dtype \"" + dtype->get<std::string>() +
-                                                                   "\" (expected float32, float64, float16, bfloat16, int32, int64, uint8, uint16, bool)");
+      throw FormatError(file, "tensors[" + s.name + "].dtype",
+                        "unknown dtype \"" + dtype->get<std::string>() +
+                            "\" (expected float32, float64, float16, bfloat16, int32, int64, uint8, uint16, bool)");
     }
     if (m.find(s.name)) throw FormatError(file, "tensors[" + s.name + "].name", "listed twice");
     m.tensors.push_back(std::move(s));
@@ -170,7 +181,8 @@ Manifest parse_manifest(const std::string& text, const std::string& file) {
       if (!ref) continue;
       if (!ref->is_string()) throw FormatError(file, std::string(key) + "." + r, "must be a tensor name (string)");
       if (!m.find(ref->get<std::string>()))
-        throw FormatError(file, std::string(key) + "." + r, "names tensor \"" + ref->get<std::string>() + "\", which is not in the tensor list");
+        throw FormatError(file, std::string(key) + "." + r,
+                          "names tensor \"" + ref->get<std::string>() + "\", which is not in the tensor list");
     }
     return *v;
   };
@@ -230,7 +242,8 @@ WeightsFile WeightsFile::open(const std::string& path, const ReadLimits& limits)
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
     const std::string mpath = (fs::path(path) / kManifestEntry).string();
-    if (!fs::exists(mpath, ec)) throw FormatError(path, "manifest.json", "missing: a weights folder needs manifest.json");
+    if (!fs::exists(mpath, ec))
+      throw FormatError(path, "manifest.json", "missing: a weights folder needs manifest.json");
     const std::vector<uint8_t> text = read_file(mpath, kMaxManifestBytes);
     impl->manifest = parse_manifest(std::string(text.begin(), text.end()), mpath);
   } else if (fs::is_regular_file(path, ec)) {
@@ -242,8 +255,9 @@ WeightsFile WeightsFile::open(const std::string& path, const ReadLimits& limits)
       throw FormatError(path, "manifest.json", "entry larger than 16 MiB");
     const NpyArray text = impl->archive->read(kManifestEntry);
     if (text.dtype != DType::u8 || text.shape.size() != 1)
-      throw FormatError(path, "manifest.json", std::string("entry must be a 1-D uint8 array of UTF-8 bytes, got ") +
-                                                   dtype_name(text.dtype) + " " + text.shape_str());
+      throw FormatError(path, "manifest.json",
+                        std::string("entry must be a 1-D uint8 array of UTF-8 bytes, got ") + dtype_name(text.dtype) +
+                            " " + text.shape_str());
     impl->manifest = parse_manifest(std::string(text.bytes.begin(), text.bytes.end()), path + ":manifest.json");
   } else {
     throw FormatError(path, "file", "does not exist (expected a weights folder or .npz)");
@@ -260,13 +274,15 @@ NpyArray WeightsFile::read(const std::string& name) const {
   const TensorSpec* spec = impl_->manifest.find(name);
   if (!spec) throw FormatError(impl_->path, name, "tensor not listed in the manifest");
   if (!impl_->stored(name))
-    throw FormatError(impl_->path, name, std::string("listed in the manifest but its ") + (impl_->npz ? "entry" : "file") +
-                                             " '" + name + ".npy' is missing");
+    throw FormatError(impl_->path, name,
+                      std::string("listed in the manifest but its ") + (impl_->npz ? "entry" : "file") + " '" + name +
+                          ".npy' is missing");
   NpyArray a = impl_->npz ? impl_->archive->read(name) : read_npy(impl_->tensor_file(name), impl_->limits);
   if (spec->dtype == DType::bf16 && a.dtype == DType::u16) a.reinterpret_bf16();
   if (a.dtype != spec->dtype || a.shape != spec->shape)
-    throw FormatError(impl_->path, name, "the manifest says " + spec_str(*spec) + ", the stored array is " +
-                                             dtype_name(a.dtype) + " " + a.shape_str());
+    throw FormatError(
+        impl_->path, name,
+        "the manifest says " + spec_str(*spec) + ", the stored array is " + dtype_name(a.dtype) + " " + a.shape_str());
   return a;
 }
 
@@ -277,12 +293,16 @@ void WeightsFile::validate(const std::vector<TensorSpec>& expected) const {
     const TensorSpec* got = impl_->manifest.find(e.name);
     if (!got) throw FormatError(impl_->path, e.name, "missing tensor (expected " + spec_str(e) + ")");
     if (got->shape != e.shape)
-      throw FormatError(impl_->path, e.name, "wrong shape: expected " + shape_text(e.shape) + ", got " + shape_text(got->shape));
+      throw FormatError(impl_->path, e.name,
+                        "wrong shape: expected " + shape_text(e.shape) + ", got " + shape_text(got->shape));
     if (!dtype_compatible(e.dtype, got->dtype))
-      throw FormatError(impl_->path, e.name, std::string("wrong dtype: expected ") + dtype_name(e.dtype) + ", got " + dtype_name(got->dtype));
+      throw FormatError(
+          impl_->path, e.name,
+          std::string("wrong dtype: expected ") + dtype_name(e.dtype) + ", got " + dtype_name(got->dtype));
     if (!impl_->stored(e.name))
-      throw FormatError(impl_->path, e.name, std::string("missing tensor: listed in the manifest but its ") +
-                                                 (impl_->npz ? "entry" : "file") + " '" + e.name + ".npy' is absent");
+      throw FormatError(impl_->path, e.name,
+                        std::string("missing tensor: listed in the manifest but its ") +
+                            (impl_->npz ? "entry" : "file") + " '" + e.name + ".npy' is absent");
   }
 }
 
@@ -305,7 +325,8 @@ void write_weights(const std::string& path, Manifest manifest, const NamedArrays
   if (as_npz) {
     std::map<std::string, NpyArray> entries;
     for (const auto& [name, array] : tensors) entries[name] = array;
-    entries[kManifestEntry] = NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(text.data()), {int64_t(text.size())});
+    entries[kManifestEntry] =
+        NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(text.data()), {int64_t(text.size())});
     write_npz(path, entries, compress);
     return;
   }
@@ -317,7 +338,8 @@ void write_weights(const std::string& path, Manifest manifest, const NamedArrays
   if (fs::exists(target, ec) && !(fs::is_directory(target, ec) && fs::exists(target / kManifestEntry, ec)))
     throw FormatError(path, "write", "exists and is not a weights folder; refusing to replace it");
   fs::remove_all(tmp, ec);
-  if (!fs::create_directories(tmp, ec)) throw FormatError(path, "write", "cannot create '" + tmp.string() + "': " + ec.message());
+  if (!fs::create_directories(tmp, ec))
+    throw FormatError(path, "write", "cannot create '" + tmp.string() + "': " + ec.message());
   try {
     for (const auto& [name, array] : tensors) write_npy((tmp / (name + ".npy")).string(), array);
     write_file_atomic((tmp / kManifestEntry).string(), reinterpret_cast<const uint8_t*>(text.data()), text.size());

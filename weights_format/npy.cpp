@@ -49,7 +49,7 @@ uint16_t float32_to_float16(float f) {
   const uint16_t sign = uint16_t((bits >> 16) & 0x8000u);
   const uint32_t abs_bits = bits & 0x7FFFFFFFu;
   if (abs_bits > 0x7F800000u) return uint16_t(sign | 0x7E00u | ((abs_bits >> 13) & 0x1FFu));  // NaN stays NaN
-  if (abs_bits >= 0x477FF000u) return uint16_t(sign | 0x7C00u);  // ≥ 65520 rounds to inf
+  if (abs_bits >= 0x477FF000u) return uint16_t(sign | 0x7C00u);                               // ≥ 65520 rounds to inf
   if (abs_bits < 0x38800000u) {
     // Result is subnormal (or zero) in half: value / 2^-24, rounded to nearest even.
     if (abs_bits < 0x33000000u) return sign;  // below half the smallest subnormal: ±0
@@ -122,16 +122,26 @@ T load(const uint8_t* p) {
 double element_as_double(const NpyArray& a, int64_t i) {
   const uint8_t* p = a.bytes.data() + size_t(i) * dtype_size(a.dtype);
   switch (a.dtype) {
-    case DType::f32: return load<float>(p);
-    case DType::f64: return load<double>(p);
-    case DType::f16: return float16_to_float32(load<uint16_t>(p));
-    case DType::bf16: return bfloat16_to_float32(load<uint16_t>(p));
-    case DType::i32: return load<int32_t>(p);
-    case DType::i64: return double(load<int64_t>(p));
-    case DType::u8: return *p;
-    case DType::u16: return load<uint16_t>(p);
-    case DType::b1: return *p ? 1.0 : 0.0;
-    case DType::u32: return load<uint32_t>(p);
+    case DType::f32:
+      return load<float>(p);
+    case DType::f64:
+      return load<double>(p);
+    case DType::f16:
+      return float16_to_float32(load<uint16_t>(p));
+    case DType::bf16:
+      return bfloat16_to_float32(load<uint16_t>(p));
+    case DType::i32:
+      return load<int32_t>(p);
+    case DType::i64:
+      return double(load<int64_t>(p));
+    case DType::u8:
+      return *p;
+    case DType::u16:
+      return load<uint16_t>(p);
+    case DType::b1:
+      return *p ? 1.0 : 0.0;
+    case DType::u32:
+      return load<uint32_t>(p);
   }
   return 0.0;
 }
@@ -165,9 +175,12 @@ std::vector<float> NpyArray::to_float32() const {
   }
   // Narrowing f64/i64 to float32 rounds to nearest, as numpy's astype(float32) does.
   for (int64_t i = 0; i < n; ++i) {
-    if (dtype == DType::f64) out[size_t(i)] = float(load<double>(bytes.data() + size_t(i) * 8));
-    else if (dtype == DType::i64) out[size_t(i)] = float(load<int64_t>(bytes.data() + size_t(i) * 8));
-    else out[size_t(i)] = float(element_as_double(*this, i));
+    if (dtype == DType::f64)
+      out[size_t(i)] = float(load<double>(bytes.data() + size_t(i) * 8));
+    else if (dtype == DType::i64)
+      out[size_t(i)] = float(load<int64_t>(bytes.data() + size_t(i) * 8));
+    else
+      out[size_t(i)] = float(element_as_double(*this, i));
   }
   return out;
 }
@@ -185,12 +198,24 @@ std::vector<int64_t> NpyArray::to_int64(const std::string& file, const std::stri
   for (int64_t i = 0; i < n; ++i) {
     const uint8_t* p = bytes.data() + size_t(i) * dtype_size(dtype);
     switch (dtype) {
-      case DType::i32: out[size_t(i)] = load<int32_t>(p); break;
-      case DType::i64: out[size_t(i)] = load<int64_t>(p); break;
-      case DType::u8: out[size_t(i)] = *p; break;
-      case DType::u16: out[size_t(i)] = load<uint16_t>(p); break;
-      case DType::b1: out[size_t(i)] = *p ? 1 : 0; break;
-      case DType::u32: out[size_t(i)] = load<uint32_t>(p); break;
+      case DType::i32:
+        out[size_t(i)] = load<int32_t>(p);
+        break;
+      case DType::i64:
+        out[size_t(i)] = load<int64_t>(p);
+        break;
+      case DType::u8:
+        out[size_t(i)] = *p;
+        break;
+      case DType::u16:
+        out[size_t(i)] = load<uint16_t>(p);
+        break;
+      case DType::b1:
+        out[size_t(i)] = *p ? 1 : 0;
+        break;
+      case DType::u32:
+        out[size_t(i)] = load<uint32_t>(p);
+        break;
       default:
         throw FormatError(file, field, std::string("expected an integer or bool array, got ") + dtype_name(dtype));
     }
@@ -200,8 +225,9 @@ std::vector<int64_t> NpyArray::to_int64(const std::string& file, const std::stri
 
 Tensor NpyArray::to_tensor(const std::string& file, const std::string& field) const {
   if (shape.size() > size_t(kMaxDims))
-    throw FormatError(file, field, "rank " + std::to_string(shape.size()) + " array " + shape_str() +
-                                       " does not fit a Tensor (at most " + std::to_string(kMaxDims) + "-D)");
+    throw FormatError(file, field,
+                      "rank " + std::to_string(shape.size()) + " array " + shape_str() +
+                          " does not fit a Tensor (at most " + std::to_string(kMaxDims) + "-D)");
   Shape s;
   s.nd = int(shape.size());
   for (size_t i = 0; i < shape.size(); ++i) s.d[i] = shape[i];
@@ -352,7 +378,8 @@ class HeaderParser {
       int64_t v = 0;
       while (peek() >= '0' && peek() <= '9') {
         const int digit = peek() - '0';
-        if (v > (kMaxExtent - digit) / 10) fail("header.shape", "extent larger than 2^62");  // checked before it can overflow
+        if (v > (kMaxExtent - digit) / 10)
+          fail("header.shape", "extent larger than 2^62");  // checked before it can overflow
         v = v * 10 + digit;
         ++pos_;
       }
@@ -377,8 +404,8 @@ void parse_descr(const std::string& descr, const std::string& name, DType& dtype
   if (descr.size() != 3) {
     if (descr.size() >= 2 && (descr[1] == 'O' || descr[0] == 'O'))
       throw FormatError(name, "header.descr", "object arrays (pickled Python objects) are not supported");
-    throw FormatError(name, "header.descr", "unsupported dtype '" + descr +
-                                                "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2 <u4)");
+    throw FormatError(name, "header.descr",
+                      "unsupported dtype '" + descr + "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2 <u4)");
   }
   const char order = descr[0];
   const std::string code = descr.substr(1);
@@ -386,31 +413,34 @@ void parse_descr(const std::string& descr, const std::string& name, DType& dtype
     const char* code;
     DType type;
   };
-  static constexpr Code kCodes[] = {{"f4", DType::f32}, {"f8", DType::f64}, {"f2", DType::f16}, {"i4", DType::i32},
-                                    {"i8", DType::i64}, {"u1", DType::u8},  {"b1", DType::b1},  {"u2", DType::u16},
-                                    {"u4", DType::u32}};
+  static constexpr Code kCodes[] = {{"f4", DType::f32}, {"f8", DType::f64}, {"f2", DType::f16},
+                                    {"i4", DType::i32}, {"i8", DType::i64}, {"u1", DType::u8},
+                                    {"b1", DType::b1},  {"u2", DType::u16}, {"u4", DType::u32}};
   const Code* found = nullptr;
   for (const Code& c : kCodes)
     if (code == c.code) found = &c;
   if (!found) {
     if (code[0] == 'O')
       throw FormatError(name, "header.descr", "object arrays (pickled Python objects) are not supported");
-    throw FormatError(name, "header.descr", "unsupported dtype '" + descr +
-                                                "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2 <u4)");
+    throw FormatError(name, "header.descr",
+                      "unsupported dtype '" + descr + "' (expected one of <f4 <f8 <f2 <i4 <i8 |u1 |b1 <u2 <u4)");
   }
   const size_t size = dtype_size(found->type);
   // '|' means "byte order not applicable": only meaningful for 1-byte types. '=' is native (this
   // engine only targets little-endian x86-64).
   if (order == '|' && size != 1)
-    throw FormatError(name, "header.descr", "byte order '|' is not meaningful for the multi-byte dtype '" + descr + "'");
+    throw FormatError(name, "header.descr",
+                      "byte order '|' is not meaningful for the multi-byte dtype '" + descr + "'");
   if (order != '<' && order != '>' && order != '=' && order != '|')
-    throw FormatError(name, "header.descr", "unknown byte-order mark '" + std::string(1, order) + "' in '" + descr + "'");
+    throw FormatError(name, "header.descr",
+                      "unknown byte-order mark '" + std::string(1, order) + "' in '" + descr + "'");
   dtype = found->type;
   big_endian = order == '>' && size > 1;
 }
 
 void byteswap_elements(std::vector<uint8_t>& bytes, size_t elem_size) {
-  for (size_t i = 0; i + elem_size <= bytes.size(); i += elem_size) std::reverse(bytes.begin() + i, bytes.begin() + i + elem_size);
+  for (size_t i = 0; i + elem_size <= bytes.size(); i += elem_size)
+    std::reverse(bytes.begin() + i, bytes.begin() + i + elem_size);
 }
 
 // Fortran (column-major) bytes → C (row-major) bytes. Walks C-order indices with a counter and
@@ -446,12 +476,14 @@ std::vector<uint8_t> fortran_to_c(const std::vector<uint8_t>& src, const std::ve
 // ---------------------------------------------------------------- .npy read
 
 NpyArray parse_npy(const uint8_t* data, size_t size, const std::string& name, const ReadLimits& limits) {
-  if (size < 10) throw FormatError(name, "magic", "file is " + std::to_string(size) + " bytes, too short for a .npy preamble");
+  if (size < 10)
+    throw FormatError(name, "magic", "file is " + std::to_string(size) + " bytes, too short for a .npy preamble");
   if (std::memcmp(data, kMagic, 6) != 0) throw FormatError(name, "magic", "not a .npy file (expected \\x93NUMPY)");
   const int major = data[6], minor = data[7];
   if (!((major == 1 || major == 2 || major == 3) && minor == 0))
-    throw FormatError(name, "version", "unsupported .npy format version " + std::to_string(major) + "." +
-                                           std::to_string(minor) + " (expected 1.0, 2.0 or 3.0)");
+    throw FormatError(name, "version",
+                      "unsupported .npy format version " + std::to_string(major) + "." + std::to_string(minor) +
+                          " (expected 1.0, 2.0 or 3.0)");
   size_t preamble = 10;
   uint64_t header_len = uint64_t(data[8]) | uint64_t(data[9]) << 8;
   if (major >= 2) {
@@ -460,16 +492,19 @@ NpyArray parse_npy(const uint8_t* data, size_t size, const std::string& name, co
     preamble = 12;
   }
   if (header_len > limits.max_header_bytes)
-    throw FormatError(name, "header length", std::to_string(header_len) + " bytes exceeds the limit of " +
-                                                 std::to_string(limits.max_header_bytes));
+    throw FormatError(
+        name, "header length",
+        std::to_string(header_len) + " bytes exceeds the limit of " + std::to_string(limits.max_header_bytes));
   if (header_len > size - preamble)
-    throw FormatError(name, "header length", std::to_string(header_len) + " bytes but only " +
-                                                 std::to_string(size - preamble) + " follow the preamble (truncated file)");
+    throw FormatError(name, "header length",
+                      std::to_string(header_len) + " bytes but only " + std::to_string(size - preamble) +
+                          " follow the preamble (truncated file)");
   const std::string text(reinterpret_cast<const char*>(data + preamble), size_t(header_len));
   if (major < 3) {
     // Versions 1.0/2.0 are latin-1; NumPy only ever writes ASCII there for the dtypes we accept.
     for (unsigned char c : text)
-      if (c >= 0x80) throw FormatError(name, "header", "non-ASCII byte in a version " + std::to_string(major) + ".0 header");
+      if (c >= 0x80)
+        throw FormatError(name, "header", "non-ASCII byte in a version " + std::to_string(major) + ".0 header");
   }
   for (unsigned char c : text)
     if (c == 0) throw FormatError(name, "header", "NUL byte in the header");
@@ -478,22 +513,26 @@ NpyArray parse_npy(const uint8_t* data, size_t size, const std::string& name, co
   bool big_endian = false;
   parse_descr(h.descr, name, a.dtype, big_endian);
   uint64_t n = 0;
-  if (!checked_numel(h.shape, n)) throw FormatError(name, "header.shape", "element count of " + shape_string(h.shape) + " overflows");
+  if (!checked_numel(h.shape, n))
+    throw FormatError(name, "header.shape", "element count of " + shape_string(h.shape) + " overflows");
   const size_t elem = dtype_size(a.dtype);
   uint64_t nbytes = 0;
   if (__builtin_mul_overflow(n, uint64_t(elem), &nbytes))
     throw FormatError(name, "header.shape", "byte count of " + shape_string(h.shape) + " overflows");
   if (nbytes > limits.max_array_bytes)
-    throw FormatError(name, "header.shape", shape_string(h.shape) + " needs " + std::to_string(nbytes) +
-                                                " bytes, more than the limit of " + std::to_string(limits.max_array_bytes));
+    throw FormatError(name, "header.shape",
+                      shape_string(h.shape) + " needs " + std::to_string(nbytes) + " bytes, more than the limit of " +
+                          std::to_string(limits.max_array_bytes));
   const size_t data_start = preamble + size_t(header_len);
   const uint64_t present = size - data_start;
   if (present < nbytes)
-    throw FormatError(name, "data", "shape " + shape_string(h.shape) + " " + h.descr + " needs " + std::to_string(nbytes) +
-                                        " bytes but only " + std::to_string(present) + " are present (truncated)");
+    throw FormatError(name, "data",
+                      "shape " + shape_string(h.shape) + " " + h.descr + " needs " + std::to_string(nbytes) +
+                          " bytes but only " + std::to_string(present) + " are present (truncated)");
   if (present > nbytes)
-    throw FormatError(name, "data", std::to_string(present - nbytes) + " unexpected bytes after the " +
-                                        std::to_string(nbytes) + " bytes of the array");
+    throw FormatError(name, "data",
+                      std::to_string(present - nbytes) + " unexpected bytes after the " + std::to_string(nbytes) +
+                          " bytes of the array");
   a.shape = h.shape;
   a.bytes.assign(data + data_start, data + data_start + nbytes);
   if (big_endian) byteswap_elements(a.bytes, elem);
@@ -510,12 +549,14 @@ NpyArray read_npy(const std::string& path, const ReadLimits& limits) {
 
 std::vector<uint8_t> serialize_npy(const NpyArray& a) {
   uint64_t n = 0;
-  if (!checked_numel(a.shape, n)) throw FormatError("", "shape", "negative extent or overflow in " + shape_string(a.shape));
+  if (!checked_numel(a.shape, n))
+    throw FormatError("", "shape", "negative extent or overflow in " + shape_string(a.shape));
   if (a.bytes.size() != n * dtype_size(a.dtype))
-    throw FormatError("", "bytes", "holds " + std::to_string(a.bytes.size()) + " bytes, shape " + shape_string(a.shape) +
-                                       " " + dtype_name(a.dtype) + " needs " + std::to_string(n * dtype_size(a.dtype)));
-  std::string header = std::string("{'descr': '") + dtype_descr(a.dtype) + "', 'fortran_order': False, 'shape': " +
-                       shape_string(a.shape) + ", }";
+    throw FormatError("", "bytes",
+                      "holds " + std::to_string(a.bytes.size()) + " bytes, shape " + shape_string(a.shape) + " " +
+                          dtype_name(a.dtype) + " needs " + std::to_string(n * dtype_size(a.dtype)));
+  std::string header = std::string("{'descr': '") + dtype_descr(a.dtype) +
+                       "', 'fortran_order': False, 'shape': " + shape_string(a.shape) + ", }";
   // Pad with spaces and a final '\n' so that the data starts at a multiple of 64 bytes, as NumPy does.
   size_t preamble = 10;
   size_t total = preamble + header.size() + 1;

@@ -33,16 +33,17 @@ class FormatError : public std::runtime_error {
 };
 
 enum class DType { f32, f64, f16, bf16, i32, i64, u8, u16, b1, u32 };
-const char* dtype_name(DType t);    // "float32", "float64", "float16", "bfloat16", "int32", ...
-const char* dtype_descr(DType t);   // the .npy descr: "<f4", "<f8", "<f2", "<u2" (bf16), "<i4", "<i8", "|u1", "<u2", "|b1"
+const char* dtype_name(DType t);  // "float32", "float64", "float16", "bfloat16", "int32", ...
+const char* dtype_descr(
+    DType t);  // the .npy descr: "<f4", "<f8", "<f2", "<u2" (bf16), "<i4", "<i8", "|u1", "<u2", "|b1"
 size_t dtype_size(DType t);
 DType dtype_from_name(const std::string& name);  // inverse of dtype_name; throws std::invalid_argument
 
 // A host array in C order and little-endian byte order, whatever the file had.
 struct NpyArray {
   DType dtype = DType::f32;
-  std::vector<int64_t> shape;   // any rank (SMPL-X files hold 3-D arrays, motion.npz 5-D ones)
-  std::vector<uint8_t> bytes;   // numel * dtype_size
+  std::vector<int64_t> shape;  // any rank (SMPL-X files hold 3-D arrays, motion.npz 5-D ones)
+  std::vector<uint8_t> bytes;  // numel * dtype_size
 
   int64_t numel() const;
   std::string shape_str() const;  // "(2, 3)"
@@ -51,7 +52,8 @@ struct NpyArray {
   Tensor to_tensor(const std::string& file = "", const std::string& field = "") const;
   std::vector<float> to_float32() const;
   std::vector<double> to_float64() const;
-  std::vector<int64_t> to_int64(const std::string& file = "", const std::string& field = "") const;  // integer/bool dtypes only
+  std::vector<int64_t> to_int64(const std::string& file = "",
+                                const std::string& field = "") const;  // integer/bool dtypes only
   // Reinterprets a '<u2' array as bfloat16 (the manifest says so).
   void reinterpret_bf16();
 
@@ -62,7 +64,9 @@ struct NpyArray {
   // Any dtype from raw little-endian element bytes (numel(shape) * dtype_size(dtype) of them).
   static NpyArray from_raw(DType dtype, std::vector<int64_t> shape, const void* data);
   template <class T>
-  const T* as() const { return reinterpret_cast<const T*>(bytes.data()); }
+  const T* as() const {
+    return reinterpret_cast<const T*>(bytes.data());
+  }
 };
 
 // IEEE half and bfloat16 conversions (round to nearest even when narrowing; NaN stays NaN).
@@ -98,7 +102,7 @@ class NpzReader {
   const std::string& path() const;
   std::vector<std::string> keys() const;
   bool has(const std::string& key) const;
-  NpyArray read(const std::string& key) const;  // FormatError "missing key" if absent
+  NpyArray read(const std::string& key) const;        // FormatError "missing key" if absent
   uint64_t entry_size(const std::string& key) const;  // uncompressed bytes of the member
   struct Impl;
 

@@ -34,7 +34,9 @@ constexpr size_t kEndSize = 22, kCentralSize = 46, kLocalSize = 30, kZip64EndSiz
 constexpr uint64_t kMaxDeflateRatio = 1032;
 
 uint16_t le16(const uint8_t* p) { return uint16_t(p[0] | p[1] << 8); }
-uint32_t le32(const uint8_t* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
+uint32_t le32(const uint8_t* p) {
+  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+}
 uint64_t le64(const uint8_t* p) { return uint64_t(le32(p)) | uint64_t(le32(p + 4)) << 32; }
 
 struct Entry {
@@ -45,7 +47,8 @@ struct Entry {
 };
 
 std::string key_of(const std::string& member) {
-  if (member.size() > 4 && member.compare(member.size() - 4, 4, ".npy") == 0) return member.substr(0, member.size() - 4);
+  if (member.size() > 4 && member.compare(member.size() - 4, 4, ".npy") == 0)
+    return member.substr(0, member.size() - 4);
   return member;
 }
 
@@ -70,7 +73,8 @@ struct NpzReader::Impl {
     if (offset > file_size || size > file_size - offset)
       fail(field, "needs bytes " + std::to_string(offset) + ".." + std::to_string(offset + size) + " of a " +
                       std::to_string(file_size) + "-byte archive (truncated or corrupt)");
-    if (in_memory) return std::vector<uint8_t>(memory.begin() + ptrdiff_t(offset), memory.begin() + ptrdiff_t(offset + size));
+    if (in_memory)
+      return std::vector<uint8_t>(memory.begin() + ptrdiff_t(offset), memory.begin() + ptrdiff_t(offset + size));
     std::ifstream in(name, std::ios::binary);
     if (!in) fail(field, "cannot reopen the archive");
     std::vector<uint8_t> out(size);
@@ -86,7 +90,8 @@ struct NpzReader::Impl {
 };
 
 void NpzReader::Impl::parse_directory() {
-  if (file_size < kEndSize) fail("zip end record", "archive is " + std::to_string(file_size) + " bytes, too short for a zip file");
+  if (file_size < kEndSize)
+    fail("zip end record", "archive is " + std::to_string(file_size) + " bytes, too short for a zip file");
   // The end record is in the last 22 + 65535 (maximum comment) bytes; scan it backwards.
   const uint64_t tail_size = std::min<uint64_t>(file_size, kEndSize + 0xFFFF);
   const std::vector<uint8_t> tail = read_range(file_size - tail_size, tail_size, "zip end record");
@@ -115,7 +120,8 @@ void NpzReader::Impl::parse_directory() {
       fail("zip64 end record", "offset " + std::to_string(z64_offset) + " out of range");
     const std::vector<uint8_t> z = read_range(z64_offset, kZip64EndSize, "zip64 end record");
     if (le32(z.data()) != kZip64EndSig) fail("zip64 end record", "bad signature");
-    if (le32(z.data() + 16) != 0 || le32(z.data() + 20) != 0) fail("zip64 end record", "multi-disk archives are not supported");
+    if (le32(z.data() + 16) != 0 || le32(z.data() + 20) != 0)
+      fail("zip64 end record", "multi-disk archives are not supported");
     count = le64(z.data() + 32);
     cd_size = le64(z.data() + 40);
     cd_offset = le64(z.data() + 48);
@@ -125,7 +131,8 @@ void NpzReader::Impl::parse_directory() {
     fail("zip central directory", "offset " + std::to_string(cd_offset) + " + size " + std::to_string(cd_size) +
                                       " runs past the end records at " + std::to_string(records_start));
   if (count > cd_size / kCentralSize)
-    fail("zip central directory", std::to_string(count) + " entries cannot fit in " + std::to_string(cd_size) + " bytes");
+    fail("zip central directory",
+         std::to_string(count) + " entries cannot fit in " + std::to_string(cd_size) + " bytes");
   data_end = cd_offset;
   parse_central_entries(read_range(cd_offset, cd_size, "zip central directory"), count);
 }
@@ -146,7 +153,8 @@ void NpzReader::Impl::parse_central_entries(const std::vector<uint8_t>& cd, uint
     const size_t name_len = le16(c + 28), extra_len = le16(c + 30), comment_len = le16(c + 32);
     const uint16_t disk = le16(c + 34);
     en.local_offset = le32(c + 42);
-    if (cd.size() - pos - kCentralSize < name_len + extra_len + comment_len) fail(where, "name/extra/comment run past the directory");
+    if (cd.size() - pos - kCentralSize < name_len + extra_len + comment_len)
+      fail(where, "name/extra/comment run past the directory");
     en.member.assign(reinterpret_cast<const char*>(c + kCentralSize), name_len);
     if (en.member.empty()) fail(where, "empty member name");
     if (en.member.find('\0') != std::string::npos) fail(where, "NUL byte in the member name");
@@ -196,10 +204,12 @@ NpyArray NpzReader::Impl::read(const std::string& key) const {
   };
   if (en.flags & 0x0001) throw bad("zip entry", "encrypted members are not supported");
   if (en.method != 0 && en.method != 8)
-    throw bad("zip entry", "compression method " + std::to_string(en.method) + " is not supported (expected 0 stored or 8 deflate)");
+    throw bad("zip entry",
+              "compression method " + std::to_string(en.method) + " is not supported (expected 0 stored or 8 deflate)");
   const uint64_t max_member = limits.max_array_bytes + limits.max_header_bytes + 12;
   if (en.uncompressed_size > max_member)
-    throw bad("zip entry", "uncompressed size " + std::to_string(en.uncompressed_size) + " exceeds the limit of " + std::to_string(max_member));
+    throw bad("zip entry", "uncompressed size " + std::to_string(en.uncompressed_size) + " exceeds the limit of " +
+                               std::to_string(max_member));
   if (en.method == 0 && en.compressed_size != en.uncompressed_size)
     throw bad("zip entry", "stored member's compressed size " + std::to_string(en.compressed_size) +
                                " differs from its uncompressed size " + std::to_string(en.uncompressed_size));
@@ -213,7 +223,8 @@ NpyArray NpzReader::Impl::read(const std::string& key) const {
   const uint64_t data_start = en.local_offset + kLocalSize + le16(local.data() + 26) + le16(local.data() + 28);
   if (data_start > data_end || en.compressed_size > data_end - data_start)
     throw bad("zip entry", "data at " + std::to_string(data_start) + " + " + std::to_string(en.compressed_size) +
-                               " bytes runs past the member area (" + std::to_string(data_end) + " bytes; the entry's sizes lie)");
+                               " bytes runs past the member area (" + std::to_string(data_end) +
+                               " bytes; the entry's sizes lie)");
   std::vector<uint8_t> raw = read_range(data_start, en.compressed_size, label + ": zip entry");
   std::vector<uint8_t> plain;  // plain: (uncompressed_size,) the .npy bytes
   if (en.method == 0) {
@@ -243,14 +254,17 @@ NpyArray NpzReader::Impl::read(const std::string& key) const {
         // No progress: either the input ended early or the output is full before the stream's end.
         const bool out_full = zs.avail_out == 0 && out_pos == plain.size();
         inflateEnd(&zs);
-        if (out_full) throw bad("deflate", "stream holds more than the declared " + std::to_string(en.uncompressed_size) + " bytes (the entry's sizes lie)");
+        if (out_full)
+          throw bad("deflate", "stream holds more than the declared " + std::to_string(en.uncompressed_size) +
+                                   " bytes (the entry's sizes lie)");
         throw bad("deflate", "stream ends before its end marker (truncated or corrupt)");
       }
     }
     const uint64_t produced = zs.total_out;
     const std::string zmsg = zs.msg ? zs.msg : "";
     inflateEnd(&zs);
-    if (rc != Z_STREAM_END) throw bad("deflate", "corrupt stream: " + (zmsg.empty() ? "zlib error " + std::to_string(rc) : zmsg));
+    if (rc != Z_STREAM_END)
+      throw bad("deflate", "corrupt stream: " + (zmsg.empty() ? "zlib error " + std::to_string(rc) : zmsg));
     if (produced != en.uncompressed_size)
       throw bad("deflate", "stream holds " + std::to_string(produced) + " bytes, the entry declares " +
                                std::to_string(en.uncompressed_size) + " (the entry's sizes lie)");
@@ -269,7 +283,8 @@ NpzReader::NpzReader(const std::string& path, const ReadLimits& limits) : impl_(
   impl_->name = path;
   impl_->limits = limits;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw FormatError(path, "file", "does not exist or is not a regular file");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw FormatError(path, "file", "does not exist or is not a regular file");
   impl_->file_size = std::filesystem::file_size(path, ec);
   if (ec) throw FormatError(path, "file", "cannot get its size: " + ec.message());
   impl_->parse_directory();

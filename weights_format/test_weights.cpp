@@ -13,8 +13,8 @@ namespace stacom::wf {
 namespace {
 constexpr uint64_t kFnvOffset = 0xcbf29ce484222325ull;
 constexpr uint64_t kFnvPrime = 0x100000001b3ull;
-constexpr uint64_t kGolden = 0x9E3779B97F4A7C15ull;      // 2^64 / golden ratio, splitmix64's increment
-constexpr uint64_t kIndexMult = 0xD1B54A32D192ED03ull;   // odd multiplier spreading the element index
+constexpr uint64_t kGolden = 0x9E3779B97F4A7C15ull;     // 2^64 / golden ratio, splitmix64's increment
+constexpr uint64_t kIndexMult = 0xD1B54A32D192ED03ull;  // odd multiplier spreading the element index
 }  // namespace
 
 uint64_t fnv1a64(const std::string& bytes) {

@@ -145,8 +145,8 @@ STACOM_BENCH_CASES(attention) {
         MhaSaved saved;
         mha_forward_f32(d->shape, d->weights(), MhaInputs::SelfAttention, d->x.data(), d->x.data(), d->x.data(),
                         nullptr, d->y.data(), d->arena, &saved);
-        mha_backward_f32(d->shape, d->weights(), MhaInputs::SelfAttention, saved, d->dy.data(), d->dx.data(),
-                         nullptr, nullptr, d->arena);
+        mha_backward_f32(d->shape, d->weights(), MhaInputs::SelfAttention, saved, d->dy.data(), d->dx.data(), nullptr,
+                         nullptr, d->arena);
         do_not_optimise(d->dx.data());
       });
     };

@@ -13,9 +13,9 @@
 #include "engine/body/body_model.h"
 #include "engine/body/rotations.h"
 #include "engine/body/synthetic_body.h"
-#include "weights_format/npy.h"
 #include "kernels/arena.h"
 #include "kernels/tape.h"
+#include "weights_format/npy.h"
 
 namespace {
 
@@ -35,10 +35,10 @@ Tensor seeded(const Shape& shape, uint32_t seed, float scale) {
 }
 
 struct GuidanceState {
-  Tensor d6 = seeded({kBodies, 22, 6}, 1, 1.0f);      // d6: (256, 22, 6)
-  Tensor betas = seeded({kBodies, 10}, 2, 1.0f);      // betas: (256, 10)
-  Tensor transl = seeded({kBodies, 3}, 3, 1.0f);      // transl: (256, 3)
-  Tensor dkp = seeded({kBodies, 26, 3}, 4, 1.0f);     // dkp: (256, 26, 3) gradient of the keypoints
+  Tensor d6 = seeded({kBodies, 22, 6}, 1, 1.0f);   // d6: (256, 22, 6)
+  Tensor betas = seeded({kBodies, 10}, 2, 1.0f);   // betas: (256, 10)
+  Tensor transl = seeded({kBodies, 3}, 3, 1.0f);   // transl: (256, 3)
+  Tensor dkp = seeded({kBodies, 26, 3}, 4, 1.0f);  // dkp: (256, 26, 3) gradient of the keypoints
   Arena arena;
 };
 
@@ -71,10 +71,12 @@ Work guidance_work(bool full_mesh, bool posedirs) {
 
 Case guidance_case(bool full_mesh, bool posedirs) {
   Case c;
-  c.name = std::string(full_mesh ? "body_fullmesh_fwd_bwd_256" : "body_joints_fwd_bwd_256") + (posedirs ? "_posedirs" : "");
-  c.description = std::string("synthetic body") + (posedirs ? " + pose correctives" : "") +
-                  ", 256 bodies: 6D → Halpe-26 keypoints + backward, " +
-                  (full_mesh ? "full-mesh skinning (the release's algorithm)" : "skinning only the regressor's vertices");
+  c.name =
+      std::string(full_mesh ? "body_fullmesh_fwd_bwd_256" : "body_joints_fwd_bwd_256") + (posedirs ? "_posedirs" : "");
+  c.description =
+      std::string("synthetic body") + (posedirs ? " + pose correctives" : "") +
+      ", 256 bodies: 6D → Halpe-26 keypoints + backward, " +
+      (full_mesh ? "full-mesh skinning (the release's algorithm)" : "skinning only the regressor's vertices");
   c.setup = [full_mesh, posedirs](const Context&) { return guidance_work(full_mesh, posedirs); };
   return c;
 }
@@ -97,8 +99,8 @@ STACOM_BENCH_CASES(body) {
     auto betas = std::make_shared<Tensor>(seeded({kBodies, 10}, 2, 1.0f));
     auto transl = std::make_shared<Tensor>(seeded({kBodies, 3}, 3, 1.0f));
     return Work([R, betas, transl] {
-      const body::BodyOutputs o = body::body_forward(body::default_body_model(), *R, *betas, *transl,
-                                                     {true, &body::default_halpe_plan()});
+      const body::BodyOutputs o =
+          body::body_forward(body::default_body_model(), *R, *betas, *transl, {true, &body::default_halpe_plan()});
       do_not_optimise(o.vertices.data());
     });
   };

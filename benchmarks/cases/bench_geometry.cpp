@@ -104,8 +104,10 @@ STACOM_BENCH_CASES(geometry) {
     c.setup = [mesh_path, is_signed](const Context&) {
       auto in = distance_inputs(mesh_path);
       return Work([in, is_signed] {
-        if (is_signed) in->distance->signed_distances(in->queries.data(), 10000, in->out.data());
-        else in->distance->unsigned_distances(in->queries.data(), 10000, in->out.data());
+        if (is_signed)
+          in->distance->signed_distances(in->queries.data(), 10000, in->out.data());
+        else
+          in->distance->unsigned_distances(in->queries.data(), 10000, in->out.data());
         do_not_optimise(in->out.data());
       });
     };

@@ -34,12 +34,12 @@ constexpr float kFlowTime = 0.4f;
 
 // The window and state of the case; the torch peer gets the same numbers through inputs.npz.
 struct VelocityInputs {
-  Tensor pose{Shape{kFrames, 4, 4}};                                    // pose: (T, 4, 4)
-  Tensor bps = filled({1024}, 0.5f, 5);                                 // bps: (1024,)
-  Tensor points = filled({kFrames, 2, 2, 3}, 1.f, 7);                   // points: (T, 2, 2, 3)
-  Tensor valid = filled({kFrames, 2, 2}, 0.5f, 9);                      // valid: (T, 2, 2)
-  Tensor x = filled({1, kFrames, 2, models::kFeatureDim}, 1.f, 3);      // x: (1, T, 2, 235)
-  VelocityInputs() {  // identity rotation, moving translation
+  Tensor pose{Shape{kFrames, 4, 4}};                                // pose: (T, 4, 4)
+  Tensor bps = filled({1024}, 0.5f, 5);                             // bps: (1024,)
+  Tensor points = filled({kFrames, 2, 2, 3}, 1.f, 7);               // points: (T, 2, 2, 3)
+  Tensor valid = filled({kFrames, 2, 2}, 0.5f, 9);                  // valid: (T, 2, 2)
+  Tensor x = filled({1, kFrames, 2, models::kFeatureDim}, 1.f, 3);  // x: (1, T, 2, 235)
+  VelocityInputs() {                                                // identity rotation, moving translation
     for (int64_t t = 0; t < kFrames; ++t) {
       for (int k = 0; k < 4; ++k) pose.at(t, k, k) = 1.f;
       pose.at(t, 0, 3) = 0.01f * float(t);
@@ -58,8 +58,12 @@ struct VelocityBench {
 void write_velocity_inputs(const std::string& dir) {
   const VelocityInputs in;
   const Tensor t = Tensor::full({1}, kFlowTime);
-  write_peer_inputs(dir, {{"obj_pose", &in.pose}, {"obj_bps", &in.bps}, {"contact_points", &in.points},
-                          {"contact_valid", &in.valid}, {"x", &in.x}, {"t", &t}});
+  write_peer_inputs(dir, {{"obj_pose", &in.pose},
+                          {"obj_bps", &in.bps},
+                          {"contact_points", &in.points},
+                          {"contact_valid", &in.valid},
+                          {"x", &in.x},
+                          {"t", &t}});
 }
 
 }  // namespace

@@ -64,17 +64,24 @@ void write_sampling_inputs(const std::string& dir) {
   const SamplingInputs in;
   const Tensor k = Tensor::full({1}, float(kGuidanceStep));
   const Tensor steps = Tensor::full({1}, float(sampling::SamplerOptions().steps));
-  write_peer_inputs(dir, {{"global_mean", &in.mean}, {"global_std", &in.std}, {"obj_pose", &in.pose},
-                          {"obj_bps", &in.bps}, {"contact_points", &in.points}, {"contact_valid", &in.valid},
-                          {"x0", &in.x0}, {"k", &k}, {"steps", &steps}});
+  write_peer_inputs(dir, {{"global_mean", &in.mean},
+                          {"global_std", &in.std},
+                          {"obj_pose", &in.pose},
+                          {"obj_bps", &in.bps},
+                          {"contact_points", &in.points},
+                          {"contact_valid", &in.valid},
+                          {"x0", &in.x0},
+                          {"k", &k},
+                          {"steps", &steps}});
   body::write_synthetic_body(dir + "/synthetic_smplx.npz", dir + "/synthetic_halpe.npy");
 }
 
 // The two torch peers of one sampling case ("step" or "run").
 std::vector<Peer> torch_sampling_peers(const std::string& mode) {
-  return {python_peer({"torch", "peers/torch_sampling.py", {"--mode", mode, "--body", "joints"}, write_sampling_inputs}),
-          python_peer({"torch_full_mesh", "peers/torch_sampling.py", {"--mode", mode, "--body", "mesh"},
-                       write_sampling_inputs})};
+  return {
+      python_peer({"torch", "peers/torch_sampling.py", {"--mode", mode, "--body", "joints"}, write_sampling_inputs}),
+      python_peer(
+          {"torch_full_mesh", "peers/torch_sampling.py", {"--mode", mode, "--body", "mesh"}, write_sampling_inputs})};
 }
 
 }  // namespace

@@ -271,7 +271,8 @@ STACOM_BENCH_CASE(gemm_micro) {
     for (int64_t i = 0; i < p->bp.numel(); ++i) p->bp.data()[i] = 1e-3f * float(i % 89);
     return Work([p, &k] {
       for (int r = 0; r < 64; ++r)
-        k.micro(k.kc, p->ap.data(), p->bp.data(), p->c.data(), k.nr, k.mr, k.nr, 1.f, r == 0 ? 0.f : 1.f, nullptr, nullptr);
+        k.micro(k.kc, p->ap.data(), p->bp.data(), p->c.data(), k.nr, k.mr, k.nr, 1.f, r == 0 ? 0.f : 1.f, nullptr,
+                nullptr);
       do_not_optimise(p->c.data());
     });
   };

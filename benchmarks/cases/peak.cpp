@@ -25,8 +25,8 @@ Case make_peak_case(const std::string& name, Isa isa) {
   Case c;
   c.name = name;
   const bool avx512 = isa == Isa::Avx512;
-  c.description = std::string("register-only fp32 FMA loop, ") + (avx512 ? "512-bit, 24 accumulators" : "256-bit, 12 accumulators") +
-                  ", on every thread";
+  c.description = std::string("register-only fp32 FMA loop, ") +
+                  (avx512 ? "512-bit, 24 accumulators" : "256-bit, 12 accumulators") + ", on every thread";
   const double flops_per_thread = avx512 ? 24.0 * 16 * 2 * kIterations : 12.0 * 8 * 2 * kIterations;
   c.setup = [avx512](const Context& ctx) {
     auto sink = std::make_shared<std::vector<float>>(size_t(ctx.threads));

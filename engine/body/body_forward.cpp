@@ -112,12 +112,12 @@ void run_backward(const BodyModel& m, const BatchShapes& bs, const BodyRequest& 
   const bool vertex_grads = (dverts && vs.full) || (dkp && kp);
 #pragma omp parallel
   {
-    std::vector<float> dA(static_cast<size_t>(J) * 12);                // (J, 12)
-    std::vector<float> dpf(static_cast<size_t>(P));                    // (P)
-    std::vector<float> scratch(lbs::pose_backward_scratch_size(J));    // (J, 24)
-    std::vector<float> g(static_cast<size_t>(vs.count) * 3);           // (S, 3) gradient of each skinned vertex
-    std::vector<float> drot_local(static_cast<size_t>(bs.Jr) * 9);     // (Jr, 9)
-    std::vector<float> dbeta_local(static_cast<size_t>(bs.nb));        // (nb)
+    std::vector<float> dA(static_cast<size_t>(J) * 12);              // (J, 12)
+    std::vector<float> dpf(static_cast<size_t>(P));                  // (P)
+    std::vector<float> scratch(lbs::pose_backward_scratch_size(J));  // (J, 24)
+    std::vector<float> g(static_cast<size_t>(vs.count) * 3);         // (S, 3) gradient of each skinned vertex
+    std::vector<float> drot_local(static_cast<size_t>(bs.Jr) * 9);   // (Jr, 9)
+    std::vector<float> dbeta_local(static_cast<size_t>(bs.nb));      // (nb)
 #pragma omp for schedule(static)
     for (int64_t n = 0; n < bs.N; ++n) {
       const lbs::PoseBuffers<float> s = lbs::pose_buffers(const_cast<float*>(pose_state) + n * pss, J);
@@ -147,13 +147,13 @@ void run_backward(const BodyModel& m, const BatchShapes& bs, const BodyRequest& 
         for (int i = 0; i < vs.count; ++i) {
           const float* gi = &g[static_cast<size_t>(i) * 3];
           if (gi[0] == 0.0f && gi[1] == 0.0f && gi[2] == 0.0f) continue;  // untouched vertex: adds nothing
-          for (int k = 0; k < 3; ++k) dt[k] += gi[k];  // out_v = M_v·vp + transl
+          for (int k = 0; k < 3; ++k) dt[k] += gi[k];                     // out_v = M_v·vp + transl
           lbs::skin_vertex_backward<float>(m, vs.vertex(i), s, vposed + (n * vs.count + i) * 3, gi, dA.data(),
                                            dpf.data(), dbeta_local.data(), bs.nb);
         }
       }
-      lbs::pose_backward<float>(m, s, djoints ? djoints + n * J * 3 : nullptr, dA.data(), dpf.data(),
-                                drot_local.data(), bs.Jr, dbeta_local.data(), bs.nb, scratch.data());
+      lbs::pose_backward<float>(m, s, djoints ? djoints + n * J * 3 : nullptr, dA.data(), dpf.data(), drot_local.data(),
+                                bs.Jr, dbeta_local.data(), bs.nb, scratch.data());
       if (drot)
         for (int i = 0; i < bs.Jr * 9; ++i) drot[n * bs.Jr * 9 + i] += drot_local[i];
       if (dbetas)
@@ -223,15 +223,14 @@ BodyVars body_forward(Tape& tape, const BodyModel& m, Var rotations, Var betas, 
   });
   auto view = [&](int which, int64_t offset, const Shape& shape) {
     const int64_t count = shape.numel();
-    return tape.record(Tensor::wrap(packed.data() + offset, shape), {packed_var},
-                       [=](Tape& t, const Tensor& dy) {
-                         Tensor* g = t.grad_for(packed_var);
-                         if (!g) return;
-                         (*reached)[which] = true;
-                         float* gp = g->data() + offset;
-                         const float* dp = dy.data();
-                         for (int64_t i = 0; i < count; ++i) gp[i] += dp[i];
-                       });
+    return tape.record(Tensor::wrap(packed.data() + offset, shape), {packed_var}, [=](Tape& t, const Tensor& dy) {
+      Tensor* g = t.grad_for(packed_var);
+      if (!g) return;
+      (*reached)[which] = true;
+      float* gp = g->data() + offset;
+      const float* dp = dy.data();
+      for (int64_t i = 0; i < count; ++i) gp[i] += dp[i];
+    });
   };
   BodyVars out;
   out.joints = view(0, 0, Shape{bs.N, J, 3});

@@ -73,7 +73,8 @@ void expect_shape(const NpyArray& a, const std::vector<int64_t>& want, const std
   for (size_t i = 0; ok && i < want.size(); ++i) ok = want[i] < 0 || a.shape[i] == want[i];
   if (!ok) {
     std::vector<int64_t> shown = want;
-    throw FormatError(file, key, "expected shape " + meaning + " = " + shape_str(shown) + ", got " + shape_str(a.shape));
+    throw FormatError(file, key,
+                      "expected shape " + meaning + " = " + shape_str(shown) + ", got " + shape_str(a.shape));
   }
 }
 
@@ -87,8 +88,7 @@ std::vector<float> finite_floats(const NpyArray& a, const std::string& file, con
 }
 
 std::vector<int64_t> integers(const NpyArray& a, const std::string& file, const std::string& key) {
-  if (a.dtype == wf::DType::f32 || a.dtype == wf::DType::f64 || a.dtype == wf::DType::f16 ||
-      a.dtype == wf::DType::bf16)
+  if (a.dtype == wf::DType::f32 || a.dtype == wf::DType::f64 || a.dtype == wf::DType::f16 || a.dtype == wf::DType::bf16)
     throw FormatError(file, key, std::string("expected an integer array, got ") + wf::dtype_name(a.dtype));
   return a.to_int64();
 }
@@ -107,8 +107,7 @@ void regress_joint_templates(BodyModel& m) {
       for (int b = 0; b < B; ++b) {
         double s = 0;
         for (int32_t e = m.j_regressor.row_begin[j]; e < m.j_regressor.row_begin[j + 1]; ++e)
-          s += double(m.j_regressor.val[e]) *
-               m.shapedirs[(static_cast<size_t>(m.j_regressor.col[e]) * 3 + k) * B + b];
+          s += double(m.j_regressor.val[e]) * m.shapedirs[(static_cast<size_t>(m.j_regressor.col[e]) * 3 + k) * B + b];
         m.j_shapedirs[(static_cast<size_t>(j) * 3 + k) * B + b] = static_cast<float>(s);
       }
     }
@@ -156,8 +155,9 @@ BodyModel body_model_from_arrays(const std::map<std::string, NpyArray>& arrays, 
     m.faces.resize(fi.size());
     for (size_t i = 0; i < fi.size(); ++i) {
       if (fi[i] < 0 || fi[i] >= V)
-        throw FormatError(file, "f", "face index " + std::to_string(fi[i]) + " at flat index " + std::to_string(i) +
-                                         " outside [0, " + std::to_string(V) + ")");
+        throw FormatError(file, "f",
+                          "face index " + std::to_string(fi[i]) + " at flat index " + std::to_string(i) +
+                              " outside [0, " + std::to_string(V) + ")");
       m.faces[i] = static_cast<int32_t>(fi[i]);
     }
   }
@@ -206,8 +206,8 @@ BodyModel body_model_from_arrays(const std::map<std::string, NpyArray>& arrays, 
     expect_shape(ml, {45}, "(45,)", file, "hands_meanl");
     expect_shape(mr, {45}, "(45,)", file, "hands_meanr");
     if (J != kSmplxJoints)
-      throw FormatError(file, "hands_meanl", "hand means need the 55-joint SMPL-X tree, got " + std::to_string(J) +
-                                                 " joints");
+      throw FormatError(file, "hands_meanl",
+                        "hand means need the 55-joint SMPL-X tree, got " + std::to_string(J) + " joints");
     m.hands_mean = finite_floats(ml, file, "hands_meanl");
     const std::vector<float> r = finite_floats(mr, file, "hands_meanr");
     m.hands_mean.insert(m.hands_mean.end(), r.begin(), r.end());
@@ -225,7 +225,8 @@ BodyModel body_model_from_arrays(const std::map<std::string, NpyArray>& arrays, 
   // Default rotations: identity; with hand means, joints 25..54 take batch_rodrigues(hands_mean) as smplx does
   // with flat_hand_mean=False and zero PCA coefficients.
   m.default_rotations.assign(static_cast<size_t>(J) * 9, 0.0f);
-  for (int j = 0; j < J; ++j) m.default_rotations[j * 9] = m.default_rotations[j * 9 + 4] = m.default_rotations[j * 9 + 8] = 1;
+  for (int j = 0; j < J; ++j)
+    m.default_rotations[j * 9] = m.default_rotations[j * 9 + 4] = m.default_rotations[j * 9 + 8] = 1;
   if (!m.hands_mean.empty())
     for (int h = 0; h < 30; ++h) axis_angle_to_matrix(&m.hands_mean[h * 3], &m.default_rotations[(25 + h) * 9]);
   return m;
@@ -258,12 +259,14 @@ AppliedModuleState apply_smplx_module_state(BodyModel& m, const SmplxModuleState
   take3(st.reye_pose, 24, "reye_pose");
   // A hand into joints first..first+14: coefficients · components (smplx einsum 'bi,ij->bj'), or the 45
   // axis-angles themselves when there are no components (use_pca=False).
-  const auto hand = [&](const std::vector<float>& coeffs, const std::vector<float>& comps, int first, const char* name) {
+  const auto hand = [&](const std::vector<float>& coeffs, const std::vector<float>& comps, int first,
+                        const char* name) {
     if (coeffs.empty()) return;
     const size_t n = coeffs.size();
     double* dst = &full[static_cast<size_t>(first) * 3];
     if (comps.empty()) {
-      if (n != 45) fail(std::string(name) + " has " + std::to_string(n) + " values without components: expected 45 axis-angles");
+      if (n != 45)
+        fail(std::string(name) + " has " + std::to_string(n) + " values without components: expected 45 axis-angles");
       for (size_t i = 0; i < 45; ++i) dst[i] = coeffs[i];
       note(std::string(name) + " (45 axis-angles)");
       return;

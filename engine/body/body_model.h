@@ -55,19 +55,19 @@ struct BodyModel {
   int num_pose_features = 0;                                    // 9·(J − 1)
   bool posedirs_all_zero = false;                               // lets the forward skip pose correctives
 
-  std::vector<int32_t> parents;     // (J) parents[0] = −1, parents[j] < j
-  std::vector<float> v_template;    // (V, 3)
-  std::vector<int32_t> faces;       // (F, 3)
-  std::vector<float> shapedirs;     // (V, 3, B) the first B = num_betas shape columns
-  std::vector<float> posedirs_vmajor;  // (V·3, P) posedirs transposed so one vertex's correctives are contiguous
-  std::vector<float> weights;       // (V, J) dense skinning weights
-  SparseRows weights_sparse;        // (V, J) the same, by vertex
-  SparseRows j_regressor;           // (J, V)
-  std::vector<float> j_template;    // (J, 3) = J_regressor · v_template
-  std::vector<float> j_shapedirs;   // (J, 3, B) = J_regressor · shapedirs
+  std::vector<int32_t> parents;          // (J) parents[0] = −1, parents[j] < j
+  std::vector<float> v_template;         // (V, 3)
+  std::vector<int32_t> faces;            // (F, 3)
+  std::vector<float> shapedirs;          // (V, 3, B) the first B = num_betas shape columns
+  std::vector<float> posedirs_vmajor;    // (V·3, P) posedirs transposed so one vertex's correctives are contiguous
+  std::vector<float> weights;            // (V, J) dense skinning weights
+  SparseRows weights_sparse;             // (V, J) the same, by vertex
+  SparseRows j_regressor;                // (J, V)
+  std::vector<float> j_template;         // (J, 3) = J_regressor · v_template
+  std::vector<float> j_shapedirs;        // (J, 3, B) = J_regressor · shapedirs
   std::vector<float> default_rotations;  // (J, 9) of the joints a caller does not give: identity, the hand joints
                                          // from hands_mean (flat_hand_mean=False), or an applied module state
-  std::vector<float> hands_mean;    // (90) [left 45, right 45] as the file has it (empty if none)
+  std::vector<float> hands_mean;         // (90) [left 45, right 45] as the file has it (empty if none)
   std::vector<float> hands_components_left, hands_components_right;  // (45, 45) each, may be empty
 
   int64_t num_faces() const { return static_cast<int64_t>(faces.size() / 3); }
@@ -99,9 +99,9 @@ struct SmplxModuleState {
 };
 // What apply_smplx_module_state made the defaults (for logs and the outputs' metadata).
 struct AppliedModuleState {
-  std::string summary;                // e.g. "jaw_pose, left_hand_pose (6 PCA coefficients), ..."
-  std::vector<float> default_pose;    // (33·3) axis-angles of joints 22..54 (jaw, eyes, hands), pose_mean included
-  std::vector<float> expression;      // (E) folded into the template, or empty
+  std::string summary;              // e.g. "jaw_pose, left_hand_pose (6 PCA coefficients), ..."
+  std::vector<float> default_pose;  // (33·3) axis-angles of joints 22..54 (jaw, eyes, hands), pose_mean included
+  std::vector<float> expression;    // (E) folded into the template, or empty
 };
 // Makes the state the defaults of what a forward's caller does not give: joints 22..54 take
 // batch_rodrigues(pose + pose_mean), and a non-zero expression moves the template (v_template += expr_dirs·ψ, its
@@ -112,9 +112,9 @@ AppliedModuleState apply_smplx_module_state(BodyModel& model, const SmplxModuleS
 // A keypoint regressor over the vertices (e.g. the release's Halpe-26, (26, V)) and the vertex subset it
 // touches, so that keypoints can be computed by skinning only those vertices.
 struct KeypointPlan {
-  SparseRows regressor;              // (K, V)
-  std::vector<int32_t> vertices;     // (S) sorted distinct vertices with a non-zero weight
-  std::vector<int32_t> local_col;    // (nnz) position in `vertices` of each regressor entry
+  SparseRows regressor;            // (K, V)
+  std::vector<int32_t> vertices;   // (S) sorted distinct vertices with a non-zero weight
+  std::vector<int32_t> local_col;  // (nnz) position in `vertices` of each regressor entry
   int num_keypoints() const { return regressor.rows; }
 };
 KeypointPlan make_keypoint_plan(const BodyModel& model, SparseRows regressor);

@@ -74,7 +74,8 @@ void pose_forward(const BodyModel& m, const T* rot_given, int Jr, const T* betas
     T rel[3];
     for (int k = 0; k < 3; ++k) rel[k] = s.joints_rest[j * 3 + k] - s.joints_rest[p * 3 + k];
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) Rg[r * 3 + c] = Rp[r * 3] * R[c] + Rp[r * 3 + 1] * R[3 + c] + Rp[r * 3 + 2] * R[6 + c];
+      for (int c = 0; c < 3; ++c)
+        Rg[r * 3 + c] = Rp[r * 3] * R[c] + Rp[r * 3 + 1] * R[3 + c] + Rp[r * 3 + 2] * R[6 + c];
       tg[r] = Rp[r * 3] * rel[0] + Rp[r * 3 + 1] * rel[1] + Rp[r * 3 + 2] * rel[2] + tp[r];
     }
   }
@@ -101,10 +102,10 @@ template <class T>
 void pose_backward(const BodyModel& m, const PoseBuffers<T>& s, const T* dtg_posed, const T* dA, const T* dpf,
                    T* drot_given, int Jr, T* dbetas, int nb, T* scratch) {
   const int J = m.num_joints, B = m.num_betas;
-  T* dRg = scratch;          // (J, 9)
-  T* dtg = dRg + 9 * J;      // (J, 3)
-  T* dJ = dtg + 3 * J;       // (J, 3)
-  T* dR = dJ + 3 * J;        // (J, 9)
+  T* dRg = scratch;      // (J, 9)
+  T* dtg = dRg + 9 * J;  // (J, 3)
+  T* dJ = dtg + 3 * J;   // (J, 3)
+  T* dR = dJ + 3 * J;    // (J, 9)
   for (size_t i = 0; i < pose_backward_scratch_size(J); ++i) scratch[i] = 0;
   // Inverts A_j = [Rg_j | tg_j − Rg_j·J_j]: dRg += dA[:, :3] − dA[:, 3]·J_jᵀ, dtg += dA[:, 3], dJ −= Rg_jᵀ·dA[:, 3].
   for (int j = 0; j < J; ++j) {
@@ -141,8 +142,8 @@ void pose_backward(const BodyModel& m, const PoseBuffers<T>& s, const T* dtg_pos
     for (int k = 0; k < 3; ++k) rel[k] = s.joints_rest[j * 3 + k] - s.joints_rest[p * 3 + k];
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) {
-        dRg[p * 9 + r * 3 + c] += gR[r * 3] * R[c * 3] + gR[r * 3 + 1] * R[c * 3 + 1] + gR[r * 3 + 2] * R[c * 3 + 2] +
-                                  gt[r] * rel[c];
+        dRg[p * 9 + r * 3 + c] +=
+            gR[r * 3] * R[c * 3] + gR[r * 3 + 1] * R[c * 3 + 1] + gR[r * 3 + 2] * R[c * 3 + 2] + gt[r] * rel[c];
         dR[j * 9 + r * 3 + c] += Rp[r] * gR[c] + Rp[3 + r] * gR[3 + c] + Rp[6 + r] * gR[6 + c];
       }
     for (int k = 0; k < 3; ++k) {

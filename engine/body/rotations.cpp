@@ -14,8 +14,8 @@ template <int In, int Out, class Fwd, class Bwd>
 Var map_rows(Tape& tape, Var x, const char* op_name, Fwd fwd, Bwd bwd) {
   const Tensor& xv_raw = tape.value(x);
   if (xv_raw.ndim() < 1 || xv_raw.dim(-1) != In)
-    throw std::invalid_argument(std::string(op_name) + ": expected last dimension " + std::to_string(In) + ", got shape " +
-                                xv_raw.shape().str());
+    throw std::invalid_argument(std::string(op_name) + ": expected last dimension " + std::to_string(In) +
+                                ", got shape " + xv_raw.shape().str());
   const Tensor xv = xv_raw.contiguous();  // x: (…, In)
   Shape out_shape = xv.shape();
   out_shape[out_shape.nd - 1] = Out;

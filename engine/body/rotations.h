@@ -71,11 +71,11 @@ template <class T>
 inline void rot6d_to_matrix(const T* d6, T* R) {
   const T eps = T(1e-12);
   T n1, n2, u[3];
-  normalize3(d6, eps, R, &n1);                         // b1 = normalize(a1)
-  const T d = dot3(R, d6 + 3);                         // d = b1·a2
+  normalize3(d6, eps, R, &n1);                              // b1 = normalize(a1)
+  const T d = dot3(R, d6 + 3);                              // d = b1·a2
   for (int k = 0; k < 3; ++k) u[k] = d6[3 + k] - d * R[k];  // u = a2 − d·b1
-  normalize3(u, eps, R + 3, &n2);                      // b2 = normalize(u)
-  cross3(R, R + 3, R + 6);                             // b3 = b1 × b2
+  normalize3(u, eps, R + 3, &n2);                           // b2 = normalize(u)
+  cross3(R, R + 3, R + 6);                                  // b3 = b1 × b2
 }
 template <class T>
 inline void rot6d_to_matrix_backward(const T* d6, const T* dR, T* dd6) {
@@ -97,7 +97,7 @@ inline void rot6d_to_matrix_backward(const T* d6, const T* dR, T* dd6) {
   // u = a2 − d·b1  →  d a2 += du, dd = −du·b1, d b1 += −d·du.
   const T dd = -dot3(du, R);
   for (int k = 0; k < 3; ++k) {
-    dd6[3 + k] += du[k] + dd * R[k];  // the second term is d = b1·a2 → d a2 += dd·b1
+    dd6[3 + k] += du[k] + dd * R[k];        // the second term is d = b1·a2 → d a2 += dd·b1
     gb1[k] += -d * du[k] + dd * d6[3 + k];  // d = b1·a2 → d b1 += dd·a2
   }
   // b1 = normalize(a1).
@@ -217,10 +217,18 @@ inline int matrix_to_quaternion_choice(const T* m, T* qabs, T* args) {
 template <class T>
 inline void quaternion_candidate(const T* m, const T* qabs, int c, T* row) {
   switch (c) {
-    case 0: row[0] = qabs[0] * qabs[0], row[1] = m[7] - m[5], row[2] = m[2] - m[6], row[3] = m[3] - m[1]; break;
-    case 1: row[0] = m[7] - m[5], row[1] = qabs[1] * qabs[1], row[2] = m[3] + m[1], row[3] = m[2] + m[6]; break;
-    case 2: row[0] = m[2] - m[6], row[1] = m[3] + m[1], row[2] = qabs[2] * qabs[2], row[3] = m[5] + m[7]; break;
-    default: row[0] = m[3] - m[1], row[1] = m[6] + m[2], row[2] = m[7] + m[5], row[3] = qabs[3] * qabs[3]; break;
+    case 0:
+      row[0] = qabs[0] * qabs[0], row[1] = m[7] - m[5], row[2] = m[2] - m[6], row[3] = m[3] - m[1];
+      break;
+    case 1:
+      row[0] = m[7] - m[5], row[1] = qabs[1] * qabs[1], row[2] = m[3] + m[1], row[3] = m[2] + m[6];
+      break;
+    case 2:
+      row[0] = m[2] - m[6], row[1] = m[3] + m[1], row[2] = qabs[2] * qabs[2], row[3] = m[5] + m[7];
+      break;
+    default:
+      row[0] = m[3] - m[1], row[1] = m[6] + m[2], row[2] = m[7] + m[5], row[3] = qabs[3] * qabs[3];
+      break;
   }
 }
 template <class T>
@@ -246,14 +254,30 @@ inline void matrix_to_quaternion_backward(const T* m, const T* dq, T* dm) {
   T dqabs = qabs[c] > floor_val ? 2 * ddenom : T(0);
   // Off-diagonal entries of the chosen row are ± sums of matrix entries; its diagonal entry is qabs_c².
   switch (c) {
-    case 0: dqabs += 2 * qabs[0] * drow[0]; dm[7] += drow[1], dm[5] -= drow[1]; dm[2] += drow[2], dm[6] -= drow[2];
-            dm[3] += drow[3], dm[1] -= drow[3]; break;
-    case 1: dm[7] += drow[0], dm[5] -= drow[0]; dqabs += 2 * qabs[1] * drow[1]; dm[3] += drow[2], dm[1] += drow[2];
-            dm[2] += drow[3], dm[6] += drow[3]; break;
-    case 2: dm[2] += drow[0], dm[6] -= drow[0]; dm[3] += drow[1], dm[1] += drow[1]; dqabs += 2 * qabs[2] * drow[2];
-            dm[5] += drow[3], dm[7] += drow[3]; break;
-    default: dm[3] += drow[0], dm[1] -= drow[0]; dm[6] += drow[1], dm[2] += drow[1]; dm[7] += drow[2], dm[5] += drow[2];
-             dqabs += 2 * qabs[3] * drow[3]; break;
+    case 0:
+      dqabs += 2 * qabs[0] * drow[0];
+      dm[7] += drow[1], dm[5] -= drow[1];
+      dm[2] += drow[2], dm[6] -= drow[2];
+      dm[3] += drow[3], dm[1] -= drow[3];
+      break;
+    case 1:
+      dm[7] += drow[0], dm[5] -= drow[0];
+      dqabs += 2 * qabs[1] * drow[1];
+      dm[3] += drow[2], dm[1] += drow[2];
+      dm[2] += drow[3], dm[6] += drow[3];
+      break;
+    case 2:
+      dm[2] += drow[0], dm[6] -= drow[0];
+      dm[3] += drow[1], dm[1] += drow[1];
+      dqabs += 2 * qabs[2] * drow[2];
+      dm[5] += drow[3], dm[7] += drow[3];
+      break;
+    default:
+      dm[3] += drow[0], dm[1] -= drow[0];
+      dm[6] += drow[1], dm[2] += drow[1];
+      dm[7] += drow[2], dm[5] += drow[2];
+      dqabs += 2 * qabs[3] * drow[3];
+      break;
   }
   // qabs_c = sqrt(args_c) where args_c > 0 (else 0, no gradient).
   if (args[c] > 0) {
@@ -287,7 +311,8 @@ inline void quaternion_to_axis_angle_backward(const T* q, const T* daa, T* dq) {
   const T df = -dot3(daa, v) / (f * f);
   T dv[3] = {daa[0] / f, daa[1] / f, daa[2] / f};
   // f(half, angle) with angle = 2·half: small branch f = 1/2 − angle²/48, else sin(half)/angle.
-  const T dhalf = small ? 2 * df * (-angle / 24) : df * std::cos(half) / angle - 2 * df * std::sin(half) / (angle * angle);
+  const T dhalf =
+      small ? 2 * df * (-angle / 24) : df * std::cos(half) / angle - 2 * df * std::sin(half) / (angle * angle);
   // half = atan2(n, w): ∂/∂n = w/(n² + w²), ∂/∂w = −n/(n² + w²).
   const T r2 = n * n + q[0] * q[0];
   const T dn = r2 > 0 ? dhalf * q[0] / r2 : T(0);

@@ -17,24 +17,70 @@
 
 namespace stacom::body {
 
-const char* const kSmplxJointNames[kSmplxJoints] = {
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle", "right_ankle",
-    "spine3", "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head", "left_shoulder",
-    "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist", "jaw", "left_eye_smplhf",
-    "right_eye_smplhf", "left_index1", "left_index2", "left_index3", "left_middle1", "left_middle2", "left_middle3",
-    "left_pinky1", "left_pinky2", "left_pinky3", "left_ring1", "left_ring2", "left_ring3", "left_thumb1",
-    "left_thumb2", "left_thumb3", "right_index1", "right_index2", "right_index3", "right_middle1", "right_middle2",
-    "right_middle3", "right_pinky1", "right_pinky2", "right_pinky3", "right_ring1", "right_ring2", "right_ring3",
-    "right_thumb1", "right_thumb2", "right_thumb3"};
+const char* const kSmplxJointNames[kSmplxJoints] = {"pelvis",
+                                                    "left_hip",
+                                                    "right_hip",
+                                                    "spine1",
+                                                    "left_knee",
+                                                    "right_knee",
+                                                    "spine2",
+                                                    "left_ankle",
+                                                    "right_ankle",
+                                                    "spine3",
+                                                    "left_foot",
+                                                    "right_foot",
+                                                    "neck",
+                                                    "left_collar",
+                                                    "right_collar",
+                                                    "head",
+                                                    "left_shoulder",
+                                                    "right_shoulder",
+                                                    "left_elbow",
+                                                    "right_elbow",
+                                                    "left_wrist",
+                                                    "right_wrist",
+                                                    "jaw",
+                                                    "left_eye_smplhf",
+                                                    "right_eye_smplhf",
+                                                    "left_index1",
+                                                    "left_index2",
+                                                    "left_index3",
+                                                    "left_middle1",
+                                                    "left_middle2",
+                                                    "left_middle3",
+                                                    "left_pinky1",
+                                                    "left_pinky2",
+                                                    "left_pinky3",
+                                                    "left_ring1",
+                                                    "left_ring2",
+                                                    "left_ring3",
+                                                    "left_thumb1",
+                                                    "left_thumb2",
+                                                    "left_thumb3",
+                                                    "right_index1",
+                                                    "right_index2",
+                                                    "right_index3",
+                                                    "right_middle1",
+                                                    "right_middle2",
+                                                    "right_middle3",
+                                                    "right_pinky1",
+                                                    "right_pinky2",
+                                                    "right_pinky3",
+                                                    "right_ring1",
+                                                    "right_ring2",
+                                                    "right_ring3",
+                                                    "right_thumb1",
+                                                    "right_thumb2",
+                                                    "right_thumb3"};
 
 const int kSmplxParents[kSmplxJoints] = {-1, 0,  0,  0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  9,  9,  12, 13, 14, 16,
                                          17, 18, 19, 15, 15, 15, 20, 25, 26, 20, 28, 29, 20, 31, 32, 20, 34, 35, 20,
                                          37, 38, 21, 40, 41, 21, 43, 44, 21, 46, 47, 21, 49, 50, 21, 52, 53};
 
 const char* const kHalpeNames[kHalpeKeypoints] = {
-    "Nose",   "LEye",   "REye",  "LEar",  "REar",  "LShoulder", "RShoulder", "LElbow",   "RElbow",
-    "LWrist", "RWrist", "LHip",  "RHip",  "LKnee", "RKnee",     "LAnkle",    "RAnkle",   "Head",
-    "Neck",   "Hip",    "LBigToe", "RBigToe", "LSmallToe", "RSmallToe", "LHeel", "RHeel"};
+    "Nose",   "LEye",   "REye",    "LEar",    "REar",      "LShoulder", "RShoulder", "LElbow", "RElbow",
+    "LWrist", "RWrist", "LHip",    "RHip",    "LKnee",     "RKnee",     "LAnkle",    "RAnkle", "Head",
+    "Neck",   "Hip",    "LBigToe", "RBigToe", "LSmallToe", "RSmallToe", "LHeel",     "RHeel"};
 
 namespace {
 
@@ -111,15 +157,15 @@ struct Station {
 
 struct VertexInfo {
   Part part;
-  int joint;     // the part's own joint
-  int side;      // +1 left, −1 right, 0 centre
-  double t;      // position along the part, 0 at the first station, 1 at the last (caps beyond)
-  Vec3 center;   // centre of the vertex's ring (the pole for pole vertices)
+  int joint;    // the part's own joint
+  int side;     // +1 left, −1 right, 0 centre
+  double t;     // position along the part, 0 at the first station, 1 at the last (caps beyond)
+  Vec3 center;  // centre of the vertex's ring (the pole for pole vertices)
 };
 
 struct Builder {
-  std::vector<Vec3> verts;                 // (V)
-  std::vector<VertexInfo> info;            // (V)
+  std::vector<Vec3> verts;                    // (V)
+  std::vector<VertexInfo> info;               // (V)
   std::vector<std::array<int32_t, 3>> faces;  // (F)
 
   // Adds a closed sweep; returns the first vertex of each station's ring (M vertices each).
@@ -172,7 +218,8 @@ struct Builder {
       const int m1 = (m + 1) % M;
       faces.push_back({pole0, ring_first.front() + m1, ring_first.front() + m});
       for (size_t r = 0; r + 1 < ring_first.size(); ++r) {
-        const int a0 = ring_first[r] + m, a1 = ring_first[r] + m1, b0 = ring_first[r + 1] + m, b1 = ring_first[r + 1] + m1;
+        const int a0 = ring_first[r] + m, a1 = ring_first[r] + m1, b0 = ring_first[r + 1] + m,
+                  b1 = ring_first[r + 1] + m1;
         faces.push_back({a0, a1, b1});
         faces.push_back({a0, b1, b0});
       }
@@ -231,8 +278,10 @@ SyntheticBody make_synthetic_body() {
     std::vector<Station> st;
     for (const Level& l : levels) {
       Vec3 c{0, l.y, 0.0};
-      if (l.joint >= 0) c = J[l.joint];
-      else c.z = -0.01;
+      if (l.joint >= 0)
+        c = J[l.joint];
+      else
+        c.z = -0.01;
       st.push_back({c, l.a, l.b});
     }
     // u × w must be +Y: u = Z, w = X.
@@ -244,8 +293,8 @@ SyntheticBody make_synthetic_body() {
   {
     Vec3 u, w;
     frame_for(J[15] - J[12], u, w);
-    const auto f = B.add_sweep(straight(J[12], J[15], 5, 0.055, 0.05, 0.05, 0.05), u, w, 16, 1, 0.02, 0.02,
-                               Part::Neck, 12, 0);
+    const auto f =
+        B.add_sweep(straight(J[12], J[15], 5, 0.055, 0.05, 0.05, 0.05), u, w, 16, 1, 0.02, 0.02, Part::Neck, 12, 0);
     set_ring(12, f.front(), 16);
     set_ring(15, f.back(), 16);
     const Vec3 hc{0, 0.295, 0.01};
@@ -255,8 +304,8 @@ SyntheticBody make_synthetic_body() {
       const double phi = -kPi / 3 + (2 * kPi / 3) * i / 8;
       st.push_back({hc + Vec3{0, ry * std::sin(phi), 0}, ax * std::cos(phi), bz * std::cos(phi)});
     }
-    B.add_sweep(st, {0, 0, 1}, {1, 0, 0}, 20, 3, ry * (1 - std::sin(kPi / 3)), ry * (1 - std::sin(kPi / 3)),
-                Part::Head, 15, 0);
+    B.add_sweep(st, {0, 0, 1}, {1, 0, 0}, 20, 3, ry * (1 - std::sin(kPi / 3)), ry * (1 - std::sin(kPi / 3)), Part::Head,
+                15, 0);
     // Jaw: from the jaw joint forward to the chin.
     frame_for(Vec3{0, -0.02, 0.065}, u, w);
     const auto fj = B.add_sweep(straight(J[22], J[22] + Vec3{0, -0.02, 0.065}, 4, 0.035, 0.02, 0.03, 0.018), u, w, 12,
@@ -283,8 +332,8 @@ SyntheticBody make_synthetic_body() {
                          Part::Collar, collar, side);
     set_ring(collar, f.front(), 12);
     frame_for(J[elbow] - J[shoulder], u, w);
-    f = B.add_sweep(straight(J[shoulder], J[elbow], 9, 0.052, 0.05, 0.04, 0.038, 0.35, 0.08), u, w, 16, 2, 0.035,
-                    0.03, Part::UpperArm, shoulder, side);
+    f = B.add_sweep(straight(J[shoulder], J[elbow], 9, 0.052, 0.05, 0.04, 0.038, 0.35, 0.08), u, w, 16, 2, 0.035, 0.03,
+                    Part::UpperArm, shoulder, side);
     set_ring(shoulder, f.front(), 16);
     frame_for(J[wrist] - J[elbow], u, w);
     f = B.add_sweep(straight(J[elbow], J[wrist], 9, 0.04, 0.038, 0.028, 0.022, 0.3, 0.1), u, w, 16, 2, 0.03, 0.02,
@@ -304,8 +353,8 @@ SyntheticBody make_synthetic_body() {
         const Vec3 p1 = s < 2 ? J[j + 1] : J[j] + 0.85 * (J[j] - J[j - 1]);
         const double r = (fgr == 4 ? 0.011 : (fgr == 2 ? 0.0075 : 0.009)) * (1 - 0.1 * s);
         frame_for(p1 - p0, u, w);
-        f = B.add_sweep(straight(p0, p1, 3, r, r * 0.85, r * 0.9, r * 0.8), u, w, 6, 1, r * 0.8, r * 0.9,
-                        Part::Finger, j, side);
+        f = B.add_sweep(straight(p0, p1, 3, r, r * 0.85, r * 0.9, r * 0.8), u, w, 6, 1, r * 0.8, r * 0.9, Part::Finger,
+                        j, side);
         set_ring(j, f.front(), 6);
       }
   }
@@ -315,8 +364,8 @@ SyntheticBody make_synthetic_body() {
     const int hip = left ? 1 : 2, knee = left ? 4 : 5, ankle = left ? 7 : 8, foot = left ? 10 : 11;
     Vec3 u, w;
     frame_for(J[knee] - J[hip], u, w);
-    auto f = B.add_sweep(straight(J[hip], J[knee], 9, 0.085, 0.085, 0.055, 0.055, 0.25, 0.05), u, w, 16, 2, 0.05,
-                         0.03, Part::Thigh, hip, side);
+    auto f = B.add_sweep(straight(J[hip], J[knee], 9, 0.085, 0.085, 0.055, 0.055, 0.25, 0.05), u, w, 16, 2, 0.05, 0.03,
+                         Part::Thigh, hip, side);
     set_ring(hip, f.front(), 16);
     frame_for(J[ankle] - J[knee], u, w);
     f = B.add_sweep(straight(J[knee], J[ankle], 9, 0.055, 0.055, 0.038, 0.035, 0.3, 0.12), u, w, 16, 2, 0.03, 0.03,
@@ -354,8 +403,10 @@ SyntheticBody make_synthetic_body() {
         // Linear blend along the spine chain by height, then toward the collars (top sides) and hips (bottom).
         const int chain[4] = {0, 3, 6, 9};
         const double ys[4] = {J[0].y, J[3].y, J[6].y, J[9].y};
-        if (p.y <= ys[0]) wj[0] = 1;
-        else if (p.y >= ys[3]) wj[9] = 1;
+        if (p.y <= ys[0])
+          wj[0] = 1;
+        else if (p.y >= ys[3])
+          wj[9] = 1;
         else
           for (int i = 0; i < 3; ++i)
             if (p.y >= ys[i] && p.y <= ys[i + 1]) {
@@ -369,8 +420,12 @@ SyntheticBody make_synthetic_body() {
         wj[p.x >= 0 ? 1 : 2] += to_hip;
         break;
       }
-      case Part::Head: wj[15] = 1; break;
-      case Part::Eye: wj[in.joint] = 1; break;
+      case Part::Head:
+        wj[15] = 1;
+        break;
+      case Part::Eye:
+        wj[in.joint] = 1;
+        break;
       case Part::Foot: {
         const double s = smoothstep(0.55, 0.75, in.t);  // toes bend at the foot joint
         wj[in.joint] = 1 - s;
@@ -380,7 +435,7 @@ SyntheticBody make_synthetic_body() {
       default: {
         const int j = in.joint, parent = kSmplxParents[j];
         int child = child_of(j);
-        if (in.part == Part::Palm || in.part == Part::Jaw) child = -1;  // fingers/chin are separate parts
+        if (in.part == Part::Palm || in.part == Part::Jaw) child = -1;        // fingers/chin are separate parts
         if (in.part == Part::Finger) child = (j - 25) % 3 == 2 ? -1 : j + 1;  // the third segment ends at the tip
         const double to_parent = parent >= 0 ? 0.5 * (1 - smoothstep(-0.05, 0.2, in.t)) : 0.0;
         const double to_child = child >= 0 ? 0.5 * smoothstep(0.8, 1.05, in.t) : 0.0;
@@ -405,8 +460,8 @@ SyntheticBody make_synthetic_body() {
     const Vec3 r = p - in.center;  // radial offset within the ring
     const double sx = p.x >= 0 ? 1 : -1;
     const bool leg = in.part == Part::Thigh || in.part == Part::Shin || in.part == Part::Foot;
-    const bool arm = in.part == Part::UpperArm || in.part == Part::Forearm || in.part == Part::Palm ||
-                     in.part == Part::Finger;
+    const bool arm =
+        in.part == Part::UpperArm || in.part == Part::Forearm || in.part == Part::Palm || in.part == Part::Finger;
     const bool limb = leg || in.part == Part::UpperArm || in.part == Part::Forearm;
     const bool headish = in.part == Part::Head || in.part == Part::Eye || in.part == Part::Jaw;
     Vec3 d[kShape];
@@ -428,8 +483,10 @@ SyntheticBody make_synthetic_body() {
     if (in.part == Part::Torso) d[6] = {0.2 * r.x * smoothstep(-0.2, -0.42, p.y), 0, 0};
     if (leg) d[6] = {sx * 0.015, 0, 0};
     // 7 torso length: everything above the waist moves up (the torso stretches).
-    if (in.part == Part::Torso) d[7] = {0, 0.05 * smoothstep(-0.35, 0.12, p.y), 0};
-    else if (!leg) d[7] = {0, 0.05, 0};
+    if (in.part == Part::Torso)
+      d[7] = {0, 0.05 * smoothstep(-0.35, 0.12, p.y), 0};
+    else if (!leg)
+      d[7] = {0, 0.05, 0};
     // 8 head size: head, eyes and jaw scale about the head centre.
     if (headish) d[8] = 0.08 * (p - head_center);
     // 9 limb thickness against the torso.
@@ -499,7 +556,7 @@ SyntheticBody make_synthetic_body() {
   std::vector<int64_t> kin(2 * NJ);  // kintree_table: (2, J)
   for (int j = 0; j < NJ; ++j) kin[j] = kSmplxParents[j], kin[NJ + j] = j;
   std::vector<float> posedirs(static_cast<size_t>(V) * 3 * 9 * (NJ - 1), 0.0f);  // posedirs: (V, 3, 486)
-  std::vector<float> pca(45 * 45, 0.0f);  // hands_components: (45, 45) identity
+  std::vector<float> pca(45 * 45, 0.0f);                                         // hands_components: (45, 45) identity
   for (int i = 0; i < 45; ++i) pca[i * 45 + i] = 1;
   const std::vector<float> hand_mean(45, 0.0f);  // hands_mean: (45,)
   const int64_t V64 = V, F64 = static_cast<int64_t>(B.faces.size());
@@ -537,8 +594,8 @@ void write_synthetic_body(const std::string& npz_path, const std::string& halpe_
   wf::write_npz(npz_path, body.arrays, /*compress=*/true);
   if (!halpe_npy.empty()) {
     const std::vector<float> dense = body.halpe_regressor.to_dense();
-    wf::write_npy(halpe_npy, wf::NpyArray::from_float32(
-                                 dense.data(), {body.halpe_regressor.rows, body.halpe_regressor.cols}));
+    wf::write_npy(halpe_npy,
+                  wf::NpyArray::from_float32(dense.data(), {body.halpe_regressor.rows, body.halpe_regressor.cols}));
   }
 }
 

@@ -42,7 +42,8 @@ void denormalise(Tensor& x, const Tensor& mean, const Tensor& std) {
 }
 
 PersonParams decode_person(const Tensor& x_in) {
-  require(x_in.ndim() == 2 && x_in.dim(1) == kFeatureDim, "decode_person: x must be (T, 235), got " + x_in.shape().str());
+  require(x_in.ndim() == 2 && x_in.dim(1) == kFeatureDim,
+          "decode_person: x must be (T, 235), got " + x_in.shape().str());
   const Tensor x = x_in.contiguous();
   const int64_t T = x.dim(0);
   PersonParams out;

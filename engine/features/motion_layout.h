@@ -9,17 +9,17 @@
 
 namespace stacom::features {
 
-inline constexpr int kPersons = 2;           // people in a motion state (the release's only case)
-inline constexpr int kPoseJoints = 24;       // SMPL joints in the 6D block
-inline constexpr int kPoseDim = kPoseJoints * 6;                // 144
-inline constexpr int kBetasBegin = kPoseDim;                    // 144
+inline constexpr int kPersons = 2;                // people in a motion state (the release's only case)
+inline constexpr int kPoseJoints = 24;            // SMPL joints in the 6D block
+inline constexpr int kPoseDim = kPoseJoints * 6;  // 144
+inline constexpr int kBetasBegin = kPoseDim;      // 144
 inline constexpr int kNumBetas = 10;
-inline constexpr int kTranslBegin = kBetasBegin + kNumBetas;    // 154
+inline constexpr int kTranslBegin = kBetasBegin + kNumBetas;  // 154
 inline constexpr int kTranslDim = 3;
-inline constexpr int kHalpeBegin = kTranslBegin + kTranslDim;   // 157
+inline constexpr int kHalpeBegin = kTranslBegin + kTranslDim;  // 157
 inline constexpr int kHalpeKeypoints = 26;
-inline constexpr int kHalpeDim = kHalpeKeypoints * 3;           // 78
-inline constexpr int kFeatureDim = kHalpeBegin + kHalpeDim;     // 235
+inline constexpr int kHalpeDim = kHalpeKeypoints * 3;        // 78
+inline constexpr int kFeatureDim = kHalpeBegin + kHalpeDim;  // 235
 static_assert(kFeatureDim == 235, "the release's person vector has 235 features");
 
 inline constexpr int kBodyJointsUsed = 22;   // the release drops SMPL joints 22/23 when calling SMPL-X (§6)

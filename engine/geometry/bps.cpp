@@ -203,8 +203,8 @@ __attribute__((target("avx2,fma"))) void nearest_block_avx2(const float* basis_b
       const __m256 d2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
       const __m256 closer = _mm256_cmp_ps(d2, best[b], _CMP_LT_OQ);
       best[b] = _mm256_blendv_ps(best[b], d2, closer);
-      best_index[b] = _mm256_castps_si256(
-          _mm256_blendv_ps(_mm256_castsi256_ps(best_index[b]), _mm256_castsi256_ps(index), closer));
+      best_index[b] =
+          _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(best_index[b]), _mm256_castsi256_ps(index), closer));
     }
     index = _mm256_add_epi32(index, step);
   }
@@ -226,12 +226,16 @@ BpsKernel resolve(BpsKernel kernel) {
   if (kernel == BpsKernel::Auto) {
     // The engine-wide choice (kernels/cpu.h: the best ISA, or the one STACOM_ISA asks for).
     switch (active_isa()) {
-      case Isa::Avx512: return BpsKernel::Avx512;
-      case Isa::Avx2: return BpsKernel::Avx2;
-      case Isa::Generic: return BpsKernel::Reference;
+      case Isa::Avx512:
+        return BpsKernel::Avx512;
+      case Isa::Avx2:
+        return BpsKernel::Avx2;
+      case Isa::Generic:
+        return BpsKernel::Reference;
     }
   }
-  if (!bps_kernel_available(kernel)) throw std::invalid_argument("bps: the requested kernel is not supported by this CPU");
+  if (!bps_kernel_available(kernel))
+    throw std::invalid_argument("bps: the requested kernel is not supported by this CPU");
   return kernel;
 }
 
@@ -246,9 +250,12 @@ void check_points(const Tensor& t, const char* what) {
 bool bps_kernel_available(BpsKernel kernel) {
   switch (kernel) {
     case BpsKernel::Auto:
-    case BpsKernel::Reference: return true;
-    case BpsKernel::Avx2: return isa_supported(Isa::Avx2);
-    case BpsKernel::Avx512: return isa_supported(Isa::Avx512);
+    case BpsKernel::Reference:
+      return true;
+    case BpsKernel::Avx2:
+      return isa_supported(Isa::Avx2);
+    case BpsKernel::Avx512:
+      return isa_supported(Isa::Avx512);
   }
   return false;
 }
@@ -260,7 +267,7 @@ void bps_nearest(const Tensor& basis_in, const Tensor& points_in, BpsKernel kern
   const Tensor basis = basis_in.contiguous();    // (N, 3)
   const Tensor points = points_in.contiguous();  // (M, 3)
   const int64_t n = basis.dim(0), m = points.dim(0);
-  std::vector<float> best_d2(n);      // (N,) squared distance before the square root
+  std::vector<float> best_d2(n);       // (N,) squared distance before the square root
   std::vector<int32_t> best_index(n);  // (N,)
   const BpsKernel chosen = resolve(kernel);
   if (chosen == BpsKernel::Reference) {
@@ -279,8 +286,10 @@ void bps_nearest(const Tensor& basis_in, const Tensor& points_in, BpsKernel kern
       }
       float d2[kBasisBlock];
       int32_t idx[kBasisBlock];
-      if (chosen == BpsKernel::Avx512) nearest_block_avx512(block, soa, d2, idx);
-      else nearest_block_avx2(block, soa, d2, idx);
+      if (chosen == BpsKernel::Avx512)
+        nearest_block_avx512(block, soa, d2, idx);
+      else
+        nearest_block_avx2(block, soa, d2, idx);
       for (int b = 0; b < kBasisBlock && blk * kBasisBlock + b < n; ++b) {
         best_d2[blk * kBasisBlock + b] = d2[b];
         best_index[blk * kBasisBlock + b] = idx[b];

@@ -15,10 +15,10 @@ namespace stacom::geometry {
 namespace {
 
 struct HullFace {
-  int32_t v[3];          // counter-clockwise seen from outside
-  int32_t neighbour[3];  // neighbour[i]: the face across edge (v[i], v[(i + 1) % 3])
-  Vec3 normal;           // unit outward normal
-  double offset;         // plane: dot(normal, x) = offset
+  int32_t v[3];                  // counter-clockwise seen from outside
+  int32_t neighbour[3];          // neighbour[i]: the face across edge (v[i], v[(i + 1) % 3])
+  Vec3 normal;                   // unit outward normal
+  double offset;                 // plane: dot(normal, x) = offset
   std::vector<int32_t> outside;  // points strictly above this face (its conflict list)
   bool alive = true;
 };
@@ -196,7 +196,8 @@ TriMesh Quickhull::run() {
 }  // namespace
 
 TriMesh convex_hull(const std::vector<Vec3>& points) {
-  if (points.size() < 4) throw std::invalid_argument("convex_hull: needs at least 4 points, got " + std::to_string(points.size()));
+  if (points.size() < 4)
+    throw std::invalid_argument("convex_hull: needs at least 4 points, got " + std::to_string(points.size()));
   if (points.size() > size_t(INT32_MAX)) throw std::invalid_argument("convex_hull: too many points");
   for (const Vec3& p : points)
     if (!is_finite(p)) throw std::invalid_argument("convex_hull: non-finite point");

@@ -11,9 +11,9 @@
 namespace stacom::geometry {
 
 struct MassProperties {
-  double volume = 0;          // m³
-  double mass = 0;            // kg (density · volume)
-  Vec3 centre_of_mass;        // m, mesh frame
+  double volume = 0;                // m³
+  double mass = 0;                  // kg (density · volume)
+  Vec3 centre_of_mass;              // m, mesh frame
   std::array<double, 9> inertia{};  // kg·m², about the centre of mass, axes of the mesh frame, row-major
   bool from_convex_hull = false;
 };

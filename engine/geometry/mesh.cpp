@@ -110,7 +110,8 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
         if (!parse_double(tokens[1 + k], value))
           throw FormatError(name, line_field(line_number), "bad number '" + std::string(tokens[1 + k]) + "'");
         if (!std::isfinite(value))
-          throw FormatError(name, line_field(line_number), "non-finite coordinate '" + std::string(tokens[1 + k]) + "'");
+          throw FormatError(name, line_field(line_number),
+                            "non-finite coordinate '" + std::string(tokens[1 + k]) + "'");
         p[k] = value;
       }
       if (keyword == "v") {
@@ -122,8 +123,8 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
       ++texcoord_count;  // counted only to validate the vt part of face corners
     } else if (keyword == "f") {
       if (tokens.size() < 4)
-        throw FormatError(name, line_field(line_number), "a face needs at least 3 corners, got " +
-                                                             std::to_string(tokens.size() - 1));
+        throw FormatError(name, line_field(line_number),
+                          "a face needs at least 3 corners, got " + std::to_string(tokens.size() - 1));
       corner_vertices.clear();
       corner_normals.clear();
       for (size_t c = 1; c < tokens.size(); ++c) {
@@ -136,7 +137,8 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
           const size_t slash = corner.find('/', start);
           if (part_count == 3)
             throw FormatError(name, line_field(line_number), "bad face corner '" + std::string(corner) + "'");
-          parts[part_count++] = corner.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start);
+          parts[part_count++] =
+              corner.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start);
           if (slash == std::string_view::npos) break;
           start = slash + 1;
         }
@@ -171,8 +173,10 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
         throw FormatError(name, line_field(line_number), "more than 2^31 vertices");
       // Fan triangulation from the first corner: (0, k, k+1).
       for (size_t k = 1; k + 1 < corner_vertices.size(); ++k) {
-        mesh.faces.push_back({int32_t(corner_vertices[0]), int32_t(corner_vertices[k]), int32_t(corner_vertices[k + 1])});
-        face_normal_indices.push_back({int32_t(corner_normals[0]), int32_t(corner_normals[k]), int32_t(corner_normals[k + 1])});
+        mesh.faces.push_back(
+            {int32_t(corner_vertices[0]), int32_t(corner_vertices[k]), int32_t(corner_vertices[k + 1])});
+        face_normal_indices.push_back(
+            {int32_t(corner_normals[0]), int32_t(corner_normals[k]), int32_t(corner_normals[k + 1])});
         face_lines.push_back(line_number);
       }
       for (int64_t n : corner_normals) (n >= 0 ? corners_with_normal : corners_without_normal)++;
@@ -188,15 +192,18 @@ LoadedMesh parse_obj(const std::string& text, const std::string& name, const Loa
   for (size_t f = 0; f < mesh.faces.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       if (mesh.faces[f][k] >= vertex_total)
-        throw FormatError(name, line_field(face_lines[f]), "vertex index " + std::to_string(mesh.faces[f][k] + 1) +
-                                                               " out of range (" + std::to_string(vertex_total) + " vertices)");
+        throw FormatError(name, line_field(face_lines[f]),
+                          "vertex index " + std::to_string(mesh.faces[f][k] + 1) + " out of range (" +
+                              std::to_string(vertex_total) + " vertices)");
       if (face_normal_indices[f][k] >= normal_total)
-        throw FormatError(name, line_field(face_lines[f]), "normal index " + std::to_string(face_normal_indices[f][k] + 1) +
-                                                               " out of range (" + std::to_string(normal_total) + " vn)");
+        throw FormatError(name, line_field(face_lines[f]),
+                          "normal index " + std::to_string(face_normal_indices[f][k] + 1) + " out of range (" +
+                              std::to_string(normal_total) + " vn)");
     }
   if (max_texcoord_index >= texcoord_count)
-    throw FormatError(name, line_field(max_texcoord_line), "texture index " + std::to_string(max_texcoord_index + 1) +
-                                                               " out of range (" + std::to_string(texcoord_count) + " vt)");
+    throw FormatError(name, line_field(max_texcoord_line),
+                      "texture index " + std::to_string(max_texcoord_index + 1) + " out of range (" +
+                          std::to_string(texcoord_count) + " vt)");
 
   for (const auto& [keyword, count] : skipped_statements)
     result.warnings.push_back(name + ": skipped " + std::to_string(count) + " '" + keyword +
@@ -240,11 +247,11 @@ void validate_and_clean(TriMesh& mesh, const std::string& source, std::vector<st
   if (mesh.vertices.empty()) throw FormatError(source, "vertices", "the mesh has no vertices");
   if (mesh.faces.empty()) throw FormatError(source, "faces", "the mesh has no triangles");
   for (size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (!is_finite(mesh.vertices[v]))
-      throw FormatError(source, "vertex " + std::to_string(v), "non-finite coordinate");
+    if (!is_finite(mesh.vertices[v])) throw FormatError(source, "vertex " + std::to_string(v), "non-finite coordinate");
   if (!mesh.vertex_normals.empty() && mesh.vertex_normals.size() != mesh.vertices.size())
-    throw FormatError(source, "vertex_normals", "expected " + std::to_string(mesh.vertices.size()) +
-                                                    " normals, got " + std::to_string(mesh.vertex_normals.size()));
+    throw FormatError(source, "vertex_normals",
+                      "expected " + std::to_string(mesh.vertices.size()) + " normals, got " +
+                          std::to_string(mesh.vertex_normals.size()));
   const int64_t vertex_count = int64_t(mesh.vertices.size());
   for (size_t f = 0; f < mesh.faces.size(); ++f)
     for (int k = 0; k < 3; ++k)
@@ -323,9 +330,12 @@ EdgeReport edge_report(const TriMesh& mesh) {
   EdgeReport report;
   for (const auto& [key, count] : uses) {
     const int total = count[0] + count[1];
-    if (total == 1) ++report.boundary_edges;
-    else if (total > 2) ++report.non_manifold_edges;
-    else if (count[0] != 1) ++report.inconsistently_oriented_edges;
+    if (total == 1)
+      ++report.boundary_edges;
+    else if (total > 2)
+      ++report.non_manifold_edges;
+    else if (count[0] != 1)
+      ++report.inconsistently_oriented_edges;
   }
   return report;
 }

@@ -228,7 +228,8 @@ double MeshDistance::winding_number(const Vec3& q) const { return winding_node(0
 
 double MeshDistance::winding_number_exact(const Vec3& q) const {
   double sum = 0;
-  for (const auto& t : mesh_.faces) sum += solid_angle(mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]], q);
+  for (const auto& t : mesh_.faces)
+    sum += solid_angle(mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]], q);
   return sum / (4.0 * M_PI);
 }
 

@@ -18,7 +18,7 @@
 namespace stacom::geometry {
 
 struct MeshDistanceOptions {
-  int leaf_size = 4;            // triangles per BVH leaf
+  int leaf_size = 4;  // triangles per BVH leaf
   // Far-field expansion used at distances above β × node radius. Larger is more accurate and slower;
   // the error falls about as β⁻³ (measured on box001: see tests/geometry/test_distance.cpp).
   double winding_beta = 2.0;
@@ -48,9 +48,9 @@ class MeshDistance {
 
  private:
   struct Node {
-    Vec3 lo, hi;               // bounding box of the node's triangles
+    Vec3 lo, hi;                   // bounding box of the node's triangles
     int32_t first = 0, count = 0;  // leaf: triangles order_[first, first + count)
-    int32_t right = -1;        // interior: right child (the left child is the next node); -1 for a leaf
+    int32_t right = -1;            // interior: right child (the left child is the next node); -1 for a leaf
     // Far-field expansion of Σ Ω about `centre` (see mesh_distance.cpp): the moments
     // dipole = Σ a_f n_f, first_moment[j·3 + i] = Σ a_f (x̄_f − c)_j n_i, and
     // second_moment[(i·3 + j)·3 + k] = Σ n_i ∫_f (x − c)_j (x − c)_k dA, with x̄_f the triangle centroid.
@@ -58,7 +58,7 @@ class MeshDistance {
     Vec3 dipole;
     double first_moment[9] = {};
     double second_moment[27] = {};
-    double radius = 0;         // max distance from centre to a vertex of the node
+    double radius = 0;  // max distance from centre to a vertex of the node
   };
   int32_t build(int32_t first, int32_t count);
   double winding_node(int32_t node, const Vec3& q) const;

@@ -30,7 +30,8 @@ SurfaceSamples sample_surface(const TriMesh& mesh, int64_t count, Rng& rng) {
   // Face choice: the first face whose cumulative area exceeds u·total (numpy searchsorted, side right).
   for (int64_t i = 0; i < count; ++i) {
     const double target = rng.uniform() * total;
-    const int64_t f = std::upper_bound(cumulative_area.begin(), cumulative_area.end(), target) - cumulative_area.begin();
+    const int64_t f =
+        std::upper_bound(cumulative_area.begin(), cumulative_area.end(), target) - cumulative_area.begin();
     out.faces[i] = int32_t(std::min(f, face_count - 1));  // u·total < total, the clamp only guards rounding
   }
   for (int64_t i = 0; i < count; ++i) {
@@ -57,7 +58,8 @@ std::vector<int64_t> farthest_point_sampling(const Tensor& points, int64_t k, in
     throw std::invalid_argument("farthest_point_sampling: points must be (N, 3), got " + points.shape().str());
   const int64_t n = points.dim(0);
   if (k < 0 || k > n)
-    throw std::invalid_argument("farthest_point_sampling: k = " + std::to_string(k) + " not in [0, " + std::to_string(n) + "]");
+    throw std::invalid_argument("farthest_point_sampling: k = " + std::to_string(k) + " not in [0, " +
+                                std::to_string(n) + "]");
   if (k == 0) return {};
   if (first < 0 || first >= n)
     throw std::invalid_argument("farthest_point_sampling: first = " + std::to_string(first) + " out of range");

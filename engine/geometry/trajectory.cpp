@@ -44,23 +44,25 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
     bool all_zero = true;
     for (int k = 0; k < 16; ++k) {
       if (!std::isfinite(m[k]))
-        throw FormatError(source, frame_field(t), "non-finite value at [" + std::to_string(k / 4) + "][" +
-                                                      std::to_string(k % 4) + "]");
+        throw FormatError(source, frame_field(t),
+                          "non-finite value at [" + std::to_string(k / 4) + "][" + std::to_string(k % 4) + "]");
       // The poses are stored as float32: a larger float64 would become infinite there.
       if (std::fabs(m[k]) > std::numeric_limits<float>::max())
-        throw FormatError(source, frame_field(t), "value " + format_number(m[k]) + " at [" + std::to_string(k / 4) +
-                                                      "][" + std::to_string(k % 4) + "] is beyond float32's range");
+        throw FormatError(source, frame_field(t),
+                          "value " + format_number(m[k]) + " at [" + std::to_string(k / 4) + "][" +
+                              std::to_string(k % 4) + "] is beyond float32's range");
       all_zero = all_zero && m[k] == 0.0;
     }
     if (all_zero) {  // the release's padding: stays zeros, marked invalid
       out.valid[t] = 0;
       continue;
     }
-    const double last_row_error = std::max({std::fabs(m[12]), std::fabs(m[13]), std::fabs(m[14]), std::fabs(m[15] - 1.0)});
+    const double last_row_error =
+        std::max({std::fabs(m[12]), std::fabs(m[13]), std::fabs(m[14]), std::fabs(m[15] - 1.0)});
     if (last_row_error > 1e-6)
-      throw FormatError(source, frame_field(t), "last row must be (0, 0, 0, 1), got (" + format_number(m[12]) + ", " +
-                                                    format_number(m[13]) + ", " + format_number(m[14]) + ", " +
-                                                    format_number(m[15]) + ")");
+      throw FormatError(source, frame_field(t),
+                        "last row must be (0, 0, 0, 1), got (" + format_number(m[12]) + ", " + format_number(m[13]) +
+                            ", " + format_number(m[14]) + ", " + format_number(m[15]) + ")");
     double r[9];
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) r[i * 3 + j] = m[i * 4 + j];
@@ -69,11 +71,13 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) rotation(i, j) = r[i * 3 + j];
     if (error > limits.reject_above)
-      throw FormatError(source, frame_field(t), "rotation is not orthonormal: max |RᵀR − I| = " + format_number(error) +
-                                                    " exceeds " + format_number(limits.reject_above));
+      throw FormatError(source, frame_field(t),
+                        "rotation is not orthonormal: max |RᵀR − I| = " + format_number(error) + " exceeds " +
+                            format_number(limits.reject_above));
     if (!(rotation.determinant() > 0))
-      throw FormatError(source, frame_field(t), "rotation block has determinant " +
-                                                    format_number(rotation.determinant()) + " (a reflection, not a rotation)");
+      throw FormatError(source, frame_field(t),
+                        "rotation block has determinant " + format_number(rotation.determinant()) +
+                            " (a reflection, not a rotation)");
     if (error > limits.warn_above) {
       // Nearest rotation in the Frobenius norm (det > 0 was checked, and with e ≤ 0.1 the singular values
       // are near 1, so U Vᵀ is a proper rotation and needs no reflection fix).
@@ -94,7 +98,8 @@ Trajectory validate_trajectory(const double* data, int64_t frames, const std::st
     out.warnings.push_back(source + ": re-orthonormalised the rotation of " + std::to_string(repaired) + " of " +
                            std::to_string(frames) + " frames (first: frame " + std::to_string(first_repaired) +
                            "; worst max |RᵀR − I| = " + format_number(worst_repaired) + " > " +
-                           format_number(limits.warn_above) + "; the networks read the matrices as given, as the "
+                           format_number(limits.warn_above) +
+                           "; the networks read the matrices as given, as the "
                            "release's do)");
   return out;
 }

@@ -39,8 +39,7 @@ std::vector<float> gather_region(const PosedSample& posed, int64_t person, const
 }
 
 // The 8 upper-limb points of person p per frame: joints 16–21, then the left and the right hand centroid.
-std::vector<float> upper_limb_points(const PosedSample& posed, int64_t person,
-                                     const std::vector<int32_t> (&hands)[2]) {
+std::vector<float> upper_limb_points(const PosedSample& posed, int64_t person, const std::vector<int32_t> (&hands)[2]) {
   const int64_t T = posed.frames, J = posed.joints_per_body, V = posed.vertices_per_body;
   std::vector<float> out(size_t(T * kUpperLimbPoints * 3));  // (T, 8, 3)
   for (int64_t t = 0; t < T; ++t) {
@@ -86,8 +85,7 @@ std::vector<uint8_t> truth_labels(const EvalInputs& in, int64_t frames, int64_t 
   return out;
 }
 
-void add_value(EvalReport& r, const char* key, const char* label, double value, const char* unit,
-               std::string detail) {
+void add_value(EvalReport& r, const char* key, const char* label, double value, const char* unit, std::string detail) {
   r.values.push_back({key, label, value, unit, std::move(detail)});
 }
 
@@ -103,17 +101,22 @@ const MetricValue* EvalReport::find(const std::string& key) const {
 ContactLabels read_gt_contact_npz(const std::string& path) {
   const wf::NpzReader npz(path);
   for (const char* key : {"points", "valid"})
-    if (!npz.has(key)) throw wf::FormatError(path, key, "missing (gt_contact.npz holds points (T, 2, 2, 3) and valid (T, 2, 2))");
+    if (!npz.has(key))
+      throw wf::FormatError(path, key, "missing (gt_contact.npz holds points (T, 2, 2, 3) and valid (T, 2, 2))");
   const wf::NpyArray points = npz.read("points"), valid = npz.read("valid");
   for (const wf::NpyArray* a : {&points, &valid})
-    if (a->dtype != wf::DType::f32 && a->dtype != wf::DType::f64 && a->dtype != wf::DType::u8 && a->dtype != wf::DType::b1)
+    if (a->dtype != wf::DType::f32 && a->dtype != wf::DType::f64 && a->dtype != wf::DType::u8 &&
+        a->dtype != wf::DType::b1)
       throw wf::FormatError(path, a == &points ? "points" : "valid",
                             std::string("expected float32 (or float64), got ") + wf::dtype_name(a->dtype));
-  if (points.shape.size() != 4 || points.shape[0] < 1 || points.shape[1] != P || points.shape[2] != H || points.shape[3] != 3)
-    throw wf::FormatError(path, "points", "expected (T, 2, 2, 3) [frame, person, hand, xyz], got " + points.shape_str());
+  if (points.shape.size() != 4 || points.shape[0] < 1 || points.shape[1] != P || points.shape[2] != H ||
+      points.shape[3] != 3)
+    throw wf::FormatError(path, "points",
+                          "expected (T, 2, 2, 3) [frame, person, hand, xyz], got " + points.shape_str());
   const int64_t T = points.shape[0];
   if (valid.shape != std::vector<int64_t>{T, P, H})
-    throw wf::FormatError(path, "valid", "expected (" + std::to_string(T) + ", 2, 2) like points, got " + valid.shape_str());
+    throw wf::FormatError(path, "valid",
+                          "expected (" + std::to_string(T) + ", 2, 2) like points, got " + valid.shape_str());
   ContactLabels c;
   c.frames = T;
   c.points = points.to_float32();
@@ -124,7 +127,8 @@ ContactLabels read_gt_contact_npz(const std::string& path) {
   c.valid.resize(v.size());
   for (size_t i = 0; i < v.size(); ++i) {
     if (v[i] != 0.f && v[i] != 1.f)
-      throw wf::FormatError(path, "valid", "element " + std::to_string(i) + " is " + std::to_string(v[i]) + ", expected 0 or 1");
+      throw wf::FormatError(path, "valid",
+                            "element " + std::to_string(i) + " is " + std::to_string(v[i]) + ", expected 0 or 1");
     c.valid[i] = uint8_t(v[i]);
   }
   return c;
@@ -150,7 +154,8 @@ PosedSample pose_sample(const body::BodyModel& model, const output::MotionFile& 
       body::axis_angle_to_matrix(m.global_orient.data() + spt * 3, R);
       for (int64_t j = 0; j < output::kBodyPoseJoints; ++j)
         body::axis_angle_to_matrix(m.body_pose.data() + (spt * output::kBodyPoseJoints + j) * 3, R + (j + 1) * 9);
-      for (int64_t b = 0; b < nb; ++b) betas.data()[n * nb + b] = m.betas[size_t((s * P + p) * output::kMotionBetas + b)];
+      for (int64_t b = 0; b < nb; ++b)
+        betas.data()[n * nb + b] = m.betas[size_t((s * P + p) * output::kMotionBetas + b)];
       for (int k = 0; k < 3; ++k) transl.data()[n * 3 + k] = m.transl[size_t(spt * 3 + k)];
     }
   body::BodyRequest request;
@@ -204,9 +209,11 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
     for (int64_t t = 0; t < compared; ++t)
       if (compare_mask[size_t(t)])
         for (int k = 0; k < 16; ++k)
-          worst = std::max(worst, double(std::fabs(g.object_poses[size_t(t * 16 + k)] - in.truth->object_poses[size_t(t * 16 + k)])));
+          worst = std::max(worst, double(std::fabs(g.object_poses[size_t(t * 16 + k)] -
+                                                   in.truth->object_poses[size_t(t * 16 + k)])));
     if (worst > 1e-3)
-      r.notes.push_back(format("the object poses of the two files differ by up to %.3g: do they describe the same trajectory?", worst));
+      r.notes.push_back(format(
+          "the object poses of the two files differ by up to %.3g: do they describe the same trajectory?", worst));
   }
 
   // Body regions of the model.
@@ -228,8 +235,9 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
   if (in.object && in.truth) {
     const PosedSample truth_posed = pose_sample(*in.body, *in.truth, 0);
     for (int64_t p = 0; p < P; ++p)
-      truth_field[p] = interaction_distance_field(upper_limb_points(truth_posed, p, hands).data(), keypoints,
-                                                  in.truth->object_poses.data(), in.truth->frames, in.truth->valid.data());
+      truth_field[p] =
+          interaction_distance_field(upper_limb_points(truth_posed, p, hands).data(), keypoints,
+                                     in.truth->object_poses.data(), in.truth->frames, in.truth->valid.data());
   }
 
   MeanAccumulator drift, sliding, idf;
@@ -242,9 +250,8 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
         const std::vector<float> hand = gather_region(posed, p, hands[h]);  // (T, n, 3)
         const int64_t n = int64_t(hands[h].size());
         if (object && have_truth_contacts) {
-          const std::vector<uint8_t> predicted =
-              surface_contact(*object, g.object_poses.data(), hand.data(), compared, n, compare_mask.data(),
-                              opt.contact_distance);
+          const std::vector<uint8_t> predicted = surface_contact(*object, g.object_poses.data(), hand.data(), compared,
+                                                                 n, compare_mask.data(), opt.contact_distance);
           count_contacts(predicted.data(), truth_labels(in, compared, p, h).data(), compare_mask.data(), compared,
                          r.contact);
         }
@@ -261,8 +268,8 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
         add_foot_sliding(foot.data(), g.frames, int64_t(feet[h].size()), g.valid.data(), sliding, opt.foot);
       }
       if (object && in.truth) {
-        const std::vector<float> field = interaction_distance_field(upper_limb_points(posed, p, hands).data(), keypoints,
-                                                                    g.object_poses.data(), g.frames, g.valid.data());
+        const std::vector<float> field = interaction_distance_field(
+            upper_limb_points(posed, p, hands).data(), keypoints, g.object_poses.data(), g.frames, g.valid.data());
         add_field_error(field.data(), truth_field[p].data(), compared, compare_mask.data(), idf);
       }
     }
@@ -273,8 +280,10 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
     }
   }
   if (worst_joints > opt.joints_mismatch_note)
-    r.notes.push_back(format("the file's joints differ from the body model's by up to %.3g m: was it made with "
-                             "another body model (--body-model)?", worst_joints));
+    r.notes.push_back(
+        format("the file's joints differ from the body model's by up to %.3g m: was it made with "
+               "another body model (--body-model)?",
+               worst_joints));
 
   // ---- collect
   if (!object && !have_truth_contacts)
@@ -311,22 +320,27 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
                                     "ground-truth bodies (a motion.npz as --ground-truth" +
                                     (in.truth_contacts ? "; gt_contact.npz holds contacts only)" : ")")});
   else
-    add_value(r, "idf", "IDF", idf.mean(), "m²", "8 × 24 distances over " + std::to_string(r.compared_frames) + " frames");
+    add_value(r, "idf", "IDF", idf.mean(), "m²",
+              "8 × 24 distances over " + std::to_string(r.compared_frames) + " frames");
   if (drift.count == 0)
-    r.skipped.push_back({"hand_drift", "the generated motion plans no contact (contact_valid is 0 on every valid frame)"});
+    r.skipped.push_back(
+        {"hand_drift", "the generated motion plans no contact (contact_valid is 0 on every valid frame)"});
   else
     add_value(r, "hand_drift", "hand drift", drift.mean(), "m", std::to_string(drift.count) + " planned frame-hands");
-  add_value(r, "foot_sliding", "foot sliding", sliding.mean(), "m/s",
-            sliding.count ? std::to_string(sliding.count) + " planted frame-feet"
-                          : "undefined: no foot within 2 cm of the floor (floor y = " +
-                                format("%g", opt.foot.floor_height) + ")");
+  add_value(
+      r, "foot_sliding", "foot sliding", sliding.mean(), "m/s",
+      sliding.count
+          ? std::to_string(sliding.count) + " planted frame-feet"
+          : "undefined: no foot within 2 cm of the floor (floor y = " + format("%g", opt.foot.floor_height) + ")");
   if (g.samples < 2)
     r.skipped.push_back({"diversity", "needs a batch of at least 2 samples (stacom generate --batch N)"});
   else
-    add_value(r, "diversity", "diversity", diversity(g.joints.data(), g.samples, P, g.frames, output::kMotionJoints,
-                                                     g.valid.data(), opt.diversity_joints),
-              "m", std::to_string(g.samples * (g.samples - 1) / 2) + " sample pairs, " +
-                       std::to_string(opt.diversity_joints) + " joints");
+    add_value(
+        r, "diversity", "diversity",
+        diversity(g.joints.data(), g.samples, P, g.frames, output::kMotionJoints, g.valid.data(), opt.diversity_joints),
+        "m",
+        std::to_string(g.samples * (g.samples - 1) / 2) + " sample pairs, " + std::to_string(opt.diversity_joints) +
+            " joints");
   r.skipped.push_back({"fid", "needs a motion feature extractor (a trained network); none is shipped yet"});
   return r;
 }

@@ -38,19 +38,19 @@ ContactLabels read_gt_contact_npz(const std::string& path);
 bool looks_like_gt_contact_npz(const std::string& path);
 
 struct EvalInputs {
-  const output::MotionFile* generated = nullptr;    // required
-  const output::MotionFile* truth = nullptr;        // ground truth in the motion.npz layout (sample 0 is used)
-  const ContactLabels* truth_contacts = nullptr;    // or ground-truth contacts only
-  const geometry::TriMesh* object = nullptr;        // the object in its own frame, metres
-  const body::BodyModel* body = nullptr;            // required: poses the vertices (hands, feet, whole body)
+  const output::MotionFile* generated = nullptr;  // required
+  const output::MotionFile* truth = nullptr;      // ground truth in the motion.npz layout (sample 0 is used)
+  const ContactLabels* truth_contacts = nullptr;  // or ground-truth contacts only
+  const geometry::TriMesh* object = nullptr;      // the object in its own frame, metres
+  const body::BodyModel* body = nullptr;          // required: poses the vertices (hands, feet, whole body)
 };
 
 struct EvalOptions {
   double contact_distance = kContactDistance;
   double deep_penetration = kDeepPenetration;
   FootSlidingOptions foot;
-  uint64_t keypoint_seed = 0;     // the IDF object keypoints' surface sample
-  int64_t diversity_joints = 22;  // the body joints the networks predict (root + 21)
+  uint64_t keypoint_seed = 0;          // the IDF object keypoints' surface sample
+  int64_t diversity_joints = 22;       // the body joints the networks predict (root + 21)
   double joints_mismatch_note = 0.01;  // note when the file's joints differ from the body model's by more (m)
 };
 

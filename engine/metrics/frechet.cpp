@@ -19,7 +19,8 @@ Eigen::Map<const Matrix> as_matrix(const GaussianStats& s) {
 
 void check_stats(const GaussianStats& s, const char* which) {
   if (s.dim < 1 || s.mean.size() != size_t(s.dim) || s.covariance.size() != size_t(s.dim * s.dim))
-    throw std::invalid_argument(std::string("frechet_distance: ") + which + ": mean (D,) and covariance (D, D) expected");
+    throw std::invalid_argument(std::string("frechet_distance: ") + which +
+                                ": mean (D,) and covariance (D, D) expected");
 }
 
 // The symmetric square root V·diag(√max(λ, 0))·Vᵀ of a symmetric positive semi-definite matrix.
@@ -63,7 +64,8 @@ double frechet_distance(const GaussianStats& a, const GaussianStats& b) {
     throw std::invalid_argument("frechet_distance: dimensions differ (" + std::to_string(a.dim) + " vs " +
                                 std::to_string(b.dim) + ")");
   double mean_term = 0;
-  for (int64_t d = 0; d < a.dim; ++d) mean_term += (a.mean[size_t(d)] - b.mean[size_t(d)]) * (a.mean[size_t(d)] - b.mean[size_t(d)]);
+  for (int64_t d = 0; d < a.dim; ++d)
+    mean_term += (a.mean[size_t(d)] - b.mean[size_t(d)]) * (a.mean[size_t(d)] - b.mean[size_t(d)]);
   const Matrix sa = as_matrix(a), sb = as_matrix(b);
   const Matrix root_a = psd_sqrt(sa);
   const Matrix inner = root_a * sb * root_a;  // symmetric PSD, eigenvalues of Σ₁Σ₂

@@ -79,9 +79,8 @@ std::vector<int> foot_joints(int foot) {
 
 Vec3 world_to_object(const float* pose, const Vec3& p) {
   const Vec3 d{p.x - pose[3], p.y - pose[7], p.z - pose[11]};
-  return {pose[0] * d.x + pose[4] * d.y + pose[8] * d.z,   // Rᵀ·d: column 0 of R
-          pose[1] * d.x + pose[5] * d.y + pose[9] * d.z,
-          pose[2] * d.x + pose[6] * d.y + pose[10] * d.z};
+  return {pose[0] * d.x + pose[4] * d.y + pose[8] * d.z,  // Rᵀ·d: column 0 of R
+          pose[1] * d.x + pose[5] * d.y + pose[9] * d.z, pose[2] * d.x + pose[6] * d.y + pose[10] * d.z};
 }
 
 Vec3 object_to_world(const float* pose, const Vec3& p) {
@@ -124,10 +123,14 @@ void count_contacts(const uint8_t* predicted, const uint8_t* truth, const uint8_
   for (int64_t t = 0; t < frames; ++t) {
     if (!valid[t]) continue;
     const bool p = predicted[t] != 0, g = truth[t] != 0;
-    if (p && g) ++c.true_positive;
-    else if (p) ++c.false_positive;
-    else if (g) ++c.false_negative;
-    else ++c.true_negative;
+    if (p && g)
+      ++c.true_positive;
+    else if (p)
+      ++c.false_positive;
+    else if (g)
+      ++c.false_negative;
+    else
+      ++c.true_negative;
   }
 }
 
@@ -135,8 +138,7 @@ void count_contacts(const uint8_t* predicted, const uint8_t* truth, const uint8_
 double PenetrationStats::deep_frame_share() const { return ratio(deep_frames, frames); }
 
 void add_penetration(const geometry::MeshDistance& object, const float* object_poses, const float* vertices,
-                     int64_t frames, int64_t n, const uint8_t* valid, PenetrationStats& stats,
-                     double deep_threshold) {
+                     int64_t frames, int64_t n, const uint8_t* valid, PenetrationStats& stats, double deep_threshold) {
   require_non_negative(frames, n, "add_penetration");
   // Only vertices inside the object's box can be inside the object: gather those (object frame) with their
   // frame, then one parallel batch of signed distances (each query computed alone: thread-count independent).
@@ -229,8 +231,8 @@ void add_hand_drift(const float* hand_points, int64_t frames, int64_t n, const f
 }
 
 // ---------------------------------------------------------------------------------------------
-void add_foot_sliding(const float* foot_points, int64_t frames, int64_t n, const uint8_t* valid,
-                      MeanAccumulator& out, const FootSlidingOptions& o) {
+void add_foot_sliding(const float* foot_points, int64_t frames, int64_t n, const uint8_t* valid, MeanAccumulator& out,
+                      const FootSlidingOptions& o) {
   require_non_negative(frames, n, "add_foot_sliding");
   if (n == 0) return;
   auto height = [&](int64_t t, int64_t i) { return double(foot_points[(t * n + i) * 3 + 1]) - o.floor_height; };

@@ -23,9 +23,9 @@
 namespace stacom::metrics {
 
 // The thresholds of docs/ARCHITECTURE.md §5b.
-inline constexpr double kContactDistance = 0.05;     // a hand vertex within 5 cm of the surface: contact
-inline constexpr double kDeepPenetration = 0.04;     // a frame with a vertex deeper than 4 cm
-inline constexpr double kFootFloorDistance = 0.02;   // a foot within 2 cm of the floor is planted
+inline constexpr double kContactDistance = 0.05;    // a hand vertex within 5 cm of the surface: contact
+inline constexpr double kDeepPenetration = 0.04;    // a frame with a vertex deeper than 4 cm
+inline constexpr double kFootFloorDistance = 0.02;  // a foot within 2 cm of the floor is planted
 inline constexpr double kFramesPerSecond = 30.0;
 
 // sum / count over the elements added; NaN when nothing was added.
@@ -76,11 +76,11 @@ void count_contacts(const uint8_t* predicted, const uint8_t* truth, const uint8_
 //   mean depth: the mean depth over the vertices inside (0 inside vertices → NaN);
 //   deep-frame share: the share of valid frames with at least one vertex deeper than `deep_threshold`.
 struct PenetrationStats {
-  MeanAccumulator depth;        // over inside vertices, metres
-  double max_depth = 0;         // metres
-  int64_t frames = 0;           // valid frames seen
-  int64_t deep_frames = 0;      // frames with a vertex deeper than the threshold
-  int64_t vertices_seen = 0;    // every vertex tested
+  MeanAccumulator depth;            // over inside vertices, metres
+  double max_depth = 0;             // metres
+  int64_t frames = 0;               // valid frames seen
+  int64_t deep_frames = 0;          // frames with a vertex deeper than the threshold
+  int64_t vertices_seen = 0;        // every vertex tested
   double deep_frame_share() const;  // deep_frames / frames (NaN when no frame)
 };
 // vertices: (T, N, 3) every body vertex of the frame (all persons together, so that a frame counts once).
@@ -125,8 +125,8 @@ struct FootSlidingOptions {
   double fps = kFramesPerSecond;
 };
 // foot_points: (T, N, 3) one foot's vertices.
-void add_foot_sliding(const float* foot_points, int64_t frames, int64_t n, const uint8_t* valid,
-                      MeanAccumulator& out, const FootSlidingOptions& options = {});
+void add_foot_sliding(const float* foot_points, int64_t frames, int64_t n, const uint8_t* valid, MeanAccumulator& out,
+                      const FootSlidingOptions& options = {});
 
 // ---------------------------------------------------------------------------------------------
 // Diversity over a batch: the mean over sample pairs i < j of the mean joint distance

@@ -106,7 +106,8 @@ ContactRegressor::Output ContactRegressor::forward(const Tensor& obj_bps_in, con
     throw std::invalid_argument("contact regressor: obj_bps: expected (" + std::to_string(B) + ") or (T, " +
                                 std::to_string(B) + "), got " + obj_bps_in.shape().str());
   if (obj_points_in.ndim() != 3 || obj_points_in.dim(0) != T || obj_points_in.dim(2) != 7 || obj_points_in.dim(1) < 1)
-    throw std::invalid_argument("contact regressor: obj_points: expected (T, N, 7), got " + obj_points_in.shape().str());
+    throw std::invalid_argument("contact regressor: obj_points: expected (T, N, 7), got " +
+                                obj_points_in.shape().str());
   const int64_t N = obj_points_in.dim(1);
   const Tensor pose = obj_pose_in.contiguous(), bps_in = obj_bps_in.contiguous(), pts = obj_points_in.contiguous();
   Arena arena;
@@ -124,9 +125,10 @@ ContactRegressor::Output ContactRegressor::forward(const Tensor& obj_bps_in, con
     std::memcpy(bps + t * B, bps_in.data() + (bps_per_frame ? t * B : 0), sizeof(float) * B);
   }
   float* normed = arena.alloc({T, std::max<int64_t>(B, 2 * h)}).data();  // normed: LN scratch
-  float* frame = arena.alloc({T, h}).data();                              // frame: (T, h)
-  float* tmp = arena.alloc({T, h}).data();                                // tmp: (T, h)
-  layer_norm_forward_f32(pose12, T, kObjectPoseDim, P("pose_proj.0.weight"), P("pose_proj.0.bias"), eps, normed, nullptr);
+  float* frame = arena.alloc({T, h}).data();                             // frame: (T, h)
+  float* tmp = arena.alloc({T, h}).data();                               // tmp: (T, h)
+  layer_norm_forward_f32(pose12, T, kObjectPoseDim, P("pose_proj.0.weight"), P("pose_proj.0.bias"), eps, normed,
+                         nullptr);
   linear_forward_f32(normed, P("pose_proj.1.weight"), P("pose_proj.1.bias"), T, kObjectPoseDim, h, frame);
   gelu(frame, T * h);
   layer_norm_forward_f32(bps, T, B, P("bps_proj.0.weight"), P("bps_proj.0.bias"), eps, normed, nullptr);
@@ -137,9 +139,9 @@ ContactRegressor::Output ContactRegressor::forward(const Tensor& obj_bps_in, con
   // point_feat (T·N, pf) = GELU(L2(GELU(L1(points)))) + GELU(Linear(affordance)); pooled with
   // weights affordance / (Σ affordance + 1e-6).
   const int64_t TN = T * N;
-  float* pf1 = arena.alloc({TN, pf}).data();   // pf1: (T·N, pf)
-  float* pf2 = arena.alloc({TN, pf}).data();   // pf2: (T·N, pf)
-  float* aff = arena.alloc({TN}).data();       // aff: (T·N) clamped affordance
+  float* pf1 = arena.alloc({TN, pf}).data();  // pf1: (T·N, pf)
+  float* pf2 = arena.alloc({TN, pf}).data();  // pf2: (T·N, pf)
+  float* aff = arena.alloc({TN}).data();      // aff: (T·N) clamped affordance
   for (int64_t i = 0; i < TN; ++i) aff[i] = std::clamp(pts.data()[i * 7 + 6], 0.f, 1.f);
   linear_forward_f32(pts.data(), P("point_mlp.0.weight"), P("point_mlp.0.bias"), TN, 7, pf, pf1);
   gelu(pf1, TN * pf);
@@ -166,9 +168,9 @@ ContactRegressor::Output ContactRegressor::forward(const Tensor& obj_bps_in, con
   for (int64_t i = 0; i < T * h; ++i) frame[i] += tmp[i];
 
   // Temporal encoder: post-norm layers x = LN1(x + SA(x)); x = LN2(x + FF(x)).
-  float* x = frame;                                       // x: (T, h)
-  float* sa = arena.alloc({T, h}).data();                 // sa: (T, h)
-  float* ff = arena.alloc({T, cfg_.ff_size}).data();      // ff: (T, ff)
+  float* x = frame;                                   // x: (T, h)
+  float* sa = arena.alloc({T, h}).data();             // sa: (T, h)
+  float* ff = arena.alloc({T, cfg_.ff_size}).data();  // ff: (T, ff)
   for (int i = 0; i < cfg_.num_layers; ++i) {
     const std::string l = "temporal_encoder.layers." + std::to_string(i) + ".";
     const MhaParams mp = mha_params_from_state_dict([&](const std::string& n) -> const Tensor& { return param(n); },

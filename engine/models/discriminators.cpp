@@ -76,8 +76,8 @@ T log_sigmoid(T s) {
 // The input of evaluate() as n rows of `width` values.
 int64_t rows_of(const Tensor& x, int64_t width, const char* model, const char* expected) {
   const int64_t n = x.ndim() >= 1 ? x.dim(0) : 0;
-  if (n < 1 || x.numel() != n * width) throw std::invalid_argument(std::string(model) + ": expected " + expected +
-                                                                   " with N >= 1, got " + x.shape().str());
+  if (n < 1 || x.numel() != n * width)
+    throw std::invalid_argument(std::string(model) + ": expected " + expected + " with N >= 1, got " + x.shape().str());
   return n;
 }
 
@@ -104,8 +104,8 @@ BodyDiscConfig BodyDiscConfig::from_json(const nlohmann::json& config, const std
   BodyDiscConfig c;
   c.num_joints = config_size(config, "num_joints", c.num_joints, file);
   if (c.num_joints != kBodyDiscJoints)
-    throw wf::FormatError(file, "config.num_joints", "expected 21 (SMPL joints 1..21), got " +
-                                                         std::to_string(c.num_joints));
+    throw wf::FormatError(file, "config.num_joints",
+                          "expected 21 (SMPL joints 1..21), got " + std::to_string(c.num_joints));
   c.channels = config_size(config, "channels", c.channels, file);
   c.hidden_dim = config_size(config, "hidden_dim", c.hidden_dim, file);
   if (config.contains("joint_weights")) {
@@ -114,8 +114,8 @@ BodyDiscConfig BodyDiscConfig::from_json(const nlohmann::json& config, const std
       throw wf::FormatError(file, "config.joint_weights", "expected an array of 22 numbers");
     for (size_t i = 0; i < w.size(); ++i) {
       if (!w[i].is_number() || !std::isfinite(w[i].get<double>()) || w[i].get<double>() < 0)
-        throw wf::FormatError(file, "config.joint_weights", "entry " + std::to_string(i) +
-                                                                " is not a finite number >= 0: " + w[i].dump());
+        throw wf::FormatError(file, "config.joint_weights",
+                              "entry " + std::to_string(i) + " is not a finite number >= 0: " + w[i].dump());
       c.joint_weights[i] = w[i].get<float>();
     }
   }
@@ -207,12 +207,12 @@ void AMPDiscriminator::log_d_grad(const float* rot, int64_t n, float* log_d, flo
   auto P = [&](const char* name) { return param(name).data(); };
   // Forward. The convolutions are linear layers over the R = n·21 joint rows (the conv weight (C, 9, 1, 1) is
   // the (C, 9) matrix of a linear layer).
-  float* h1 = scratch.alloc({R, C}).data();           // h1: (n·21, C) relu(conv1)
-  float* h2 = scratch.alloc({R, C}).data();           // h2: (n·21, C) relu(conv2)
-  float* flat = scratch.alloc({n, C * J}).data();     // flat: (n, C·21), index c·21 + j
-  float* g1 = scratch.alloc({n, H}).data();           // g1: (n, H) relu(fc1)
-  float* g2 = scratch.alloc({n, H}).data();           // g2: (n, H) relu(fc2)
-  float* logits = scratch.alloc({n, J + 1}).data();   // logits: (n, 22)
+  float* h1 = scratch.alloc({R, C}).data();          // h1: (n·21, C) relu(conv1)
+  float* h2 = scratch.alloc({R, C}).data();          // h2: (n·21, C) relu(conv2)
+  float* flat = scratch.alloc({n, C * J}).data();    // flat: (n, C·21), index c·21 + j
+  float* g1 = scratch.alloc({n, H}).data();          // g1: (n, H) relu(fc1)
+  float* g2 = scratch.alloc({n, H}).data();          // g2: (n, H) relu(fc2)
+  float* logits = scratch.alloc({n, J + 1}).data();  // logits: (n, 22)
   linear_forward_f32(rot, P("D_conv1.weight"), P("D_conv1.bias"), R, kRotationEntries, C, h1);
   relu_inplace(h1, R * C);
   linear_forward_f32(h1, P("D_conv2.weight"), P("D_conv2.bias"), R, C, C, h2);
@@ -234,7 +234,7 @@ void AMPDiscriminator::log_d_grad(const float* rot, int64_t n, float* log_d, flo
   relu_inplace(g2, n * H);
   float* global = scratch.alloc({n}).data();  // global: (n) D_alljoints_out
   linear_forward_f32(g2, P("D_alljoints_out.weight"), P("D_alljoints_out.bias"), n, H, 1, global);
-  float* score = scratch.alloc({n}).data();   // score: (n)
+  float* score = scratch.alloc({n}).data();  // score: (n)
   for (int64_t r = 0; r < n; ++r) {
     logits[r * (J + 1) + J] = global[r];
     float acc = 0.f;  // (pred · w).sum(1) / w.sum()
@@ -253,9 +253,9 @@ void AMPDiscriminator::log_d_grad(const float* rot, int64_t n, float* log_d, flo
     for (int64_t j = 0; j <= J; ++j) dlogit[r * (J + 1) + j] = ds * cfg_.joint_weights[size_t(j)] / weight_sum_;
   }
   // global = fc_out(g2) → dg2 = dglobal·W_out; g2 = relu(fc2(g1)) → dg1 = mask·dg2·W2; g1 = relu(fc1(flat)).
-  float* dg2 = scratch.alloc({n, H}).data();         // dg2: (n, H)
-  float* dg1 = scratch.alloc({n, H}).data();         // dg1: (n, H)
-  float* dflat = scratch.alloc({n, C * J}).data();   // dflat: (n, C·21)
+  float* dg2 = scratch.alloc({n, H}).data();        // dg2: (n, H)
+  float* dg1 = scratch.alloc({n, H}).data();        // dg1: (n, H)
+  float* dflat = scratch.alloc({n, C * J}).data();  // dflat: (n, C·21)
   const float* w_out = P("D_alljoints_out.weight");
   for (int64_t r = 0; r < n; ++r)
     for (int64_t k = 0; k < H; ++k) dg2[r * H + k] = dlogit[r * (J + 1) + J] * w_out[k];
@@ -331,8 +331,7 @@ void AMPDiscriminator::log_d_grad_ref(const T* rot, int64_t n, T* log_d, T* grad
     dense_backward_ref(dg1.data(), wf1, 1, C * J, H, dflat.data());
     for (int64_t j = 0; j < J; ++j) {
       const T dl = ds * T(cfg_.joint_weights[size_t(j)]) / wsum;
-      for (int64_t c = 0; c < C; ++c)
-        dh2[size_t(j * C + c)] = dflat[size_t(c * J + j)] + dl * wp[size_t(j * C + c)];
+      for (int64_t c = 0; c < C; ++c) dh2[size_t(j * C + c)] = dflat[size_t(c * J + j)] + dl * wp[size_t(j * C + c)];
     }
     relu_backward_inplace(h2.data(), J * C, dh2.data());
     dense_backward_ref(dh2.data(), w2, J, C, C, dh1.data());

@@ -29,10 +29,10 @@ namespace stacom::models {
 
 inline constexpr const char* kBodyDiscArchitecture = "stacom-release-body-discriminator";
 inline constexpr const char* kInteractionDiscArchitecture = "stacom-release-interaction-discriminator";
-inline constexpr int kBodyDiscJoints = 21;     // SMPL joints 1..21 (the root and joints 22/23 are not seen)
-inline constexpr int kRotationEntries = 9;     // one row-major 3×3 matrix
+inline constexpr int kBodyDiscJoints = 21;  // SMPL joints 1..21 (the root and joints 22/23 are not seen)
+inline constexpr int kRotationEntries = 9;  // one row-major 3×3 matrix
 inline constexpr int kInteractionPersonDim = kBodyDiscJoints * kRotationEntries + 10 + 3;  // 189 + betas + transl
-inline constexpr int kInteractionFeatureDim = 2 * kInteractionPersonDim;                  // 404
+inline constexpr int kInteractionFeatureDim = 2 * kInteractionPersonDim;                   // 404
 
 struct BodyDiscConfig {
   int num_joints = kBodyDiscJoints;
@@ -96,10 +96,10 @@ class AMPDiscriminator {
 
  private:
   BodyDiscConfig cfg_;
-  float weight_sum_ = 0.f;                 // Σ joint_weights, in float as torch sums it
-  std::map<std::string, Tensor> params_;   // state_dict key → tensor (contiguous, owned)
-  Tensor pose_out_w_;                      // (21, C) the 21 pose_out.j.weight rows stacked
-  Tensor pose_out_b_;                      // (21)
+  float weight_sum_ = 0.f;                // Σ joint_weights, in float as torch sums it
+  std::map<std::string, Tensor> params_;  // state_dict key → tensor (contiguous, owned)
+  Tensor pose_out_w_;                     // (21, C) the 21 pose_out.j.weight rows stacked
+  Tensor pose_out_b_;                     // (21)
 };
 
 class InteractionAMPDiscriminator {

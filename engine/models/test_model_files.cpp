@@ -46,13 +46,20 @@ nlohmann::json velocity_config_json(const models::VelocityConfig& c) {
 }
 
 nlohmann::json contact_config_json(const models::ContactConfig& c) {
-  return {{"hidden_dim", c.hidden_dim},       {"num_heads", c.num_heads},
-          {"num_layers", c.num_layers},       {"ff_size", c.ff_size},
-          {"point_feat_dim", c.point_feat_dim}, {"point_input_dim", c.point_input_dim},
-          {"bps_dim", c.bps_dim},             {"layer_norm_eps", 1e-5},
-          {"dropout", 0.1},                   {"activation", "gelu_erf"},
-          {"encoder_norm", "post"},           {"num_queries", 4},
-          {"query_order", "person*2+hand"},   {"valid_output", "sigmoid_probability"}};
+  return {{"hidden_dim", c.hidden_dim},
+          {"num_heads", c.num_heads},
+          {"num_layers", c.num_layers},
+          {"ff_size", c.ff_size},
+          {"point_feat_dim", c.point_feat_dim},
+          {"point_input_dim", c.point_input_dim},
+          {"bps_dim", c.bps_dim},
+          {"layer_norm_eps", 1e-5},
+          {"dropout", 0.1},
+          {"activation", "gelu_erf"},
+          {"encoder_norm", "post"},
+          {"num_queries", 4},
+          {"query_order", "person*2+hand"},
+          {"valid_output", "sigmoid_probability"}};
 }
 
 template <class Model>
@@ -84,15 +91,18 @@ wf::NamedArrays release_test_tensors(const std::string& arch, const std::string&
     const models::BodyDiscConfig cfg = full ? models::BodyDiscConfig::full() : models::BodyDiscConfig::reduced();
     add_tensors(models::make_test_body_disc(cfg, seed), models::body_disc_tensor_specs(cfg), t);
     m.architecture = models::kBodyDiscArchitecture;
-    m.config = {{"num_joints", cfg.num_joints}, {"channels", cfg.channels}, {"hidden_dim", cfg.hidden_dim},
-                {"joint_weights", cfg.joint_weights}, {"log_d", "logsigmoid(weighted mean)"}};
+    m.config = {{"num_joints", cfg.num_joints},
+                {"channels", cfg.channels},
+                {"hidden_dim", cfg.hidden_dim},
+                {"joint_weights", cfg.joint_weights},
+                {"log_d", "logsigmoid(weighted mean)"}};
   } else if (arch == "interaction-disc") {
     const models::InteractionDiscConfig cfg =
         full ? models::InteractionDiscConfig::full() : models::InteractionDiscConfig::reduced();
     add_tensors(models::make_test_interaction_disc(cfg, seed), models::interaction_disc_tensor_specs(cfg), t);
     m.architecture = models::kInteractionDiscArchitecture;
-    m.config = {{"input_dim", cfg.input_dim}, {"hidden1", cfg.hidden1}, {"hidden2", cfg.hidden2},
-                {"negative_slope", 0.2}, {"activation", "leaky_relu"}, {"log_d", "logsigmoid(logit)"}};
+    m.config = {{"input_dim", cfg.input_dim}, {"hidden1", cfg.hidden1},     {"hidden2", cfg.hidden2},
+                {"negative_slope", 0.2},      {"activation", "leaky_relu"}, {"log_d", "logsigmoid(logit)"}};
   } else {
     throw std::invalid_argument("--arch must be velocity, contact, body-disc or interaction-disc, got " + arch);
   }
@@ -114,7 +124,8 @@ wf::NamedArrays release_test_tensors(const std::string& arch, const std::string&
   return t;
 }
 
-void write_release_test_weights(const std::string& path, const std::string& arch, const std::string& size, uint64_t seed) {
+void write_release_test_weights(const std::string& path, const std::string& arch, const std::string& size,
+                                uint64_t seed) {
   wf::Manifest m;
   const wf::NamedArrays tensors = release_test_tensors(arch, size, seed, m);
   const bool as_npz = path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0;

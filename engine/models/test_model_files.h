@@ -16,6 +16,7 @@ namespace stacom::models {
 // order, then bps_basis (velocity, contact). Throws std::invalid_argument for an unknown arch/size.
 wf::NamedArrays release_test_tensors(const std::string& arch, const std::string& size, uint64_t seed, wf::Manifest& m);
 // The same, written as a weights folder or (path ending in .npz) one .npz file.
-void write_release_test_weights(const std::string& path, const std::string& arch, const std::string& size, uint64_t seed);
+void write_release_test_weights(const std::string& path, const std::string& arch, const std::string& size,
+                                uint64_t seed);
 
 }  // namespace stacom::models

@@ -36,8 +36,9 @@ VelocityConfig VelocityConfig::from_json(const nlohmann::json& config, const std
   c.layer_norm_eps = config_positive_float(config, "layer_norm_eps", c.layer_norm_eps, file);
   c.adaln_eps = config_positive_float(config, "adaln_eps", c.adaln_eps, file);
   if (c.d_model % c.num_heads != 0)
-    throw wf::FormatError(file, "config.num_heads", "d_model " + std::to_string(c.d_model) + " is not divisible by " +
-                                                        std::to_string(c.num_heads) + " heads");
+    throw wf::FormatError(
+        file, "config.num_heads",
+        "d_model " + std::to_string(c.d_model) + " is not divisible by " + std::to_string(c.num_heads) + " heads");
   if (c.d_model % 2 != 0) throw wf::FormatError(file, "config.d_model", "must be even (positional encoding)");
   if (c.time_fourier_dim % 2 != 0 || c.time_fourier_dim < 4)
     throw wf::FormatError(file, "config.time_fourier_dim", "must be even and >= 4");
@@ -58,9 +59,9 @@ VelocityConfig VelocityConfig::from_json(const nlohmann::json& config, const std
       const auto& v = s.at(key);
       if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 ||
           (!zero_allowed && v.get<double>() == 0))
-        throw wf::FormatError(file, std::string("config.sampler.") + key,
-                              std::string(zero_allowed ? "expected a number >= 0" : "expected a positive number") +
-                                  ", got " + v.dump());
+        throw wf::FormatError(
+            file, std::string("config.sampler.") + key,
+            std::string(zero_allowed ? "expected a number >= 0" : "expected a positive number") + ", got " + v.dump());
       value = v.get<float>();
     };
     weight("integration_strength", c.sampler.integration_strength, false);

@@ -101,19 +101,20 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
   activation_forward_f32(Activation::Silu, silu_emb, T * d, silu_emb);
 
   // Buffers (all from the arena, reused by every call once it has grown).
-  const int64_t mod_width = 2 * d;                          // row stride of one AdaLN's modulations
-  float* mods = arena.alloc({L * kAdaLnPerBlock, T, 2 * d}).data();  // mods: (L·6, T, 2d) every AdaLN's [1 + scale | shift]
+  const int64_t mod_width = 2 * d;  // row stride of one AdaLN's modulations
+  float* mods =
+      arena.alloc({L * kAdaLnPerBlock, T, 2 * d}).data();  // mods: (L·6, T, 2d) every AdaLN's [1 + scale | shift]
   const auto modulation = [&](int64_t i, int j) { return mods + (i * kAdaLnPerBlock + j) * T * mod_width; };  // (T, 2d)
-  float* obj_kv = arena.alloc({L, T, 2 * d}).data();       // obj_kv: (L, T, 2d) each block's object K | V
-  float* obj_a = arena.alloc({L, T, d}).data();            // obj_a: (L, T, d) OCA xf_norm(obj_tokens)
-  float* motion_in = arena.alloc({R, F + 3}).data();       // motion_in: (R, 238) = [x_p, rel_p]
-  float* h = arena.alloc({R, d}).data();                   // h: (R, d) block input tokens
-  float* h1 = arena.alloc({R, d}).data();                  // h1: (R, d) residual stream inside a block
-  float* a = arena.alloc({R, d}).data();                   // a: (R, d) AdaLN output (queries)
-  float* kv_in = arena.alloc({R, d}).data();               // kv_in: (R, d) CA key/value input (other person)
-  float* qkv = arena.alloc({R, 3 * d}).data();             // qkv: (R, 3d) projections
-  float* ctx = arena.alloc({R, d}).data();                 // ctx: (R, d) attention context
-  float* ffh = arena.alloc({R, ff}).data();                // ffh: (R, ff)
+  float* obj_kv = arena.alloc({L, T, 2 * d}).data();  // obj_kv: (L, T, 2d) each block's object K | V
+  float* obj_a = arena.alloc({L, T, d}).data();       // obj_a: (L, T, d) OCA xf_norm(obj_tokens)
+  float* motion_in = arena.alloc({R, F + 3}).data();  // motion_in: (R, 238) = [x_p, rel_p]
+  float* h = arena.alloc({R, d}).data();              // h: (R, d) block input tokens
+  float* h1 = arena.alloc({R, d}).data();             // h1: (R, d) residual stream inside a block
+  float* a = arena.alloc({R, d}).data();              // a: (R, d) AdaLN output (queries)
+  float* kv_in = arena.alloc({R, d}).data();          // kv_in: (R, d) CA key/value input (other person)
+  float* qkv = arena.alloc({R, 3 * d}).data();        // qkv: (R, 3d) projections
+  float* ctx = arena.alloc({R, d}).data();            // ctx: (R, d) attention context
+  float* ffh = arena.alloc({R, ff}).data();           // ffh: (R, ff)
   MhaShape shape;
   shape.batch = SP;
   shape.q_len = T;
@@ -240,7 +241,8 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       float *qkvm = qkv + r0 * 3 * d, *ctxm = ctx + r0 * d, *ffm = ffh + r0 * ff;
       const SeqView ctx_view{ctx, T * d, d};
       // The projections' views: q | k | v side by side in qkv (SA; CA writes its q and k|v there too).
-      const SeqView q_view{qkv, T * 3 * d, 3 * d}, k_view{qkv + d, T * 3 * d, 3 * d}, v_view{qkv + 2 * d, T * 3 * d, 3 * d};
+      const SeqView q_view{qkv, T * 3 * d, 3 * d}, k_view{qkv + d, T * 3 * d, 3 * d},
+          v_view{qkv + 2 * d, T * 3 * d, 3 * d};
       // A linear layer on the unit's rows: one GEMM per sequence, T rows each (the second finds the
       // weight in cache).
       const auto linear = [&](const float* A, int64_t lda, const PrepackedB& W, float beta, float* C, int64_t ldc,
@@ -263,7 +265,7 @@ void VelocityTransformer::run(const Window& w, const Tensor& x_in, float t, Tens
       for (int64_t sp = sp0; sp < sp0 + n; ++sp)  // each sequence's keys/values: the other person's tokens
         adaln_rows(h_in + (sp ^ 1) * T * d, T, T, d, eps, mod(2), mod_width, kv_in + sp * T * d);
       mark("adaln");
-      linear(am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());             // q: qkv[:, 0:d]
+      linear(am, d, pb.ca_q, 0.f, qkvm, 3 * d, pb.ca_in_bias.data());            // q: qkv[:, 0:d]
       linear(kvm, d, pb.ca_kv, 0.f, qkvm + d, 3 * d, pb.ca_in_bias.data() + d);  // k|v
       mark("ca_proj");
       attention_core_serial_f32(shape, q_view, k_view, v_view, nullptr, nullptr, ctx_view, sp0, sp0 + n, scratch);

@@ -13,8 +13,8 @@ namespace stacom::models {
 
 // A block's AdaLNs in the order of their modulations (Packed::Block::adaln, the forward's mod(j)).
 inline constexpr int kAdaLnPerBlock = 6;  // sa.norm, ca.norm, ca.xf_norm, oca.norm, oca.xf_norm, ffn.norm
-inline constexpr const char* kAdaLnNames[kAdaLnPerBlock] = {"sa_block.norm",          "ca_block.norm",
-                                                            "ca_block.xf_norm",       "object_ca_block.norm",
+inline constexpr const char* kAdaLnNames[kAdaLnPerBlock] = {"sa_block.norm",           "ca_block.norm",
+                                                            "ca_block.xf_norm",        "object_ca_block.norm",
                                                             "object_ca_block.xf_norm", "ffn.norm"};
 
 struct VelocityTransformer::Packed {
@@ -27,11 +27,11 @@ struct VelocityTransformer::Packed {
     // row per token row in order.
     PrepackedB adaln[kAdaLnPerBlock];
     Tensor adaln_bias[kAdaLnPerBlock];
-    PrepackedB sa_qkv;           // in_proj (d → 3d)
-    PrepackedB ca_q, ca_kv;      // in_proj rows [0, d) and [d, 3d)
+    PrepackedB sa_qkv;       // in_proj (d → 3d)
+    PrepackedB ca_q, ca_kv;  // in_proj rows [0, d) and [d, 3d)
     PrepackedB oca_q, oca_kv;
     PrepackedB sa_out, ca_out, oca_out;  // out_proj (d → d)
-    PrepackedB ffn1, ffn2;       // d → ff → d
+    PrepackedB ffn1, ffn2;               // d → ff → d
     // Biases (views of the state_dict tensors): in_proj (3d), out_proj (d), ffn (ff), (d).
     Tensor sa_in_bias, ca_in_bias, oca_in_bias, sa_out_bias, ca_out_bias, oca_out_bias, ffn1_bias, ffn2_bias;
   };

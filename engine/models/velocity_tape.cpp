@@ -95,20 +95,21 @@ Var VelocityTransformer::velocity_tape(Tape& tape, const Window& w, Var x, float
   const Tensor& mean = global_mean();
   const Tensor& std_ = global_std();
   auto denormalise = [&](Var part, int64_t begin, int64_t end) {  // part·std[begin:end] + mean[begin:end]
-    return add(tape, mul(tape, part, tape.constant(std_.slice(0, begin, end))), tape.constant(mean.slice(0, begin, end)));
+    return add(tape, mul(tape, part, tape.constant(std_.slice(0, begin, end))),
+               tape.constant(mean.slice(0, begin, end)));
   };
   // root: (SP·T, 3, 3) rotation_6d_to_matrix of the de-normalised root 6D, rows b1, b2, b3.
-  const Var root = reshape(tape, body::rot6d_to_matrix(tape, denormalise(slice(tape, xp, -1, 0, 6), 0, 6)),
-                           {SP * T, 3, 3});
+  const Var root =
+      reshape(tape, body::rot6d_to_matrix(tape, denormalise(slice(tape, xp, -1, 0, 6), 0, 6)), {SP * T, 3, 3});
   const Var transl = denormalise(slice(tape, xp, -1, kTranslBegin, kTranslBegin + kTranslDim), kTranslBegin,
                                  kTranslBegin + kTranslDim);  // transl: (SP, T, 3)
-  Tensor obj_translation = arena.alloc({T, 3});             // obj_translation: (T, 3) = obj_pose[t, :3, 3]
+  Tensor obj_translation = arena.alloc({T, 3});               // obj_translation: (T, 3) = obj_pose[t, :3, 3]
   for (int64_t f = 0; f < T; ++f)
     for (int k = 0; k < 3; ++k) obj_translation.data()[f * 3 + k] = w.obj_pose.data()[f * 16 + k * 4 + 3];
   const Var offset = reshape(tape, sub(tape, tape.constant(obj_translation), transl), {SP * T, 3, 1});
   // rel: (SP, T, 3) = Rᵀ·(object translation − transl), the object in the root frame.
   const Var rel = reshape(tape, matmul(tape, root, offset, /*transpose_a=*/true), {SP, T, 3});
-  const Var motion_in = concat(tape, {xp, rel}, -1);  // motion_in: (SP, T, 238)
+  const Var motion_in = concat(tape, {xp, rel}, -1);                          // motion_in: (SP, T, 238)
   const Var pe = tape.constant(p("sequence_pos_encoder.pe").slice(0, 0, T));  // pe: (T, d)
   Var h = add(tape, linear(tape, motion_in, p("motion_embed.weight"), p("motion_embed.bias")), pe);  // h: (SP, T, d)
 
@@ -159,7 +160,7 @@ Var VelocityTransformer::velocity_tape(Tape& tape, const Window& w, Var x, float
     parts.push_back(linear(tape, normed, p(n + ".1.weight"), p(n + ".1.bias")));
   }
   static_assert(kPoseDim + kNumBetas + kTranslDim + kHalpeDim == kFeatureDim, "the heads cover the 235 features");
-  const Var out = concat(tape, parts, -1);                                          // out: (SP, T, F)
+  const Var out = concat(tape, parts, -1);                                      // out: (SP, T, F)
   return permute(tape, reshape(tape, out, {S, kPersons, T, F}), {0, 2, 1, 3});  // (S, T, P, F)
 }
 

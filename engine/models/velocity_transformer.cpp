@@ -135,10 +135,10 @@ VelocityTransformer::Window VelocityTransformer::condition(const Tensor& obj_pos
   const Tensor normals = contact_normals_in.empty() ? Tensor() : contact_normals_in.contiguous();
 
   const int64_t object_cond_dim = kObjectPoseDim + B + 28;
-  Tensor pose12({T, kObjectPoseDim});          // pose12: (T, 12)
-  Tensor bps_rows({T, B});                     // bps_rows: (T, bps_dim)
-  Tensor contact_in({T, kContactCondDim});     // contact_in: (T, 16) = [points (12), valid (4)]
-  Tensor object_in({T, object_cond_dim});      // object_in: (T, 1064) = [pose12, bps, points, normals, valid]
+  Tensor pose12({T, kObjectPoseDim});       // pose12: (T, 12)
+  Tensor bps_rows({T, B});                  // bps_rows: (T, bps_dim)
+  Tensor contact_in({T, kContactCondDim});  // contact_in: (T, 16) = [points (12), valid (4)]
+  Tensor object_in({T, object_cond_dim});   // object_in: (T, 1064) = [pose12, bps, points, normals, valid]
   for (int64_t t = 0; t < T; ++t) {
     const float* m = obj_pose.data() + t * 16;
     float* p12 = pose12.data() + t * kObjectPoseDim;
@@ -168,13 +168,15 @@ VelocityTransformer::Window VelocityTransformer::condition(const Tensor& obj_pos
       const Tensor* x;
       int64_t in;
       const char* name;
-    } parts[3] = {{&pose12, kObjectPoseDim, "project"}, {&bps_rows, B, "bps_project"},
+    } parts[3] = {{&pose12, kObjectPoseDim, "project"},
+                  {&bps_rows, B, "bps_project"},
                   {&contact_in, kContactCondDim, "contact_project"}};
     for (int k = 0; k < 3; ++k) {
       const std::string n = parts[k].name;
       ln_linear(parts[k].x->data(), T, parts[k].in, c, p(n + ".0.weight"), p(n + ".0.bias"), cfg_.layer_norm_eps,
                 p(n + ".1.weight"), p(n + ".1.bias"), normed.data(), part.data());
-      for (int64_t t = 0; t < T; ++t) std::memcpy(fused.data() + t * 3 * c + k * c, part.data() + t * c, sizeof(float) * c);
+      for (int64_t t = 0; t < T; ++t)
+        std::memcpy(fused.data() + t * 3 * c + k * c, part.data() + t * c, sizeof(float) * c);
     }
   }
   Window w;
@@ -189,13 +191,13 @@ VelocityTransformer::Window VelocityTransformer::condition(const Tensor& obj_pos
   // object_feature_proj: LN → Linear → GELU → Linear.
   Tensor normed({T, object_cond_dim});  // normed: (T, 1064)
   Tensor hidden({T, d});                // hidden: (T, d)
-  ln_linear(object_in.data(), T, object_cond_dim, d, p("object_feature_proj.0.weight"),
-            p("object_feature_proj.0.bias"), cfg_.layer_norm_eps, p("object_feature_proj.1.weight"),
-            p("object_feature_proj.1.bias"), normed.data(), hidden.data());
+  ln_linear(object_in.data(), T, object_cond_dim, d, p("object_feature_proj.0.weight"), p("object_feature_proj.0.bias"),
+            cfg_.layer_norm_eps, p("object_feature_proj.1.weight"), p("object_feature_proj.1.bias"), normed.data(),
+            hidden.data());
   activation_forward_f32(Activation::GeluErf, hidden.data(), T * d, hidden.data());
   w.obj_tokens = Tensor({T, d});
-  linear_forward_f32(hidden.data(), p("object_feature_proj.3.weight").data(), p("object_feature_proj.3.bias").data(),
-                     T, d, d, w.obj_tokens.data());
+  linear_forward_f32(hidden.data(), p("object_feature_proj.3.weight").data(), p("object_feature_proj.3.bias").data(), T,
+                     d, d, w.obj_tokens.data());
   return w;
 }
 

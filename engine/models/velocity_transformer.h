@@ -54,12 +54,12 @@ struct VelocityConfig {
   // tools/reference/convert_checkpoint.py writes it (SAMPLER_CONFIG). Missing keys keep the release's values;
   // sampling::defaults_for(config) turns them into SamplerOptions.
   struct SamplerDefaults {
-    int steps = 30;                     // "steps": K Euler steps (release 30, the paper 10)
-    float integration_strength = 1.0f;  // "integration_strength"
-    float contact_guidance = 200.0f;    // "contact_guidance"
-    float smooth_guidance = 400.0f;     // "smooth_guidance"
+    int steps = 30;                            // "steps": K Euler steps (release 30, the paper 10)
+    float integration_strength = 1.0f;         // "integration_strength"
+    float contact_guidance = 200.0f;           // "contact_guidance"
+    float smooth_guidance = 400.0f;            // "smooth_guidance"
     bool guidance_on_predicted_clean = false;  // "guidance_wrt": "x_k" (release) or "x1_hat"
-    float prior_guidance = 0.0f;        // "prior_guidance": the paper's η (0 = off, as for release weights)
+    float prior_guidance = 0.0f;               // "prior_guidance": the paper's η (0 = off, as for release weights)
   };
   SamplerDefaults sampler;
 
@@ -79,10 +79,10 @@ class VelocityTransformer {
   // Conditioning of one window; produced by condition(), read-only afterwards.
   struct Window {
     int64_t frames = 0;
-    Tensor cond;          // (T, cond_dim)  cond_fusion output (§1.3)
-    Tensor obj_tokens;    // (T, d)         object_feature_proj output
-    Tensor obj_pose;      // (T, 4, 4)      copy of the input (object-in-root-frame feature, §1.4.2)
-    Tensor feature_emb;   // (T, d)         feature_embed(cond): the time-independent part of the AdaLN input
+    Tensor cond;         // (T, cond_dim)  cond_fusion output (§1.3)
+    Tensor obj_tokens;   // (T, d)         object_feature_proj output
+    Tensor obj_pose;     // (T, 4, 4)      copy of the input (object-in-root-frame feature, §1.4.2)
+    Tensor feature_emb;  // (T, d)         feature_embed(cond): the time-independent part of the AdaLN input
   };
 
   // Loads and validates every tensor (names and shapes exactly the release's; the first mismatch is
@@ -93,8 +93,8 @@ class VelocityTransformer {
   VelocityTransformer(const VelocityConfig& cfg, const TensorSource& source);
 
   const VelocityConfig& config() const { return cfg_; }
-  const Tensor& global_mean() const;  // (235,)
-  const Tensor& global_std() const;   // (235,)
+  const Tensor& global_mean() const;                   // (235,)
+  const Tensor& global_std() const;                    // (235,)
   const Tensor& param(const std::string& name) const;  // any state_dict tensor; throws if unknown
 
   // §1.3: conditioning, once per window. contact_normals may be empty (zeros, as the release's demo).
@@ -119,9 +119,9 @@ class VelocityTransformer {
 
   // Intermediates for parity tests: the token embedding (S, T, 2, d) and each block's output.
   struct Trace {
-    Tensor rel;                   // (S, T, 2, 3)  object in each person's root frame
-    Tensor tokens;                // (S, T, 2, d)  motion_embed + positional encoding
-    std::vector<Tensor> blocks;   // per block: (S, T, 2, d)
+    Tensor rel;                  // (S, T, 2, 3)  object in each person's root frame
+    Tensor tokens;               // (S, T, 2, d)  motion_embed + positional encoding
+    std::vector<Tensor> blocks;  // per block: (S, T, 2, d)
   };
   Tensor velocity_traced(const Window& w, const Tensor& x, float t, Trace* trace) const;
 

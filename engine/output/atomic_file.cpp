@@ -1,11 +1,11 @@
 // engine/output/atomic_file.cpp — see atomic_file.h.
 #include "engine/output/atomic_file.h"
 
+#include <unistd.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace stacom::output {
 
@@ -20,8 +20,8 @@ void write_file_atomically(const std::string& path, const std::vector<uint8_t>& 
   const bool closed = std::fclose(f) == 0;
   if (written != bytes.size() || !closed) {
     std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write " + std::to_string(bytes.size()) + " bytes: " +
-                             std::strerror(written != bytes.size() ? write_errno : errno));
+    throw std::runtime_error(path + ": cannot write " + std::to_string(bytes.size()) +
+                             " bytes: " + std::strerror(written != bytes.size() ? write_errno : errno));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int rename_errno = errno;

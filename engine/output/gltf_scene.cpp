@@ -206,7 +206,8 @@ std::vector<float> rest_normals(const std::vector<float>& vertices, const std::v
   }
   std::vector<float> normals(vertex_count * 3);
   for (size_t v = 0; v < vertex_count; ++v) {
-    const double len = std::sqrt(sum[v * 3] * sum[v * 3] + sum[v * 3 + 1] * sum[v * 3 + 1] + sum[v * 3 + 2] * sum[v * 3 + 2]);
+    const double len =
+        std::sqrt(sum[v * 3] * sum[v * 3] + sum[v * 3 + 1] * sum[v * 3 + 1] + sum[v * 3 + 2] * sum[v * 3 + 2]);
     for (int i = 0; i < 3; ++i) normals[v * 3 + i] = len > 1e-20 ? float(sum[v * 3 + i] / len) : (i == 1 ? 1.f : 0.f);
   }
   return normals;
@@ -228,8 +229,9 @@ void check_mesh(const std::string& who, const std::vector<float>& vertices, cons
   const uint64_t vertex_count = vertices.size() / 3;
   for (size_t i = 0; i < triangles.size(); ++i)
     if (triangles[i] >= vertex_count)
-      fail(who, "triangles", "index " + std::to_string(triangles[i]) + " at " + std::to_string(i) +
-                                 " is out of range for " + std::to_string(vertex_count) + " vertices");
+      fail(who, "triangles",
+           "index " + std::to_string(triangles[i]) + " at " + std::to_string(i) + " is out of range for " +
+               std::to_string(vertex_count) + " vertices");
 }
 
 void check_body(const SkinnedBody& body, int64_t frames) {
@@ -240,56 +242,70 @@ void check_body(const SkinnedBody& body, int64_t frames) {
   const size_t joint_count = body.parents.size();
   if (joint_count == 0) fail(who, "parents", "expected (J,) with J ≥ 1, got 0 joints");
   if (joint_count > 65536) fail(who, "parents", "more than 65536 joints cannot be indexed by JOINTS_0");
-  if (body.parents[0] != -1) fail(who, "parents", "parents[0] must be -1 (the root), got " + std::to_string(body.parents[0]));
+  if (body.parents[0] != -1)
+    fail(who, "parents", "parents[0] must be -1 (the root), got " + std::to_string(body.parents[0]));
   for (size_t j = 1; j < joint_count; ++j)
     if (body.parents[j] < 0 || size_t(body.parents[j]) >= j)
-      fail(who, "parents", "parents[" + std::to_string(j) + "] = " + std::to_string(body.parents[j]) +
-                               ": expected a parent index in [0, " + std::to_string(j) + ") (joints in tree order, one root)");
+      fail(who, "parents",
+           "parents[" + std::to_string(j) + "] = " + std::to_string(body.parents[j]) +
+               ": expected a parent index in [0, " + std::to_string(j) + ") (joints in tree order, one root)");
   if (body.rest_joints.size() != joint_count * 3)
-    fail(who, "rest_joints", "expected (" + std::to_string(joint_count) + ", 3), got " +
-                                 std::to_string(body.rest_joints.size()) + " floats");
+    fail(who, "rest_joints",
+         "expected (" + std::to_string(joint_count) + ", 3), got " + std::to_string(body.rest_joints.size()) +
+             " floats");
   if (!all_finite(body.rest_joints)) fail(who, "rest_joints", "holds a NaN or an infinity");
   if (body.joint_names.size() != joint_count)
-    fail(who, "joint_names", "expected " + std::to_string(joint_count) + " names, got " + std::to_string(body.joint_names.size()));
+    fail(who, "joint_names",
+         "expected " + std::to_string(joint_count) + " names, got " + std::to_string(body.joint_names.size()));
   std::set<std::string> seen;
   for (const auto& n : body.joint_names) {
     if (n.empty()) fail(who, "joint_names", "a joint name is empty");
     if (!seen.insert(n).second) fail(who, "joint_names", "the name '" + n + "' appears twice");
   }
   if (body.influences.joints.size() != vertex_count * 4 || body.influences.weights.size() != vertex_count * 4)
-    fail(who, "influences", "expected joints and weights of (" + std::to_string(vertex_count) + ", 4), got " +
-                                std::to_string(body.influences.joints.size()) + " and " +
-                                std::to_string(body.influences.weights.size()) + " values");
+    fail(who, "influences",
+         "expected joints and weights of (" + std::to_string(vertex_count) + ", 4), got " +
+             std::to_string(body.influences.joints.size()) + " and " + std::to_string(body.influences.weights.size()) +
+             " values");
   for (size_t v = 0; v < vertex_count; ++v) {
     double sum = 0;
     for (int k = 0; k < 4; ++k) {
       const float w = body.influences.weights[v * 4 + k];
       const uint16_t j = body.influences.joints[v * 4 + k];
-      if (!std::isfinite(w) || w < 0) fail(who, "influences.weights", "vertex " + std::to_string(v) + " has a negative or non-finite weight");
+      if (!std::isfinite(w) || w < 0)
+        fail(who, "influences.weights", "vertex " + std::to_string(v) + " has a negative or non-finite weight");
       if (j >= joint_count)
-        fail(who, "influences.joints", "vertex " + std::to_string(v) + " names joint " + std::to_string(j) + " of " + std::to_string(joint_count));
+        fail(
+            who, "influences.joints",
+            "vertex " + std::to_string(v) + " names joint " + std::to_string(j) + " of " + std::to_string(joint_count));
       for (int m = 0; m < k; ++m)
         if (w > 0 && body.influences.weights[v * 4 + m] > 0 && body.influences.joints[v * 4 + m] == j)
-          fail(who, "influences.joints", "vertex " + std::to_string(v) + " names joint " + std::to_string(j) + " twice");
+          fail(who, "influences.joints",
+               "vertex " + std::to_string(v) + " names joint " + std::to_string(j) + " twice");
       sum += w;
     }
     if (std::fabs(sum - 1.0) > 1e-5)
-      fail(who, "influences.weights", "vertex " + std::to_string(v) + " weights sum to " + std::to_string(sum) + ", expected 1");
+      fail(who, "influences.weights",
+           "vertex " + std::to_string(v) + " weights sum to " + std::to_string(sum) + ", expected 1");
   }
   if (body.local_rotations.size() != size_t(frames) * joint_count * 4)
-    fail(who, "local_rotations", "expected (" + std::to_string(frames) + ", " + std::to_string(joint_count) +
-                                     ", 4), got " + std::to_string(body.local_rotations.size()) + " floats");
+    fail(who, "local_rotations",
+         "expected (" + std::to_string(frames) + ", " + std::to_string(joint_count) + ", 4), got " +
+             std::to_string(body.local_rotations.size()) + " floats");
   if (!all_finite(body.local_rotations)) fail(who, "local_rotations", "holds a NaN or an infinity");
   for (size_t q = 0; q < body.local_rotations.size() / 4; ++q) {
     const float* r = &body.local_rotations[q * 4];
-    const double norm = std::sqrt(double(r[0]) * r[0] + double(r[1]) * r[1] + double(r[2]) * r[2] + double(r[3]) * r[3]);
+    const double norm =
+        std::sqrt(double(r[0]) * r[0] + double(r[1]) * r[1] + double(r[2]) * r[2] + double(r[3]) * r[3]);
     if (std::fabs(norm - 1.0) > 1e-3)
-      fail(who, "local_rotations", "quaternion of frame " + std::to_string(q / joint_count) + ", joint " +
-                                       std::to_string(q % joint_count) + " has norm " + std::to_string(norm) + ", expected 1");
+      fail(who, "local_rotations",
+           "quaternion of frame " + std::to_string(q / joint_count) + ", joint " + std::to_string(q % joint_count) +
+               " has norm " + std::to_string(norm) + ", expected 1");
   }
   if (body.root_translation.size() != size_t(frames) * 3)
-    fail(who, "root_translation", "expected (" + std::to_string(frames) + ", 3), got " +
-                                      std::to_string(body.root_translation.size()) + " floats");
+    fail(who, "root_translation",
+         "expected (" + std::to_string(frames) + ", 3), got " + std::to_string(body.root_translation.size()) +
+             " floats");
   if (!all_finite(body.root_translation)) fail(who, "root_translation", "holds a NaN or an infinity");
 }
 
@@ -298,7 +314,8 @@ void object_tracks(const AnimatedObject& object, int64_t frames, std::vector<flo
                    std::vector<float>& rotation) {
   const std::string who = object.name.empty() ? std::string("object") : object.name;
   if (object.poses.size() != size_t(frames) * 16)
-    fail(who, "poses", "expected (" + std::to_string(frames) + ", 4, 4), got " + std::to_string(object.poses.size()) + " floats");
+    fail(who, "poses",
+         "expected (" + std::to_string(frames) + ", 4, 4), got " + std::to_string(object.poses.size()) + " floats");
   if (!all_finite(object.poses)) fail(who, "poses", "holds a NaN or an infinity");
   translation.assign(size_t(frames) * 3, 0.f);
   rotation.assign(size_t(frames) * 4, 0.f);
@@ -314,8 +331,9 @@ void object_tracks(const AnimatedObject& object, int64_t frames, std::vector<flo
     double r[9];
     const double error = pose_rotation(m, r);
     if (error > 0.1)
-      fail(who, "poses", "frame " + std::to_string(t) + ": the rotation block is " + std::to_string(error) +
-                             " from orthonormal (at most 0.1 is re-orthonormalised)");
+      fail(who, "poses",
+           "frame " + std::to_string(t) + ": the rotation block is " + std::to_string(error) +
+               " from orthonormal (at most 0.1 is re-orthonormalised)");
     const auto q = quaternion_from_matrix(r);
     std::copy(q.begin(), q.end(), &rotation[size_t(t) * 4]);
     for (int i = 0; i < 3; ++i) translation[size_t(t) * 3 + i] = m[i * 4 + 3];
@@ -357,7 +375,8 @@ SkinInfluences top4_influences(const float* dense_weights, int64_t vertex_count,
       for (int k = 3; k > slot; --k) best[k] = best[k - 1];
       best[slot] = j;
     }
-    if (best[0] < 0) throw std::invalid_argument("top4_influences: vertex " + std::to_string(v) + " has no weight on any joint");
+    if (best[0] < 0)
+      throw std::invalid_argument("top4_influences: vertex " + std::to_string(v) + " has no weight on any joint");
     double sum = 0;
     for (int k = 0; k < 4 && best[k] >= 0; ++k) sum += row[best[k]];
     float float_sum = 0;
@@ -372,7 +391,6 @@ SkinInfluences top4_influences(const float* dense_weights, int64_t vertex_count,
   }
   return out;
 }
-
 
 // ---------------------------------------------------------------------------------------------------
 // The scene
@@ -403,7 +421,8 @@ std::vector<uint8_t> build_scene_glb(const SceneInput& scene) {
   auto animate = [&](int node, const char* path, const std::vector<float>& values, int components) {
     const int output = glb.add_float_accessor(values, components, components == 4 ? "VEC4" : "VEC3", 0, false);
     animation["samplers"].push_back({{"input", time_accessor}, {"output", output}, {"interpolation", "LINEAR"}});
-    animation["channels"].push_back({{"sampler", animation["samplers"].size() - 1}, {"target", {{"node", node}, {"path", path}}}});
+    animation["channels"].push_back(
+        {{"sampler", animation["samplers"].size() - 1}, {"target", {{"node", node}, {"path", path}}}});
   };
 
   for (size_t p = 0; p < scene.people.size(); ++p) {
@@ -414,7 +433,8 @@ std::vector<uint8_t> build_scene_glb(const SceneInput& scene) {
     // Mesh: positions with bounds, smooth rest normals, top-4 skinning, indices.
     json attributes;
     attributes["POSITION"] = glb.add_float_accessor(body.rest_vertices, 3, "VEC3", kArrayBuffer, true);
-    attributes["NORMAL"] = glb.add_float_accessor(rest_normals(body.rest_vertices, body.triangles), 3, "VEC3", kArrayBuffer, false);
+    attributes["NORMAL"] =
+        glb.add_float_accessor(rest_normals(body.rest_vertices, body.triangles), 3, "VEC3", kArrayBuffer, false);
     if (joint_count <= 256) {
       std::vector<uint8_t> narrow(body.influences.joints.begin(), body.influences.joints.end());
       attributes["JOINTS_0"] = glb.add_int_accessor(narrow, kUnsignedByte, "VEC4", 4, kArrayBuffer);
@@ -424,11 +444,11 @@ std::vector<uint8_t> build_scene_glb(const SceneInput& scene) {
     attributes["WEIGHTS_0"] = glb.add_float_accessor(body.influences.weights, 4, "VEC4", kArrayBuffer, false);
     const int indices = add_indices(glb, body.triangles, vertex_count);
     const int material = add_material(glb, body.name, person_colour(int(p)), false);
-    glb.doc["meshes"].push_back({{"name", body.name},
-                                 {"primitives", json::array({{{"attributes", attributes},
-                                                              {"indices", indices},
-                                                              {"material", material},
-                                                              {"mode", kTriangles}}})}});
+    glb.doc["meshes"].push_back(
+        {{"name", body.name},
+         {"primitives",
+          json::array(
+              {{{"attributes", attributes}, {"indices", indices}, {"material", material}, {"mode", kTriangles}}})}});
     const int mesh = int(glb.doc["meshes"].size()) - 1;
 
     // Joint nodes in the bind pose: identity rotations, rest offsets from the parent.
@@ -470,7 +490,8 @@ std::vector<uint8_t> build_scene_glb(const SceneInput& scene) {
       std::vector<float> track(size_t(frames) * 4);  // track: (T, 4)
       for (int64_t t = 0; t < frames; ++t) {
         const float* q = &body.local_rotations[(size_t(t) * joint_count + j) * 4];
-        const double norm = std::sqrt(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] + double(q[3]) * q[3]);
+        const double norm =
+            std::sqrt(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2] + double(q[3]) * q[3]);
         for (int i = 0; i < 4; ++i) track[size_t(t) * 4 + i] = float(q[i] / norm);
       }
       make_track_continuous(track);
@@ -489,16 +510,17 @@ std::vector<uint8_t> build_scene_glb(const SceneInput& scene) {
     attributes["POSITION"] = glb.add_float_accessor(scene.object.vertices, 3, "VEC3", kArrayBuffer, true);
     const int indices = add_indices(glb, scene.object.triangles, int64_t(scene.object.vertices.size() / 3));
     const int material = add_material(glb, object_name, kObjectColour, true);
-    glb.doc["meshes"].push_back({{"name", object_name},
-                                 {"primitives", json::array({{{"attributes", attributes},
-                                                              {"indices", indices},
-                                                              {"material", material},
-                                                              {"mode", kTriangles}}})}});
+    glb.doc["meshes"].push_back(
+        {{"name", object_name},
+         {"primitives",
+          json::array(
+              {{{"attributes", attributes}, {"indices", indices}, {"material", material}, {"mode", kTriangles}}})}});
     const int mesh = int(glb.doc["meshes"].size()) - 1;
-    const int node = add_node(glb, {{"name", object_name},
-                                    {"mesh", mesh},
-                                    {"translation", {object_translation[0], object_translation[1], object_translation[2]}},
-                                    {"rotation", {object_rotation[0], object_rotation[1], object_rotation[2], object_rotation[3]}}});
+    const int node =
+        add_node(glb, {{"name", object_name},
+                       {"mesh", mesh},
+                       {"translation", {object_translation[0], object_translation[1], object_translation[2]}},
+                       {"rotation", {object_rotation[0], object_rotation[1], object_rotation[2], object_rotation[3]}}});
     scene_nodes.push_back(node);
     animate(node, "translation", object_translation, 3);
     animate(node, "rotation", object_rotation, 4);

@@ -41,22 +41,22 @@ SkinInfluences top4_influences(const float* dense_weights /* (V, J) */, int64_t 
 
 // One person: rest mesh, skinning, joint tree and per-frame pose.
 struct SkinnedBody {
-  std::string name;                     // node/mesh name in the file, e.g. "person0"
-  std::vector<float> rest_vertices;     // rest_vertices: (V, 3) bind pose, world metres (shaped template)
-  std::vector<uint32_t> triangles;      // triangles: (F, 3) vertex indices, counter-clockwise seen from outside
-  SkinInfluences influences;            // (V, 4) joints and weights
-  std::vector<int32_t> parents;         // parents: (J,) parents[0] = −1, 0 ≤ parents[j] < j otherwise
-  std::vector<float> rest_joints;       // rest_joints: (J, 3) world positions in the rest pose
-  std::vector<std::string> joint_names; // joint_names: (J,) unique, non-empty
-  std::vector<float> local_rotations;   // local_rotations: (T, J, 4) unit quaternions (x, y, z, w), joint from parent
-  std::vector<float> root_translation;  // root_translation: (T, 3) added to the whole body (SMPL-X transl)
+  std::string name;                      // node/mesh name in the file, e.g. "person0"
+  std::vector<float> rest_vertices;      // rest_vertices: (V, 3) bind pose, world metres (shaped template)
+  std::vector<uint32_t> triangles;       // triangles: (F, 3) vertex indices, counter-clockwise seen from outside
+  SkinInfluences influences;             // (V, 4) joints and weights
+  std::vector<int32_t> parents;          // parents: (J,) parents[0] = −1, 0 ≤ parents[j] < j otherwise
+  std::vector<float> rest_joints;        // rest_joints: (J, 3) world positions in the rest pose
+  std::vector<std::string> joint_names;  // joint_names: (J,) unique, non-empty
+  std::vector<float> local_rotations;    // local_rotations: (T, J, 4) unit quaternions (x, y, z, w), joint from parent
+  std::vector<float> root_translation;   // root_translation: (T, 3) added to the whole body (SMPL-X transl)
 };
 
 // The carried object.
 struct AnimatedObject {
   std::string name = "object";
-  std::vector<float> vertices;          // vertices: (V, 3) in the object frame, metres
-  std::vector<uint32_t> triangles;      // triangles: (F, 3)
+  std::vector<float> vertices;      // vertices: (V, 3) in the object frame, metres
+  std::vector<uint32_t> triangles;  // triangles: (F, 3)
   // poses: (T, 4, 4) row-major world-from-object. The rotation block is re-orthonormalised (it must be
   // within 0.1 of orthonormal); an all-zero matrix (the release's padding of short trajectories) holds the
   // previous frame's pose (the first valid one at the start).
@@ -64,10 +64,10 @@ struct AnimatedObject {
 };
 
 struct SceneInput {
-  std::vector<SkinnedBody> people;      // P people, coloured person_colour(p)
-  AnimatedObject object;                // coloured kObjectColour
-  int64_t frames = 0;                   // T ≥ 1, shared by the people and the object
-  std::string generator = "stacom.cpp"; // asset.generator
+  std::vector<SkinnedBody> people;       // P people, coloured person_colour(p)
+  AnimatedObject object;                 // coloured kObjectColour
+  int64_t frames = 0;                    // T ≥ 1, shared by the people and the object
+  std::string generator = "stacom.cpp";  // asset.generator
 };
 
 // Checks the input (sizes, index ranges, joint tree order, finiteness, unit quaternions) and builds the

@@ -81,8 +81,10 @@ std::string make_motion_meta(const MotionMeta& meta) {
     j["source_frames"] = g->source_frames;
     j["mask_padded_frames"] = g->mask_padded_frames;
     if (!g->body_state_applied.empty())
-      j["body_state"] = {{"source", "smpl.model.* of the motion weights"}, {"applied", g->body_state_applied},
-                         {"joints_22_54_axis_angle", g->body_state_pose}, {"expression", g->body_state_expression}};
+      j["body_state"] = {{"source", "smpl.model.* of the motion weights"},
+                         {"applied", g->body_state_applied},
+                         {"joints_22_54_axis_angle", g->body_state_pose},
+                         {"expression", g->body_state_expression}};
     j["contact_valid_threshold"] = g->contact_valid_threshold;
   }
   return j.dump();
@@ -103,7 +105,8 @@ void check_motion(const MotionFile& m) {
                                     " is NaN or infinite");
   }
   for (float v : m.contact_valid)
-    if (v != 0.f && v != 1.f) throw std::invalid_argument("motion.npz: contact_valid: expected 0 or 1, got " + std::to_string(v));
+    if (v != 0.f && v != 1.f)
+      throw std::invalid_argument("motion.npz: contact_valid: expected 0 or 1, got " + std::to_string(v));
   if (int64_t(m.valid.size()) != m.frames)
     throw std::invalid_argument("motion.npz: valid: expected (" + std::to_string(m.frames) + ",), got " +
                                 std::to_string(m.valid.size()) + " values");
@@ -138,46 +141,53 @@ MotionFile read_motion_npz(const std::string& path) {
   m.samples = orient.shape[0];
   m.frames = orient.shape[2];
   if (m.samples < 1 || m.frames < 1)
-    throw wf::FormatError(path, "global_orient", "expected S ≥ 1 samples and T ≥ 1 frames, got " + shape_str(orient.shape));
+    throw wf::FormatError(path, "global_orient",
+                          "expected S ≥ 1 samples and T ≥ 1 frames, got " + shape_str(orient.shape));
 
   for (const auto& f : float_fields(m.samples, m.frames)) {
     const wf::NpyArray a = std::string(f.key) == "global_orient" ? orient : require(f.key);
     if (a.dtype != wf::DType::f32 && a.dtype != wf::DType::f64)
       throw wf::FormatError(path, f.key, std::string("expected float32 (or float64), got ") + wf::dtype_name(a.dtype));
     if (a.shape != f.shape)
-      throw wf::FormatError(path, f.key, "expected " + shape_str(f.shape) + " for S = " + std::to_string(m.samples) +
-                                             ", T = " + std::to_string(m.frames) + ", got " + shape_str(a.shape));
+      throw wf::FormatError(path, f.key,
+                            "expected " + shape_str(f.shape) + " for S = " + std::to_string(m.samples) +
+                                ", T = " + std::to_string(m.frames) + ", got " + shape_str(a.shape));
     auto& values = m.*f.member;
     values = a.to_float32();
     for (size_t i = 0; i < values.size(); ++i)
       if (!std::isfinite(values[i]))
-        throw wf::FormatError(path, f.key, "element " + std::to_string(i) + " is NaN or infinite (or overflows float32)");
+        throw wf::FormatError(path, f.key,
+                              "element " + std::to_string(i) + " is NaN or infinite (or overflows float32)");
   }
   for (size_t i = 0; i < m.contact_valid.size(); ++i)
     if (m.contact_valid[i] != 0.f && m.contact_valid[i] != 1.f)
-      throw wf::FormatError(path, "contact_valid", "element " + std::to_string(i) + " is " +
-                                                       std::to_string(m.contact_valid[i]) + ", expected 0 or 1");
+      throw wf::FormatError(
+          path, "contact_valid",
+          "element " + std::to_string(i) + " is " + std::to_string(m.contact_valid[i]) + ", expected 0 or 1");
 
   const wf::NpyArray valid = require("valid");
   if (valid.dtype != wf::DType::u8 && valid.dtype != wf::DType::b1)
     throw wf::FormatError(path, "valid", std::string("expected uint8 (or bool), got ") + wf::dtype_name(valid.dtype));
   if (valid.shape != Shape{m.frames})
-    throw wf::FormatError(path, "valid", "expected (" + std::to_string(m.frames) + ",) for T = " +
-                                             std::to_string(m.frames) + ", got " + shape_str(valid.shape));
+    throw wf::FormatError(path, "valid",
+                          "expected (" + std::to_string(m.frames) + ",) for T = " + std::to_string(m.frames) +
+                              ", got " + shape_str(valid.shape));
   m.valid.assign(valid.bytes.begin(), valid.bytes.end());
   for (size_t i = 0; i < m.valid.size(); ++i)
     if (m.valid[i] > 1)
-      throw wf::FormatError(path, "valid", "element " + std::to_string(i) + " is " + std::to_string(m.valid[i]) +
-                                               ", expected 0 or 1");
+      throw wf::FormatError(path, "valid",
+                            "element " + std::to_string(i) + " is " + std::to_string(m.valid[i]) + ", expected 0 or 1");
 
   const wf::NpyArray meta = require("meta");
   if (meta.dtype != wf::DType::u8 || meta.shape.size() != 1)
-    throw wf::FormatError(path, "meta", std::string("expected (N,) uint8 UTF-8 JSON, got ") + wf::dtype_name(meta.dtype) +
-                                            " " + shape_str(meta.shape));
+    throw wf::FormatError(
+        path, "meta",
+        std::string("expected (N,) uint8 UTF-8 JSON, got ") + wf::dtype_name(meta.dtype) + " " + shape_str(meta.shape));
   m.meta_json.assign(meta.bytes.begin(), meta.bytes.end());
   const auto parsed = nlohmann::json::parse(m.meta_json, nullptr, /*allow_exceptions=*/false);
   if (parsed.is_discarded()) throw wf::FormatError(path, "meta", "not valid UTF-8 JSON");
-  if (!parsed.is_object()) throw wf::FormatError(path, "meta", "expected a JSON object, got " + std::string(parsed.type_name()));
+  if (!parsed.is_object())
+    throw wf::FormatError(path, "meta", "expected a JSON object, got " + std::string(parsed.type_name()));
   return m;
 }
 

@@ -22,8 +22,8 @@ namespace stacom::output {
 inline constexpr int64_t kMotionPersons = 2;
 inline constexpr int64_t kBodyPoseJoints = 21;  // SMPL-X body joints without the root
 inline constexpr int64_t kMotionBetas = 10;
-inline constexpr int64_t kMotionJoints = 55;    // SMPL-X joints
-inline constexpr int64_t kHands = 2;            // [left, right]
+inline constexpr int64_t kMotionJoints = 55;  // SMPL-X joints
+inline constexpr int64_t kHands = 2;          // [left, right]
 
 struct MotionFile {
   int64_t samples = 0;                // S ≥ 1
@@ -48,9 +48,9 @@ struct GenerationRecord {
   int64_t samples = 0;
   nlohmann::json contact_weights_provenance = nlohmann::json::object();  // the contact weights' manifest provenance
   float contact_guidance = 0.f, smooth_guidance = 0.f, prior_guidance = 0.f;  // the weights used
-  std::string physics = "off";         // what the stage at K−2 was asked and did
-  bool trained_weights = false;        // false when any network runs random test weights
-  int64_t source_frames = 0;           // frames of the input trajectory (before windowing)
+  std::string physics = "off";   // what the stage at K−2 was asked and did
+  bool trained_weights = false;  // false when any network runs random test weights
+  int64_t source_frames = 0;     // frames of the input trajectory (before windowing)
   bool mask_padded_frames = false;
   double contact_valid_threshold = 0.5;  // contact_valid = probability > this
   // The body's defaults for the joints motion.npz does not hold (22..54) and the expression folded into its
@@ -65,9 +65,9 @@ struct GenerationRecord {
 struct MotionMeta {
   uint64_t seed = 0;
   int64_t steps = 0;
-  std::string mode;                // "paper" or "release"
+  std::string mode;                                              // "paper" or "release"
   nlohmann::json weights_provenance = nlohmann::json::object();  // the weights' manifest "provenance" object
-  std::optional<GenerationRecord> generation;  // written when set
+  std::optional<GenerationRecord> generation;                    // written when set
 };
 std::string make_motion_meta(const MotionMeta& meta);
 

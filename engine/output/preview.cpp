@@ -46,7 +46,8 @@ std::vector<int64_t> preview_key_frames(int64_t frames) {
 
 Image render_contact_sheet(const std::vector<PreviewPanel>& panels, const PreviewOptions& options) {
   if (panels.empty()) throw std::invalid_argument("preview.png: no panels to draw");
-  if (options.panel_width < 16 || options.panel_width > 4096 || options.panel_height < 16 || options.panel_height > 4096)
+  if (options.panel_width < 16 || options.panel_width > 4096 || options.panel_height < 16 ||
+      options.panel_height > 4096)
     throw std::invalid_argument("preview.png: panel size " + std::to_string(options.panel_width) + " × " +
                                 std::to_string(options.panel_height) + " outside 16..4096 pixels");
   if (options.columns < 1) throw std::invalid_argument("preview.png: columns must be ≥ 1");
@@ -110,11 +111,13 @@ Image render_contact_sheet(const std::vector<PreviewPanel>& panels, const Previe
   // A one-pixel white border between panels.
   for (int c = 1; c < columns; ++c)
     for (int y = 0; y < sheet.height; ++y) std::fill_n(sheet.pixel(c * options.panel_width, y), 3, uint8_t(255));
-  for (int r = 1; r < rows; ++r) std::fill_n(sheet.pixel(0, r * options.panel_height), size_t(sheet.width) * 3, uint8_t(255));
+  for (int r = 1; r < rows; ++r)
+    std::fill_n(sheet.pixel(0, r * options.panel_height), size_t(sheet.width) * 3, uint8_t(255));
   return sheet;
 }
 
-void write_preview_png(const std::string& path, const std::vector<PreviewPanel>& panels, const PreviewOptions& options) {
+void write_preview_png(const std::string& path, const std::vector<PreviewPanel>& panels,
+                       const PreviewOptions& options) {
   write_png(path, render_contact_sheet(panels, options));
 }
 

@@ -24,12 +24,12 @@ struct PreviewPanel {
 struct PreviewOptions {
   int panel_width = 400;
   int panel_height = 300;
-  int columns = 3;                 // 6 panels → 3 × 2
-  bool labels = true;              // "t = 20" in each panel's corner
-  double azimuth_degrees = 30;     // camera direction, see camera_framing_box
+  int columns = 3;              // 6 panels → 3 × 2
+  bool labels = true;           // "t = 20" in each panel's corner
+  double azimuth_degrees = 30;  // camera direction, see camera_framing_box
   double elevation_degrees = 20;
   double fov_y_degrees = 35;
-  RenderStyle style;               // the grid is centred under the scene automatically
+  RenderStyle style;  // the grid is centred under the scene automatically
 };
 
 // Renders the panels left to right, top to bottom, with one camera framing every panel's geometry.

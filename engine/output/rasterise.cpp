@@ -53,8 +53,10 @@ void fill_triangle(const View& view, const ClipVertex& a, const ClipVertex& b, c
                    int height) {
   // Screen positions (pixel units, y down) and 1/z of the three corners.
   const double iz[3] = {1.0 / a.z, 1.0 / b.z, 1.0 / c.z};
-  const double sx[3] = {view.cx + view.focal * a.x * iz[0], view.cx + view.focal * b.x * iz[1], view.cx + view.focal * c.x * iz[2]};
-  const double sy[3] = {view.cy - view.focal * a.y * iz[0], view.cy - view.focal * b.y * iz[1], view.cy - view.focal * c.y * iz[2]};
+  const double sx[3] = {view.cx + view.focal * a.x * iz[0], view.cx + view.focal * b.x * iz[1],
+                        view.cx + view.focal * c.x * iz[2]};
+  const double sy[3] = {view.cy - view.focal * a.y * iz[0], view.cy - view.focal * b.y * iz[1],
+                        view.cy - view.focal * c.y * iz[2]};
   const double area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sx[2] - sx[0]) * (sy[1] - sy[0]);
   if (!(std::fabs(area) > 1e-12) || !std::isfinite(area)) return;  // degenerate on screen, or overflowed
   // Bounding box within the panel; clamped as doubles first, since a corner just past the near plane can
@@ -150,7 +152,8 @@ void render_view(const std::vector<DrawMesh>& meshes, const Camera& camera, cons
   view.eye = camera.eye;
   view.forward = normalised(sub(camera.target, camera.eye));
   view.right = normalised(cross(view.forward, camera.up));
-  if (dot(view.right, view.right) == 0) throw std::invalid_argument("render_view: camera up is parallel to the view direction");
+  if (dot(view.right, view.right) == 0)
+    throw std::invalid_argument("render_view: camera up is parallel to the view direction");
   view.up = cross(view.right, view.forward);
   view.focal = 0.5 * height / std::tan(0.5 * camera.fov_y_degrees * kDegree);
   view.cx = x0 + 0.5 * width;
@@ -166,7 +169,8 @@ void render_view(const std::vector<DrawMesh>& meshes, const Camera& camera, cons
     const double shade = double(py - y0) / std::max(1, height - 1);
     for (int px = x0; px < x0 + width; ++px) {
       const double a = (px + 0.5 - view.cx) / view.focal;
-      const Vec3 d = {view.right[0] * a + view.up[0] * b + view.forward[0], view.right[1] * a + view.up[1] * b + view.forward[1],
+      const Vec3 d = {view.right[0] * a + view.up[0] * b + view.forward[0],
+                      view.right[1] * a + view.up[1] * b + view.forward[1],
                       view.right[2] * a + view.up[2] * b + view.forward[2]};
       uint8_t* out = image.pixel(px, py);
       Rgb colour;
@@ -201,7 +205,8 @@ void render_view(const std::vector<DrawMesh>& meshes, const Camera& camera, cons
       // Flat shading, two-sided: the face normal turned towards the eye.
       Vec3 normal = normalised(cross(sub(world[1], world[0]), sub(world[2], world[0])));
       if (dot(normal, normal) == 0) continue;  // degenerate triangle
-      const Vec3 centroid = {(world[0][0] + world[1][0] + world[2][0]) / 3, (world[0][1] + world[1][1] + world[2][1]) / 3,
+      const Vec3 centroid = {(world[0][0] + world[1][0] + world[2][0]) / 3,
+                             (world[0][1] + world[1][1] + world[2][1]) / 3,
                              (world[0][2] + world[1][2] + world[2][2]) / 3};
       if (dot(normal, sub(view.eye, centroid)) < 0) normal = {-normal[0], -normal[1], -normal[2]};
       const double intensity = style.ambient + (1.0 - style.ambient) * std::max(0.0, dot(normal, light));

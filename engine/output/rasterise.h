@@ -39,20 +39,20 @@ struct Camera {
   std::array<double, 3> eye = {0, 1.5, 4};
   std::array<double, 3> target = {0, 1, 0};
   std::array<double, 3> up = {0, 1, 0};
-  double fov_y_degrees = 35;  // vertical field of view
+  double fov_y_degrees = 35;    // vertical field of view
   double near_distance = 0.05;  // metres in front of the eye; nearer geometry is clipped away
 };
 
 // How a view looks, apart from the geometry.
 struct RenderStyle {
   std::array<double, 3> light_towards = {0.35, 1.0, 0.55};  // direction towards the light (normalised on use)
-  double ambient = 0.35;                  // shade = ambient + (1 − ambient)·max(0, n·l)
-  Rgb background_top = {0.96f, 0.96f, 0.96f};   // neutral greys, so the palette's hues stand out
+  double ambient = 0.35;                                    // shade = ambient + (1 − ambient)·max(0, n·l)
+  Rgb background_top = {0.96f, 0.96f, 0.96f};               // neutral greys, so the palette's hues stand out
   Rgb background_bottom = {0.86f, 0.86f, 0.86f};
   Rgb ground = {0.80f, 0.80f, 0.80f};
   Rgb grid_line = {0.58f, 0.58f, 0.58f};
-  double grid_spacing = 0.5;              // metres between grid lines
-  double grid_half_extent = 4.0;          // the ground is drawn within this distance (x and z) of grid_centre
+  double grid_spacing = 0.5;                   // metres between grid lines
+  double grid_half_extent = 4.0;               // the ground is drawn within this distance (x and z) of grid_centre
   std::array<double, 2> grid_centre = {0, 0};  // (x, z)
 };
 

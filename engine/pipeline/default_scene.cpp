@@ -28,10 +28,9 @@ Tensor lift_and_carry_trajectory(const BoxSize& size, int64_t frames) {
     const double height = size.y / 2 + lift * (kLiftedHeight - size.y / 2);
     const double yaw = carry * kTurnDegrees * kPi / 180.0;
     const double c = std::cos(yaw), s = std::sin(yaw);
-    const float m[16] = {float(c), 0, float(s), float(carry * kCarryDistance),
-                         0,        1, 0,        float(height),
-                         float(-s), 0, float(c), 0,
-                         0,        0, 0,        1};
+    const float m[16] = {
+        float(c), 0, float(s), float(carry * kCarryDistance), 0, 1, 0, float(height), float(-s), 0, float(c), 0, 0,
+        0,        0, 1};
     std::copy(m, m + 16, poses.data() + t * 16);
   }
   return poses;

@@ -16,7 +16,8 @@ Tensor read_checked(const wf::NpzReader& z, const std::string& key, const std::v
   for (size_t i = 0; ok && i < dims.size(); ++i) ok = dims[i] < 0 || a.shape[i] == dims[i];
   if (!ok) {
     std::string want = "(";
-    for (size_t i = 0; i < dims.size(); ++i) want += (i ? ", " : "") + (dims[i] < 0 ? std::string("*") : std::to_string(dims[i]));
+    for (size_t i = 0; i < dims.size(); ++i)
+      want += (i ? ", " : "") + (dims[i] < 0 ? std::string("*") : std::to_string(dims[i]));
     throw wf::FormatError(z.path(), key, "must have shape " + want + "), got " + a.shape_str());
   }
   if (a.numel() == 0) throw wf::FormatError(z.path(), key, "is empty");
@@ -27,9 +28,9 @@ Tensor read_checked(const wf::NpzReader& z, const std::string& key, const std::v
 
 Injection read_injection(const std::string& path) {
   const wf::NpzReader z(path);
-  static const std::set<std::string> known = {"x0", "surface_points", "surface_normals", "bps", "bps_contact",
-                                              "bps_motion", "contact_points", "contact_valid", "affordance",
-                                              "probe_x", "probe_t"};
+  static const std::set<std::string> known = {"x0",          "surface_points", "surface_normals", "bps",
+                                              "bps_contact", "bps_motion",     "contact_points",  "contact_valid",
+                                              "affordance",  "probe_x",        "probe_t"};
   for (const std::string& k : z.keys())
     if (!known.count(k)) throw wf::FormatError(path, k, "is not an inject key (see docs/ARCHITECTURE.md §3)");
   Injection in;

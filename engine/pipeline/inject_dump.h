@@ -17,8 +17,8 @@
 namespace stacom::pipeline {
 
 struct Injection {
-  Tensor x0, surface_points, surface_normals, bps, bps_contact, bps_motion, contact_points, contact_valid,
-      affordance, probe_x;
+  Tensor x0, surface_points, surface_normals, bps, bps_contact, bps_motion, contact_points, contact_valid, affordance,
+      probe_x;
   bool has_probe_t = false;
   float probe_t = 0.f;
 };

@@ -30,8 +30,9 @@ std::optional<Tensor> manifest_bps_basis(const wf::WeightsFile& file, int64_t po
   if (basis.ndim() != 2 || basis.dim(1) != 3)
     throw wf::FormatError(file.path(), name, "BPS basis must be (N, 3), got " + basis.shape().str());
   if (basis.dim(0) != points)
-    throw wf::FormatError(file.path(), name, "has " + std::to_string(basis.dim(0)) + " points, the network expects " +
-                                                 std::to_string(points));
+    throw wf::FormatError(
+        file.path(), name,
+        "has " + std::to_string(basis.dim(0)) + " points, the network expects " + std::to_string(points));
   for (int64_t i = 0; i < basis.numel(); ++i)
     if (!std::isfinite(basis.data()[i]))
       throw wf::FormatError(file.path(), name, "non-finite value at flat index " + std::to_string(i));
@@ -56,10 +57,13 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
                   MakeDefault make_default) {
   if (path.empty()) {
     model.emplace(make_default());
-    provenance = {{"source", "random test weights"}, {"generator", "stacom test-weight hash (weights_format/SPEC.md section 8)"},
-                  {"seed", kDefaultWeightsSeed}, {"trained", false}};
+    provenance = {{"source", "random test weights"},
+                  {"generator", "stacom test-weight hash (weights_format/SPEC.md section 8)"},
+                  {"seed", kDefaultWeightsSeed},
+                  {"trained", false}};
     untrained = true;
-    description.push_back(std::string(label) + " weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
+    description.push_back(std::string(label) +
+                          " weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
     return;
   }
   const wf::WeightsFile file = wf::WeightsFile::open(path);
@@ -69,7 +73,7 @@ void load_network(const std::string& path, const char* label, std::optional<Mode
   const bool is_trained = trained(file.manifest().provenance);
   untrained = untrained || !is_trained;
   description.push_back(std::string(label) + " weights: " + path + " (" + file.manifest().architecture + ")" +
-                          (is_trained ? "" : ": seeded RANDOM test weights, not a trained model"));
+                        (is_trained ? "" : ": seeded RANDOM test weights, not a trained model"));
 }
 
 // What a converted release checkpoint carries of its SMPL-X module (smpl.model.*): the parameters that its
@@ -91,7 +95,8 @@ CheckpointBody checkpoint_body_of(const std::string& motion_weights) {
     const std::string key = std::string("smpl.model.") + name;
     if (!file.has(key)) return;
     const Tensor t = file.load(key).contiguous();
-    if (!shape_ok(t)) throw wf::FormatError(motion_weights, key, std::string("expected ") + expected + ", got " + t.shape().str());
+    if (!shape_ok(t))
+      throw wf::FormatError(motion_weights, key, std::string("expected ") + expected + ", got " + t.shape().str());
     for (int64_t i = 0; i < t.numel(); ++i)
       if (!std::isfinite(t.data()[i])) throw wf::FormatError(motion_weights, key, "holds a NaN or an infinity");
     out.assign(t.data(), t.data() + t.numel());
@@ -102,7 +107,9 @@ CheckpointBody checkpoint_body_of(const std::string& motion_weights) {
       return n >= 1 && n <= max_n && (t.ndim() == 1 || (t.ndim() == 2 && t.dim(0) == 1));
     };
   };
-  const auto rows_of_45 = [](const Tensor& t) { return t.ndim() == 2 && t.dim(1) == 45 && t.dim(0) >= 1 && t.dim(0) <= 45; };
+  const auto rows_of_45 = [](const Tensor& t) {
+    return t.ndim() == 2 && t.dim(1) == 45 && t.dim(0) >= 1 && t.dim(0) <= 45;
+  };
   const auto pose_mean = [](const Tensor& t) { return t.ndim() == 1 && t.dim(0) == 165; };
   const auto dirs = [](const Tensor& t) { return t.ndim() == 3 && t.dim(1) == 3; };
   body::SmplxModuleState& st = cb.state;
@@ -119,7 +126,8 @@ CheckpointBody checkpoint_body_of(const std::string& motion_weights) {
   if (file.has("smpl.model.v_template")) {
     cb.v_template = file.load("smpl.model.v_template").contiguous();
     if (cb.v_template.ndim() != 2 || cb.v_template.dim(1) != 3)
-      throw wf::FormatError(motion_weights, "smpl.model.v_template", "expected (V, 3), got " + cb.v_template.shape().str());
+      throw wf::FormatError(motion_weights, "smpl.model.v_template",
+                            "expected (V, 3), got " + cb.v_template.shape().str());
   }
   return cb;
 }
@@ -155,13 +163,11 @@ Models load_models(const EngineOptions& options) {
     if (!p->empty() && !fs::exists(*p)) throw wf::FormatError(*p, "file", "does not exist");
 
   load_network(options.motion_weights, "motion", e.velocity, e.motion_basis, e.motion_provenance, e.untrained,
-               e.description, [] {
-    return models::make_test_velocity(models::VelocityConfig::full(), kDefaultWeightsSeed);
-  });
+               e.description,
+               [] { return models::make_test_velocity(models::VelocityConfig::full(), kDefaultWeightsSeed); });
   load_network(options.contact_weights, "contact", e.contact, e.contact_basis, e.contact_provenance, e.untrained,
-               e.description, [] {
-    return models::make_test_contact(models::ContactConfig::full(), kDefaultWeightsSeed);
-  });
+               e.description,
+               [] { return models::make_test_contact(models::ContactConfig::full(), kDefaultWeightsSeed); });
   if (!options.body_disc_weights.empty()) {
     e.body_disc.emplace(models::AMPDiscriminator::load(options.body_disc_weights));
     e.description.push_back("body discriminator: " + options.body_disc_weights);
@@ -185,14 +191,16 @@ Models load_models(const EngineOptions& options) {
   } else {
     e.owned_body = std::make_unique<body::BodyModel>(body::load_body_model(options.body_model));
     std::string regressor = options.halpe_regressor;
-    if (regressor.empty()) regressor = (fs::path(options.body_model).parent_path() / "J_regressor_halpe_smplx.npy").string();
+    if (regressor.empty())
+      regressor = (fs::path(options.body_model).parent_path() / "J_regressor_halpe_smplx.npy").string();
     if (!fs::is_regular_file(regressor))
-      throw wf::FormatError(regressor, "file", "the Halpe-26 regressor for --body-model is missing (give it with --halpe-regressor)");
-    e.owned_halpe = std::make_unique<body::KeypointPlan>(body::make_keypoint_plan(
-        *e.owned_body, body::load_keypoint_regressor(regressor, e.owned_body->num_vertices)));
+      throw wf::FormatError(regressor, "file",
+                            "the Halpe-26 regressor for --body-model is missing (give it with --halpe-regressor)");
+    e.owned_halpe = std::make_unique<body::KeypointPlan>(
+        body::make_keypoint_plan(*e.owned_body, body::load_keypoint_regressor(regressor, e.owned_body->num_vertices)));
     if (e.owned_halpe->num_keypoints() != features::kHalpeKeypoints)
-      throw wf::FormatError(regressor, "regressor", "expected 26 Halpe keypoints, got " +
-                                                        std::to_string(e.owned_halpe->num_keypoints()));
+      throw wf::FormatError(regressor, "regressor",
+                            "expected 26 Halpe keypoints, got " + std::to_string(e.owned_halpe->num_keypoints()));
     e.body = e.owned_body.get();
     e.halpe = e.owned_halpe.get();
     e.description.push_back("body model: " + options.body_model + " (" + std::to_string(e.body->num_vertices) +

@@ -31,14 +31,16 @@ Tensor read_affordance_file(const std::string& path) {
 ContactsFile read_contacts_file(const std::string& path, int64_t frames) {
   const wf::NpzReader npz(path);
   for (const char* key : {"points", "valid"})
-    if (!npz.has(key)) throw wf::FormatError(path, key, "missing (the gt_contact.npz layout: points (T,2,2,3), valid (T,2,2))");
+    if (!npz.has(key))
+      throw wf::FormatError(path, key, "missing (the gt_contact.npz layout: points (T,2,2,3), valid (T,2,2))");
   ContactsFile c;
   c.points = npz.read("points").to_tensor(path, "points");
   c.valid = npz.read("valid").to_tensor(path, "valid");
   const std::string T = std::to_string(frames);
   if (c.points.shape() != Shape{frames, 2, 2, 3})
-    throw wf::FormatError(path, "points", "expected (" + T + ", 2, 2, 3) for the trajectory's " + T + " frames, got " +
-                                              c.points.shape().str());
+    throw wf::FormatError(
+        path, "points",
+        "expected (" + T + ", 2, 2, 3) for the trajectory's " + T + " frames, got " + c.points.shape().str());
   if (c.valid.shape() != Shape{frames, 2, 2})
     throw wf::FormatError(path, "valid", "expected (" + T + ", 2, 2), got " + c.valid.shape().str());
   for (int64_t i = 0; i < c.points.numel(); ++i)
@@ -85,7 +87,9 @@ ObjectInput default_object() {
   o.poses = pipeline::lift_and_carry_trajectory();
   o.frame_valid.assign(size_t(o.poses.dim(0)), 1);
   o.notes.push_back("object: embedded default, a procedural 0.60 x 0.35 x 0.45 m box (192 triangles)");
-  o.notes.push_back("trajectory: embedded default lift-and-carry, 128 frames (rest, lift to 0.9 m, carry 1.6 m along +x, turn 15 deg)");
+  o.notes.push_back(
+      "trajectory: embedded default lift-and-carry, 128 frames (rest, lift to 0.9 m, carry 1.6 m along +x, turn 15 "
+      "deg)");
   return o;
 }
 
@@ -103,7 +107,8 @@ ObjectInput load_object(const ObjectFiles& files) {
   geometry::LoadedMesh loaded = geometry::load_mesh(files.mesh, mesh_options);
   o.mesh = std::move(loaded.mesh);
   o.notes.push_back("object: " + files.mesh + " (" + std::to_string(o.mesh.vertices.size()) + " vertices, " +
-                    std::to_string(o.mesh.faces.size()) + " triangles, scale " + std::to_string(files.mesh_scale) + ")");
+                    std::to_string(o.mesh.faces.size()) + " triangles, scale " + std::to_string(files.mesh_scale) +
+                    ")");
   for (auto& w : loaded.warnings) o.notes.push_back("warning: " + w);
 
   geometry::Trajectory traj = geometry::load_trajectory(files.trajectory);

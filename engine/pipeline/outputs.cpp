@@ -26,7 +26,8 @@ using features::kPersons;
 constexpr int64_t kPredictedJoints = body::kSmplxBodyJoints;  // 22: the rest take the body's default rotations
 
 // The body's rest mesh and joints for one person's mean betas (betas (10,)): v_template + shapedirs·β.
-void shaped_rest(const body::BodyModel& body, const float* betas, std::vector<float>& vertices, std::vector<float>& joints) {
+void shaped_rest(const body::BodyModel& body, const float* betas, std::vector<float>& vertices,
+                 std::vector<float>& joints) {
   const int B = std::min(body.num_betas, int(output::kMotionBetas));
   vertices = body.v_template;
   for (size_t i = 0; i < vertices.size(); ++i)
@@ -78,7 +79,8 @@ output::SceneInput build_scene(const body::BodyModel& body, const Generation& g,
   return scene;
 }
 
-std::vector<output::PreviewPanel> build_panels(const body::BodyModel& body, const Generation& g, const ObjectInput& object) {
+std::vector<output::PreviewPanel> build_panels(const body::BodyModel& body, const Generation& g,
+                                               const ObjectInput& object) {
   const int64_t T = g.motion.frames, J = kPredictedJoints;
   const std::vector<int64_t> frames = output::preview_key_frames(std::max<int64_t>(g.real_frames, 1));
   const int64_t N = int64_t(frames.size()) * kPersons;
@@ -87,7 +89,8 @@ std::vector<output::PreviewPanel> build_panels(const body::BodyModel& body, cons
     for (int64_t p = 0; p < kPersons; ++p) {
       const int64_t n = int64_t(k) * kPersons + p, t = frames[k];
       std::copy_n(&g.rotations[size_t((p * T + t) * J * 9)], J * 9, rot.data() + n * J * 9);
-      std::copy_n(&g.motion.betas[size_t(p * output::kMotionBetas)], output::kMotionBetas, betas.data() + n * output::kMotionBetas);
+      std::copy_n(&g.motion.betas[size_t(p * output::kMotionBetas)], output::kMotionBetas,
+                  betas.data() + n * output::kMotionBetas);
       std::copy_n(&g.motion.transl[size_t((p * T + t) * 3)], 3, transl.data() + n * 3);
     }
   body::BodyRequest request;
@@ -103,12 +106,14 @@ std::vector<output::PreviewPanel> build_panels(const body::BodyModel& body, cons
     panel.frame = frames[k];
     for (int64_t p = 0; p < kPersons; ++p) {
       const float* v = posed.vertices.data() + (int64_t(k) * kPersons + p) * body.num_vertices * 3;
-      panel.meshes.push_back({std::vector<float>(v, v + body.num_vertices * 3), body_triangles, output::person_colour(int(p))});
+      panel.meshes.push_back(
+          {std::vector<float>(v, v + body.num_vertices * 3), body_triangles, output::person_colour(int(p))});
     }
     const float* m = &g.motion.object_poses[size_t(frames[k] * 16)];  // world-from-object, row-major
     std::vector<float> world;
     for (const auto& q : object.mesh.vertices)
-      for (int r = 0; r < 3; ++r) world.push_back(float(m[r * 4] * q.x + m[r * 4 + 1] * q.y + m[r * 4 + 2] * q.z + m[r * 4 + 3]));
+      for (int r = 0; r < 3; ++r)
+        world.push_back(float(m[r * 4] * q.x + m[r * 4 + 1] * q.y + m[r * 4 + 2] * q.z + m[r * 4 + 3]));
     panel.meshes.push_back({std::move(world), object_triangles, output::kObjectColour});
     panels.push_back(std::move(panel));
   }

@@ -30,7 +30,8 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     g.log.push_back(line);
     if (options.log) options.log(line);
   };
-  if (models.untrained) log("NOTE: random weights (seeded test weights), not a trained model: the motion is not a trained model's");
+  if (models.untrained)
+    log("NOTE: random weights (seeded test weights), not a trained model: the motion is not a trained model's");
 
   const pipeline::Request request =
       pipeline::resolve_request(object, options, *models.velocity, models.body_disc || models.interaction_disc);
@@ -47,8 +48,10 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   progress("contacts", 0, 0);
   const pipeline::Contacts contacts =
       pipeline::hand_contacts(models, object, features, overrides, options.mask_padded_frames, log);
-  const pipeline::SamplingSetup setup = pipeline::setup_sampling(models, features, contacts, overrides, request, options);
-  sampling::SampleResult result = pipeline::run_sampler(models, object, features, contacts, setup, options, progress, log);
+  const pipeline::SamplingSetup setup =
+      pipeline::setup_sampling(models, features, contacts, overrides, request, options);
+  sampling::SampleResult result =
+      pipeline::run_sampler(models, object, features, contacts, setup, options, progress, log);
 
   progress("decoding", 0, 0);
   pipeline::decode_generation(models, features, contacts, result, g);

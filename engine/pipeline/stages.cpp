@@ -22,8 +22,7 @@ namespace {
 
 // A tensor's shape must be `expected`; `what` names the file and field for the message.
 void require_shape(const Tensor& t, const Shape& expected, const std::string& what) {
-  if (t.shape() != expected)
-    throw InputError(what + ": expected shape " + expected.str() + ", got " + t.shape().str());
+  if (t.shape() != expected) throw InputError(what + ": expected shape " + expected.str() + ", got " + t.shape().str());
 }
 
 // (T, ...) per-frame array → window frames [0, L): copied, zero beyond the source.
@@ -118,7 +117,8 @@ ObjectFeatures object_features(const Models& models, const ObjectInput& object, 
     f.normals = overrides.surface_normals;
   } else {
     Rng rng(kGeometrySeed, kGeometryStreamContactSamples);
-    const geometry::SurfaceSamples drawn = geometry::sample_surface(object.mesh, surface_sample_count(object, overrides), rng);
+    const geometry::SurfaceSamples drawn =
+        geometry::sample_surface(object.mesh, surface_sample_count(object, overrides), rng);
     f.points = drawn.points;
     f.normals = drawn.normals;
   }
@@ -177,7 +177,8 @@ SamplingSetup setup_sampling(const Models& models, const ObjectFeatures& f, cons
                              const Overrides& overrides, const Request& request, const GenerateOptions& options) {
   const models::VelocityTransformer& net = *models.velocity;
   SamplingSetup s;
-  s.cond = net.condition(f.net_pose, f.bps_motion, contacts.inputs.points, contacts.inputs.valid, contacts.inputs.normals);
+  s.cond =
+      net.condition(f.net_pose, f.bps_motion, contacts.inputs.points, contacts.inputs.valid, contacts.inputs.normals);
   s.x0 = overrides.x0.empty() ? sampling::make_noise(options.seed, request.samples, kWindowFrames) : overrides.x0;
   // K, the guidance weights and the guidance target come with the weights (config.sampler of the manifest);
   // options override them.
@@ -204,8 +205,8 @@ sampling::StageHook stage_hook_for(const GenerateOptions& options) {
 }
 
 sampling::SampleResult run_sampler(const Models& models, const ObjectInput& object, const ObjectFeatures& f,
-                                   const Contacts& contacts, const SamplingSetup& setup,
-                                   const GenerateOptions& options, const ProgressFn& progress, const LogFn& log) {
+                                   const Contacts& contacts, const SamplingSetup& setup, const GenerateOptions& options,
+                                   const ProgressFn& progress, const LogFn& log) {
   const models::VelocityTransformer& net = *models.velocity;
   const sampling::SamplerOptions& so = setup.options;
   sampling::GuidanceContext context;
@@ -236,8 +237,9 @@ sampling::SampleResult run_sampler(const Models& models, const ObjectInput& obje
     log("guidance: on the predicted clean sample x1_hat (the weights' manifest asks for it)");
   }
   char line[160];
-  std::snprintf(line, sizeof line, "sampling: %d Euler steps, %lld sample(s), seed %llu, guidance contact %g smooth %g prior %g",
-                so.steps, static_cast<long long>(setup.x0.dim(0)), static_cast<unsigned long long>(options.seed),
+  std::snprintf(line, sizeof line,
+                "sampling: %d Euler steps, %lld sample(s), seed %llu, guidance contact %g smooth %g prior %g", so.steps,
+                static_cast<long long>(setup.x0.dim(0)), static_cast<unsigned long long>(options.seed),
                 so.contact_weight, so.smooth_weight, so.prior_weight);
   log(line);
   sampling::StageInput stage;
@@ -282,7 +284,8 @@ void decode_motion(const body::BodyModel& body, const Tensor& out, const std::ve
       Tensor rot({T, J, 9});  // rot: (T, 22, 9) the body's joints (the release drops SMPL joints 22/23)
       for (int64_t t = 0; t < T; ++t) {
         for (int64_t j = 0; j < J; ++j)
-          for (int k = 0; k < 9; ++k) rot.data()[(t * J + j) * 9 + k] = params.rotations.data()[(t * features::kPoseJoints + j) * 9 + k];
+          for (int k = 0; k < 9; ++k)
+            rot.data()[(t * J + j) * 9 + k] = params.rotations.data()[(t * features::kPoseJoints + j) * 9 + k];
         for (int c = 0; c < 3; ++c) {
           motion.global_orient[size_t((sp * T + t) * 3 + c)] = params.pose_axis_angle.at(t, 0, c);
           motion.transl[size_t((sp * T + t) * 3 + c)] = params.transl.at(t, c);
@@ -361,8 +364,9 @@ void write_intermediates(const std::string& path, const Models& models, const Co
   dump.v_steps = std::move(result.v_steps);
   dump.out = result.out;
   if (!overrides.probe_x.empty())
-    dump.probe_velocity = models.velocity->velocity(setup.cond, overrides.probe_x.reshape({1, T, 2, kFeatureDim}), overrides.probe_t)
-                              .reshape({T, 2, kFeatureDim});
+    dump.probe_velocity =
+        models.velocity->velocity(setup.cond, overrides.probe_x.reshape({1, T, 2, kFeatureDim}), overrides.probe_t)
+            .reshape({T, 2, kFeatureDim});
   try {
     write_dump(path, dump);
   } catch (const std::exception& ex) {

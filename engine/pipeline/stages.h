@@ -36,7 +36,7 @@ struct Models {
   std::unique_ptr<body::KeypointPlan> owned_halpe;
   const body::BodyModel* body = nullptr;
   const body::KeypointPlan* halpe = nullptr;
-  std::optional<body::AppliedModuleState> body_state;  // the motion weights' smpl.model.* made the body's defaults
+  std::optional<body::AppliedModuleState> body_state;    // the motion weights' smpl.model.* made the body's defaults
   nlohmann::json motion_provenance, contact_provenance;  // the manifests' provenance objects
   bool untrained = false;                                // any network runs random test weights
   std::vector<std::string> description;                  // one line per model used
@@ -65,13 +65,13 @@ Overrides overrides_from_injection(const Injection& inject, const std::string& p
 
 // Object features: the window, the contact model's surface samples and affordance, the two BPS vectors.
 struct ObjectFeatures {
-  features::ObjectWindow window;  // repaired poses (T, 4, 4), padded with zeros, and valid (T,)
-  Tensor net_pose;                // (T, 4, 4) the matrices as given, padded like the window: what the networks read
-  int64_t source_frames = 0;      // frames of the input trajectory
-  int64_t real_frames = 0;        // of those inside the window
-  Tensor points, normals;         // (N, 3) object-frame surface samples of the contact model
-  Tensor affordance;              // (N,) per sample
-  Tensor bps_contact, bps_motion; // (B,) for each network's basis
+  features::ObjectWindow window;   // repaired poses (T, 4, 4), padded with zeros, and valid (T,)
+  Tensor net_pose;                 // (T, 4, 4) the matrices as given, padded like the window: what the networks read
+  int64_t source_frames = 0;       // frames of the input trajectory
+  int64_t real_frames = 0;         // of those inside the window
+  Tensor points, normals;          // (N, 3) object-frame surface samples of the contact model
+  Tensor affordance;               // (N,) per sample
+  Tensor bps_contact, bps_motion;  // (B,) for each network's basis
 };
 ObjectFeatures object_features(const Models& models, const ObjectInput& object, const Overrides& overrides,
                                bool mask_padded_frames, const LogFn& log);
@@ -98,8 +98,8 @@ sampling::StageHook stage_hook_for(const GenerateOptions& options);
 
 // The guided flow sampler over the setup; `progress` sees one "sampling" step per network evaluation.
 sampling::SampleResult run_sampler(const Models& models, const ObjectInput& object, const ObjectFeatures& features,
-                                   const Contacts& contacts, const SamplingSetup& setup,
-                                   const GenerateOptions& options, const ProgressFn& progress, const LogFn& log);
+                                   const Contacts& contacts, const SamplingSetup& setup, const GenerateOptions& options,
+                                   const ProgressFn& progress, const LogFn& log);
 
 // Decoded people → motion arrays: out (S, T, 2, 235) de-normalised → fills motion's global_orient, body_pose,
 // betas (mean over the valid frames), transl and joints (the body model's 55 joints with those mean betas),

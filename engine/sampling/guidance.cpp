@@ -30,7 +30,7 @@ T smooth_loss_grad(const T* x, int64_t samples, int64_t frames, const std::vecto
       if (!frame_valid.empty() && !(frame_valid[t] && frame_valid[t + 1])) continue;
       for (int a = 0; a < P; ++a) {
         const T* x0 = x + s * sample_stride + t * frame_stride + a * person_stride;  // x_{t,a}: (F)
-        const T* x1 = x0 + frame_stride;                                               // x_{t+1,a}
+        const T* x1 = x0 + frame_stride;                                             // x_{t+1,a}
         for (int f = 0; f < kFeatureDim; ++f) {
           if (f >= features::kPoseDim && f < features::kTranslBegin) continue;  // betas are not smoothed
           const T d = x1[f] - x0[f];
@@ -52,8 +52,8 @@ template float smooth_loss_grad<float>(const float*, int64_t, int64_t, const std
 template double smooth_loss_grad<double>(const double*, int64_t, int64_t, const std::vector<uint8_t>&, double*);
 
 template <class T>
-T wrist_contact_loss_grad(const T* kp, int64_t samples, int64_t frames, const T* contact_points,
-                          const T* contact_valid, features::HandOrder order, T* dkp) {
+T wrist_contact_loss_grad(const T* kp, int64_t samples, int64_t frames, const T* contact_points, const T* contact_valid,
+                          features::HandOrder order, T* dkp) {
   constexpr int P = 2, H = 2, K = features::kHalpeKeypoints;
   const int halpe_of_slot[H] = {features::halpe_keypoint_for_slot(0, order),
                                 features::halpe_keypoint_for_slot(1, order)};
@@ -72,7 +72,7 @@ T wrist_contact_loss_grad(const T* kp, int64_t samples, int64_t frames, const T*
       const T wsum = w[0] + w[1];
       if (!(wsum > 0)) continue;
       const T denom = std::max(wsum, T(1e-6));
-      const T* c = contact_points + i * H * 3;   // (2, 3)
+      const T* c = contact_points + i * H * 3;         // (2, 3)
       const T* k = kp + (s * frames * P + i) * K * 3;  // (26, 3)
       T n = 0;
       for (int h = 0; h < H; ++h) {
@@ -111,16 +111,18 @@ float contact_loss_grad(const body::BodyModel& model, const body::KeypointPlan& 
     throw std::invalid_argument("contact guidance: x must be (S, T, 2, 235), got " + x_in.shape().str());
   const int64_t S = x_in.dim(0), T = x_in.dim(1), N = S * T * 2;
   if (!target.points || !target.valid || target.points->numel() != T * 12 || target.valid->numel() != T * 4)
-    throw std::invalid_argument("contact guidance: contact_points (T, 2, 2, 3) / contact_valid (T, 2, 2) must match "
-                                "the state's T = " + std::to_string(T));
+    throw std::invalid_argument(
+        "contact guidance: contact_points (T, 2, 2, 3) / contact_valid (T, 2, 2) must match "
+        "the state's T = " +
+        std::to_string(T));
   if (halpe.num_keypoints() != features::kHalpeKeypoints)
     throw std::invalid_argument("contact guidance: the keypoint plan must hold the 26 Halpe keypoints");
   if (!any_contact(target)) return 0.f;
   const Tensor x = x_in.contiguous(), mean = mean_in.contiguous(), std = std_in.contiguous();
   constexpr int J = features::kBodyJointsUsed;
-  Tensor d6({N * J, 6});     // d6: (N·22, 6) de-normalised 6D of joints 0..21
-  Tensor betas({N, 10});     // betas: (N, 10) raw normalised values (§7.11)
-  Tensor transl({N, 3});     // transl: (N, 3) de-normalised
+  Tensor d6({N * J, 6});  // d6: (N·22, 6) de-normalised 6D of joints 0..21
+  Tensor betas({N, 10});  // betas: (N, 10) raw normalised values (§7.11)
+  Tensor transl({N, 3});  // transl: (N, 3) de-normalised
   for (int64_t n = 0; n < N; ++n) {
     const float* row = x.data() + n * kFeatureDim;
     for (int k = 0; k < J * 6; ++k) d6.data()[n * J * 6 + k] = row[k] * std.data()[k] + mean.data()[k];
@@ -142,15 +144,15 @@ float contact_loss_grad(const body::BodyModel& model, const body::KeypointPlan& 
   request.keypoints = &halpe;
   const body::BodyVars out = body::body_forward(tape, model, rod, v_betas, v_transl, request);
   const Tensor& kp = tape.value(out.keypoints);  // (N, 26, 3)
-  Tensor dkp(kp.shape());                         // (N, 26, 3)
+  Tensor dkp(kp.shape());                        // (N, 26, 3)
   const Tensor kpc = kp.contiguous(), cp = target.points->contiguous(), cv = target.valid->contiguous();
-  const float loss = wrist_contact_loss_grad<float>(kpc.data(), S, T, cp.data(), cv.data(), target.hand_order,
-                                                    dkp.data());
+  const float loss =
+      wrist_contact_loss_grad<float>(kpc.data(), S, T, cp.data(), cv.data(), target.hand_order, dkp.data());
   tape.backward(out.keypoints, &dkp);
-  const Tensor& g_d6 = tape.grad(v_d6);         // (N·22, 6)
-  const Tensor& g_betas = tape.grad(v_betas);   // (N, 10)
-  const Tensor& g_transl = tape.grad(v_transl); // (N, 3)
-  grad = Tensor(x.shape());                     // grad: (S, T, 2, F); joints 22/23 and Halpe dims stay 0
+  const Tensor& g_d6 = tape.grad(v_d6);          // (N·22, 6)
+  const Tensor& g_betas = tape.grad(v_betas);    // (N, 10)
+  const Tensor& g_transl = tape.grad(v_transl);  // (N, 3)
+  grad = Tensor(x.shape());                      // grad: (S, T, 2, F); joints 22/23 and Halpe dims stay 0
   for (int64_t n = 0; n < N; ++n) {
     float* g = grad.data() + n * kFeatureDim;
     // Inverts the de-normalisation d6 = x·std + mean (and transl likewise): dx = d(d6)·std.

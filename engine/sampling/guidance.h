@@ -31,8 +31,8 @@ T smooth_loss_grad(const T* x, int64_t samples, int64_t frames, const std::vecto
 // Returns Σ_s L_s and ADDS dL/dkp into dkp (may be null). Hand slot h maps to a Halpe index through
 // features::halpe_keypoint_for_slot (the one place of the mapping).
 template <class T>
-T wrist_contact_loss_grad(const T* kp, int64_t samples, int64_t frames, const T* contact_points,
-                          const T* contact_valid, features::HandOrder order, T* dkp);
+T wrist_contact_loss_grad(const T* kp, int64_t samples, int64_t frames, const T* contact_points, const T* contact_valid,
+                          features::HandOrder order, T* dkp);
 
 // ---------------------------------------------------------------------------------------------------------
 // The full contact loss at normalised x: pose = de-normalised 6D → matrix → axis-angle → batch_rodrigues (the

@@ -21,10 +21,10 @@ using features::kPersons;
 using models::kBodyDiscJoints;
 using models::kRotationEntries;
 constexpr int64_t kRotDim = int64_t(kBodyDiscJoints) * kRotationEntries;  // 189
-constexpr int64_t kPersonFeature = models::kInteractionPersonDim;          // 202 = 189 + 10 betas + 3 transl
+constexpr int64_t kPersonFeature = models::kInteractionPersonDim;         // 202 = 189 + 10 betas + 3 transl
 
-void check_inputs(const PriorDiscriminators& d, int64_t samples, int64_t frames, const Tensor& mean,
-                  const Tensor& std, const std::vector<uint8_t>& frame_valid) {
+void check_inputs(const PriorDiscriminators& d, int64_t samples, int64_t frames, const Tensor& mean, const Tensor& std,
+                  const std::vector<uint8_t>& frame_valid) {
   if (samples < 1 || frames < 1) throw std::invalid_argument("prior guidance: x must be (S, T, 2, 235) with S, T >= 1");
   if (mean.numel() != kFeatureDim || std.numel() != kFeatureDim)
     throw std::invalid_argument("prior guidance: mean and std must hold 235 values");
@@ -52,8 +52,8 @@ template <class T, bool kFused>
 T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t frames, const Tensor& mean_t,
              const Tensor& std_t, const std::vector<uint8_t>& frame_valid, T* grad, std::vector<float>* per_sample) {
   check_inputs(discs, S, frames, mean_t, std_t, frame_valid);
-  const float* mu = mean_t.data();     // (235)
-  const float* sigma = std_t.data();   // (235)
+  const float* mu = mean_t.data();             // (235)
+  const float* sigma = std_t.data();           // (235)
   const int64_t rows = S * frames * kPersons;  // one body row per (s, t, a)
   auto weight = [&](int64_t t) { return frame_valid.empty() || frame_valid[size_t(t)] ? T(1) : T(0); };
   T valid_frames = T(0);
@@ -63,7 +63,7 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
 
   // Forward: the de-normalised 6D of joints 1..21 → matrices rot (rows, 21·9).
   std::vector<T> d6(static_cast<size_t>(rows * kBodyDiscJoints * 6));  // d6: (rows, 21, 6) de-normalised
-  std::vector<T> rot(static_cast<size_t>(rows * kRotDim));              // rot: (rows, 21, 9)
+  std::vector<T> rot(static_cast<size_t>(rows * kRotDim));             // rot: (rows, 21, 9)
   for (int64_t r = 0; r < rows; ++r) {
     const T* xs = x + r * kFeatureDim;
     for (int j = 0; j < kBodyDiscJoints; ++j) {
@@ -73,7 +73,7 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
     }
   }
   std::vector<double> totals(size_t(S), 0.0);
-  std::vector<T> drot;  // drot: (rows, 21·9) ∂L/∂rot
+  std::vector<T> drot;   // drot: (rows, 21·9) ∂L/∂rot
   std::vector<T> dpair;  // dpair: (S·T, 404) ∂L/∂feature
   if (grad) drot.assign(rot.size(), T(0));
 
@@ -99,7 +99,8 @@ T prior_impl(const PriorDiscriminators& discs, const T* x, int64_t S, int64_t fr
         const T* xs = x + r * kFeatureDim;
         T* f = &feats[size_t((p * 2 + a) * kPersonFeature)];
         std::copy(&rot[size_t(r * kRotDim)], &rot[size_t(r * kRotDim)] + kRotDim, f);
-        for (int i = 0; i < features::kNumBetas + features::kTranslDim; ++i) f[kRotDim + i] = real(xs, features::kBetasBegin + i);
+        for (int i = 0; i < features::kNumBetas + features::kTranslDim; ++i)
+          f[kRotDim + i] = real(xs, features::kBetasBegin + i);
       }
     std::vector<T> log_d(static_cast<size_t>(pairs));
     if (grad) dpair.assign(feats.size(), T(0));
@@ -164,7 +165,7 @@ T prior_log_d_grad_ref(const PriorDiscriminators& discs, const T* x, int64_t sam
 
 template float prior_log_d_grad_ref<float>(const PriorDiscriminators&, const float*, int64_t, int64_t, const Tensor&,
                                            const Tensor&, const std::vector<uint8_t>&, float*);
-template double prior_log_d_grad_ref<double>(const PriorDiscriminators&, const double*, int64_t, int64_t,
-                                             const Tensor&, const Tensor&, const std::vector<uint8_t>&, double*);
+template double prior_log_d_grad_ref<double>(const PriorDiscriminators&, const double*, int64_t, int64_t, const Tensor&,
+                                             const Tensor&, const std::vector<uint8_t>&, double*);
 
 }  // namespace stacom::sampling

@@ -27,7 +27,8 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
   VelocityLinearisation linearised;
   if (predicted_clean) {
     if (!context.velocity_vjp)
-      throw std::invalid_argument("sampler: guidance on the predicted clean sample needs GuidanceContext::velocity_vjp");
+      throw std::invalid_argument(
+          "sampler: guidance on the predicted clean sample needs GuidanceContext::velocity_vjp");
     linearised = context.velocity_vjp(x, t);
     v = linearised.v;
   } else {
@@ -70,7 +71,7 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
   const double w_s = smooth_weight_at(k, options);
   if (w_s > 0) {
     const Tensor xc = at.contiguous();
-    Tensor g(x.shape());  // g: (S, T, 2, F)
+    Tensor g(x.shape());                    // g: (S, T, 2, F)
     const std::vector<uint8_t> every_pair;  // an empty mask: all frame pairs
     smooth_loss_grad<float>(xc.data(), S, T, options.mask_padded_frames ? context.frame_valid : every_pair, g.data());
     to_state_gradient(g);
@@ -121,7 +122,8 @@ std::vector<std::vector<features::PersonParams>> decode_state(const StageInput& 
   features::denormalise(raw, *input.context->mean, *input.context->std);
   std::vector<std::vector<features::PersonParams>> people(size_t(raw.dim(0)));
   for (int64_t s = 0; s < raw.dim(0); ++s)
-    for (int64_t p = 0; p < 2; ++p) people[size_t(s)].push_back(features::decode_person(raw.select(0, s).select(1, p).contiguous()));
+    for (int64_t p = 0; p < 2; ++p)
+      people[size_t(s)].push_back(features::decode_person(raw.select(0, s).select(1, p).contiguous()));
   return people;
 }
 

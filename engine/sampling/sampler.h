@@ -39,18 +39,18 @@ using VelocityFn = std::function<void(const Tensor& x, float t, Tensor& v)>;
 enum class GuidanceTarget { State, PredictedClean };
 
 struct SamplerOptions {
-  int steps = 30;                    // K (the manifest's config.sampler.steps; release 30, the paper 10)
-  float contact_weight = 200.0f;     // release: v −= 200 · mask ⊙ ∂L_c/∂x_k
-  float smooth_weight = 400.0f;      // release: v −= 400·k/K · ∂L_s/∂x_k for k < K−2
+  int steps = 30;                 // K (the manifest's config.sampler.steps; release 30, the paper 10)
+  float contact_weight = 200.0f;  // release: v −= 200 · mask ⊙ ∂L_c/∂x_k
+  float smooth_weight = 400.0f;   // release: v −= 400·k/K · ∂L_s/∂x_k for k < K−2
   float integration_strength = 1.0f;
-  float prior_weight = 0.0f;         // paper η: v += η·∂L_p/∂x_k at every step (0 = off, as for release weights)
+  float prior_weight = 0.0f;  // paper η: v += η·∂L_p/∂x_k at every step (0 = off, as for release weights)
   GuidanceTarget guidance_target = GuidanceTarget::State;  // PredictedClean needs GuidanceContext::velocity_vjp
   features::HandOrder hand_order = features::HandOrder::Storage;
   // Smoothness over the frame pairs that GuidanceContext::frame_valid marks valid only (the pipeline's
   // GenerateOptions::mask_padded_frames); false: over every pair, as the release (its `valid` is all ones,
   // padding included).
   bool mask_padded_frames = false;
-  bool record_steps = false;         // keep x_steps / v_steps / guidance gradients (dumps, tests)
+  bool record_steps = false;  // keep x_steps / v_steps / guidance gradients (dumps, tests)
 };
 
 // What guidance needs besides the state. body/halpe may be null: then contact guidance is off.
@@ -73,16 +73,16 @@ struct GuidanceContext {
 
 // What a stage hook receives besides the state: the step, the generation's identity and its object.
 struct StageInput {
-  int step = 0, steps = 0;       // k (= K−2) and K; the sampler fills them
-  uint64_t seed = 0;             // the generation's noise seed
-  int64_t first_sample = 0;      // row s of the state is sample first_sample + s of the request
-  const Tensor* obj_pose = nullptr;                 // (T, 4, 4) world-from-object, or null
-  const geometry::TriMesh* object_mesh = nullptr;   // object frame, or null
-  const GuidanceContext* context = nullptr;         // body, normalisation, contacts, frame validity; the sampler fills it
+  int step = 0, steps = 0;                         // k (= K−2) and K; the sampler fills them
+  uint64_t seed = 0;                               // the generation's noise seed
+  int64_t first_sample = 0;                        // row s of the state is sample first_sample + s of the request
+  const Tensor* obj_pose = nullptr;                // (T, 4, 4) world-from-object, or null
+  const geometry::TriMesh* object_mesh = nullptr;  // object frame, or null
+  const GuidanceContext* context = nullptr;  // body, normalisation, contacts, frame validity; the sampler fills it
 };
 // What a stage did: whether it changed the state, and lines for the log (warnings also go to the record).
 struct StageResult {
-  std::string name;                   // "identity", "physics (…)", …
+  std::string name;  // "identity", "physics (…)", …
   bool changed = false;
   std::vector<std::string> log;
   std::vector<std::string> warnings;
@@ -99,15 +99,15 @@ std::vector<std::vector<features::PersonParams>> decode_state(const StageInput& 
 SamplerOptions defaults_for(const models::VelocityConfig& config);
 
 struct SampleResult {
-  Tensor out;                          // (S, T, 2, 235) DE-normalised final state
-  Tensor final_normalised;             // (S, T, 2, 235)
-  std::vector<Tensor> x_steps;         // K+1 normalised states (record_steps)
-  std::vector<Tensor> v_steps;         // K raw network velocities (record_steps)
-  std::vector<Tensor> contact_grads;   // K masked contact gradients, empty Tensor when off (record_steps)
-  std::vector<Tensor> smooth_grads;    // K smoothness gradients, empty Tensor when its weight is 0 (record_steps)
-  std::vector<Tensor> prior_grads;     // K ∂L_p/∂x_k (unweighted), empty Tensor when the prior is off (record_steps)
-  std::vector<StageResult> stages;     // what each stage hook did, in order
-  std::vector<std::string> log;        // one line per notable event (the stage hooks' lines and warnings)
+  Tensor out;                         // (S, T, 2, 235) DE-normalised final state
+  Tensor final_normalised;            // (S, T, 2, 235)
+  std::vector<Tensor> x_steps;        // K+1 normalised states (record_steps)
+  std::vector<Tensor> v_steps;        // K raw network velocities (record_steps)
+  std::vector<Tensor> contact_grads;  // K masked contact gradients, empty Tensor when off (record_steps)
+  std::vector<Tensor> smooth_grads;   // K smoothness gradients, empty Tensor when its weight is 0 (record_steps)
+  std::vector<Tensor> prior_grads;    // K ∂L_p/∂x_k (unweighted), empty Tensor when the prior is off (record_steps)
+  std::vector<StageResult> stages;    // what each stage hook did, in order
+  std::vector<std::string> log;       // one line per notable event (the stage hooks' lines and warnings)
 };
 
 // t_k = float32(k)·float32(1/K), as torch computes ones(B)·k·dt in float32.

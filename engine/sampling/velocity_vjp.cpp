@@ -32,8 +32,8 @@ VelocityVjpFn tape_velocity_vjp(TapeVelocityFn record) {
     rec->x_var = rec->tape->input(rec->x, /*needs_grad=*/true);
     rec->v_var = record(*rec->tape, rec->x_var, t);
     if (rec->tape->value(rec->v_var).shape() != x.shape())
-      throw std::runtime_error("tape_velocity_vjp: the recording returned " + rec->tape->value(rec->v_var).shape().str() +
-                               " for x " + x.shape().str());
+      throw std::runtime_error("tape_velocity_vjp: the recording returned " +
+                               rec->tape->value(rec->v_var).shape().str() + " for x " + x.shape().str());
     VelocityLinearisation lin;
     lin.v = rec->tape->value(rec->v_var).clone();
     lin.pullback = [rec](const Tensor& u) {

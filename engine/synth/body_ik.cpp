@@ -51,13 +51,16 @@ double twist_angle(const Mat3& R, const Vec3& axis) {
 }
 
 Vec3 Mat3::operator*(const Vec3& v) const {
-  return {m[0] * v.x + m[1] * v.y + m[2] * v.z, m[3] * v.x + m[4] * v.y + m[5] * v.z, m[6] * v.x + m[7] * v.y + m[8] * v.z};
+  return {m[0] * v.x + m[1] * v.y + m[2] * v.z, m[3] * v.x + m[4] * v.y + m[5] * v.z,
+          m[6] * v.x + m[7] * v.y + m[8] * v.z};
 }
 
 Mat3 Mat3::operator*(const Mat3& o) const {
   Mat3 r;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r.m[size_t(i * 3 + j)] = m[size_t(i * 3)] * o.m[size_t(j)] + m[size_t(i * 3 + 1)] * o.m[size_t(3 + j)] + m[size_t(i * 3 + 2)] * o.m[size_t(6 + j)];
+    for (int j = 0; j < 3; ++j)
+      r.m[size_t(i * 3 + j)] = m[size_t(i * 3)] * o.m[size_t(j)] + m[size_t(i * 3 + 1)] * o.m[size_t(3 + j)] +
+                               m[size_t(i * 3 + 2)] * o.m[size_t(6 + j)];
   return r;
 }
 
@@ -101,7 +104,8 @@ Mat3 align_frames(const Vec3& dir, const Vec3& pole, const Vec3& to_dir, const V
 
 Skeleton make_skeleton(const body::BodyModel& model, const float* betas, int num_betas) {
   if (model.num_joints != body::kSmplxJoints)
-    throw std::invalid_argument("synth: the body must have SMPL-X's 55 joints, got " + std::to_string(model.num_joints));
+    throw std::invalid_argument("synth: the body must have SMPL-X's 55 joints, got " +
+                                std::to_string(model.num_joints));
   Skeleton s;
   const int J = model.num_joints, B = std::min({num_betas, model.num_betas, 10});
   s.parents = model.parents;
@@ -127,7 +131,8 @@ Skeleton make_skeleton(const body::BodyModel& model, const float* betas, int num
   s.sole_y = lo;
   s.height = hi - lo;
   for (int h = 0; h < kHands; ++h) {
-    const int wrist = h == 0 ? joint::kLeftWrist : joint::kRightWrist, middle = h == 0 ? joint::kLeftMiddle1 : joint::kRightMiddle1;
+    const int wrist = h == 0 ? joint::kLeftWrist : joint::kRightWrist,
+              middle = h == 0 ? joint::kLeftMiddle1 : joint::kRightMiddle1;
     const Vec3 centre = s.rest[size_t(wrist)] + 0.55 * (s.rest[size_t(middle)] - s.rest[size_t(wrist)]);
     // The palm faces −Y in the rest T-pose: the hand touches a surface it lies flat on with its lowest vertex
     // within 6 cm of the palm's centre (the contact point), and nothing of it goes into the surface.
@@ -137,7 +142,8 @@ Skeleton make_skeleton(const body::BodyModel& model, const float* betas, int num
       if (std::hypot(p.x - centre.x, p.z - centre.z) < 0.06 && p.y < lowest.y) lowest = p;
     }
     s.palm[size_t(h)] = lowest;
-    const int shoulder = h == 0 ? joint::kLeftShoulder : joint::kRightShoulder, elbow = h == 0 ? joint::kLeftElbow : joint::kRightElbow;
+    const int shoulder = h == 0 ? joint::kLeftShoulder : joint::kRightShoulder,
+              elbow = h == 0 ? joint::kLeftElbow : joint::kRightElbow;
     const int hip = h == 0 ? joint::kLeftHip : joint::kRightHip, knee = h == 0 ? joint::kLeftKnee : joint::kRightKnee;
     const int ankle = h == 0 ? joint::kLeftAnkle : joint::kRightAnkle;
     s.upper_arm[size_t(h)] = geometry::norm(s.rest[size_t(elbow)] - s.rest[size_t(shoulder)]);
@@ -221,12 +227,15 @@ BodySolve solve_body(const Skeleton& s, const BodyTargets& t) {
 
   // Legs: hip → knee → ankle with the knee forward; the foot flat, turned to its footprint's yaw.
   for (int side = 0; side < 2; ++side) {
-    const int hip = side == 0 ? joint::kLeftHip : joint::kRightHip, knee = side == 0 ? joint::kLeftKnee : joint::kRightKnee;
-    const int ankle = side == 0 ? joint::kLeftAnkle : joint::kRightAnkle, foot = side == 0 ? joint::kLeftFoot : joint::kRightFoot;
+    const int hip = side == 0 ? joint::kLeftHip : joint::kRightHip,
+              knee = side == 0 ? joint::kLeftKnee : joint::kRightKnee;
+    const int ankle = side == 0 ? joint::kLeftAnkle : joint::kRightAnkle,
+              foot = side == 0 ? joint::kLeftFoot : joint::kRightFoot;
     Mat3 foot_frame = yaw_rotation(t.foot_yaw[size_t(side)]);
     const Vec3 forward = foot_frame * Vec3{0, 0, 1};
     double heel_lift = 0;
-    TwoBone leg = solve_two_bone(w.joints[size_t(hip)], t.ankle[size_t(side)], s.thigh[size_t(side)], s.shin[size_t(side)], forward);
+    TwoBone leg = solve_two_bone(w.joints[size_t(hip)], t.ankle[size_t(side)], s.thigh[size_t(side)],
+                                 s.shin[size_t(side)], forward);
     // A shin tipped forward further than the ankle bends (deep squats) lifts the heel: the foot pitches about its
     // toe joint, which stays where the flat foot had it, and the leg is solved again to the raised ankle.
     const Vec3 shin_up = normalized(leg.middle - leg.end);
@@ -238,7 +247,8 @@ BodySolve solve_body(const Skeleton& s, const BodyTargets& t) {
       const Vec3 raised = toe + foot_frame * (s.rest[size_t(ankle)] - s.rest[size_t(foot)]);
       leg = solve_two_bone(w.joints[size_t(hip)], raised, s.thigh[size_t(side)], s.shin[size_t(side)], forward);
     }
-    const Vec3 thigh_rest = s.rest[size_t(knee)] - s.rest[size_t(hip)], shin_rest = s.rest[size_t(ankle)] - s.rest[size_t(knee)];
+    const Vec3 thigh_rest = s.rest[size_t(knee)] - s.rest[size_t(hip)],
+               shin_rest = s.rest[size_t(ankle)] - s.rest[size_t(knee)];
     // Both bones take the bend direction as their pole: the knee turns about one hinge axis.
     const Mat3 g_hip = align_frames(thigh_rest, {0, 0, 1}, leg.middle - w.joints[size_t(hip)], leg.bend);
     const Mat3 g_knee = align_frames(shin_rest, {0, 0, 1}, leg.end - leg.middle, leg.bend);
@@ -252,8 +262,10 @@ BodySolve solve_body(const Skeleton& s, const BodyTargets& t) {
   // the surface, fingers continuing the forearm along the surface; or hanging relaxed, blended by `reach`.
   w = forward_kinematics(s, L, out.transl);
   for (int h = 0; h < kHands; ++h) {
-    const int shoulder = h == 0 ? joint::kLeftShoulder : joint::kRightShoulder, elbow = h == 0 ? joint::kLeftElbow : joint::kRightElbow;
-    const int wrist = h == 0 ? joint::kLeftWrist : joint::kRightWrist, collar = h == 0 ? joint::kLeftCollar : joint::kRightCollar;
+    const int shoulder = h == 0 ? joint::kLeftShoulder : joint::kRightShoulder,
+              elbow = h == 0 ? joint::kLeftElbow : joint::kRightElbow;
+    const int wrist = h == 0 ? joint::kLeftWrist : joint::kRightWrist,
+              collar = h == 0 ? joint::kLeftCollar : joint::kRightCollar;
     const double side = h == 0 ? 1.0 : -1.0;  // the rest arm points along +X (left) or −X (right)
     const Vec3 S = w.joints[size_t(shoulder)];
     const Mat3& torso = w.global[size_t(collar)];
@@ -268,7 +280,8 @@ BodySolve solve_body(const Skeleton& s, const BodyTargets& t) {
     // With a grasp, twice more: the fingers then continue the solved forearm, laid onto the surface (the least
     // wrist bend that puts the palm flat on it).
     const Vec3 pole = torso * Vec3{side * 0.5, -0.3, -1.0};  // elbows back, down and out
-    const Vec3 upper_rest = s.rest[size_t(elbow)] - s.rest[size_t(shoulder)], fore_rest = s.rest[size_t(wrist)] - s.rest[size_t(elbow)];
+    const Vec3 upper_rest = s.rest[size_t(elbow)] - s.rest[size_t(shoulder)],
+               fore_rest = s.rest[size_t(wrist)] - s.rest[size_t(elbow)];
     TwoBone a;
     Vec3 forearm_dir;
     for (int pass = 0; pass < (t.grasp[size_t(h)] ? 3 : 1); ++pass) {

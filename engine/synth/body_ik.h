@@ -51,7 +51,7 @@ struct Skeleton {
   double height = 0;             // rest standing height (top of the head − soles), m
   std::array<Vec3, 2> palm;      // [left, right] the palm's contact point in the rest pose (on its surface)
   std::array<double, 2> upper_arm{}, forearm{}, thigh{}, shin{};  // bone lengths, m
-  double hip_width = 0;          // distance between the hip joints
+  double hip_width = 0;                                           // distance between the hip joints
   int joints() const { return int(rest.size()); }
 };
 // betas: num_betas floats (the first min(10, model's) are used). The body needs SMPL-X's 55-joint tree.
@@ -77,22 +77,22 @@ TwoBone solve_two_bone(const Vec3& root, const Vec3& target, double l1, double l
 
 // What one person's pose must do in one frame.
 struct BodyTargets {
-  Vec3 pelvis;          // world position of the pelvis joint
-  double yaw = 0;       // facing, rad about +Y (0 = +Z)
-  double lean = 0;      // forward bend of the spine, rad (spread over its three joints)
-  std::array<bool, 2> grasp{};        // [left, right]: the palm is placed (else the arm hangs relaxed)
-  std::array<double, 2> reach{};      // 0 relaxed .. 1 on the grasp point (blends the two)
-  std::array<Vec3, 2> palm_point;     // world grasp points
-  std::array<Vec3, 2> palm_normal;    // the surface's outward normals there (the palm faces −normal)
-  std::array<Vec3, 2> ankle;          // world ankle positions
-  std::array<double, 2> foot_yaw{};   // rad about +Y
-  Vec3 look_at;                       // the head turns towards it
+  Vec3 pelvis;                       // world position of the pelvis joint
+  double yaw = 0;                    // facing, rad about +Y (0 = +Z)
+  double lean = 0;                   // forward bend of the spine, rad (spread over its three joints)
+  std::array<bool, 2> grasp{};       // [left, right]: the palm is placed (else the arm hangs relaxed)
+  std::array<double, 2> reach{};     // 0 relaxed .. 1 on the grasp point (blends the two)
+  std::array<Vec3, 2> palm_point;    // world grasp points
+  std::array<Vec3, 2> palm_normal;   // the surface's outward normals there (the palm faces −normal)
+  std::array<Vec3, 2> ankle;         // world ankle positions
+  std::array<double, 2> foot_yaw{};  // rad about +Y
+  Vec3 look_at;                      // the head turns towards it
 };
 struct BodySolve {
   std::vector<Mat3> local;  // (J) local rotations (joints past the body's 22: identity)
   Vec3 transl;              // SMPL translation
   std::array<bool, 2> hand_reached{true, true};
-  std::array<double, 2> hand_gap{};  // metres short of the grasp point when out of reach
+  std::array<double, 2> hand_gap{};    // metres short of the grasp point when out of reach
   std::array<Vec3, 2> hand_shortfall;  // where the wrist should have been minus where it is (zero when reached)
 };
 BodySolve solve_body(const Skeleton& s, const BodyTargets& t);

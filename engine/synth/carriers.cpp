@@ -8,10 +8,10 @@ namespace stacom::synth {
 
 namespace {
 
-constexpr int kSwingFrames = 11;      // one step's swing, frames (0.37 s)
-constexpr double kStepTrigger = 0.09; // a planted foot steps when it lags its nominal place by this (m) ...
-constexpr double kTurnTrigger = 0.3;  // ... or its yaw by this (rad)
-constexpr double kStepHeight = 0.07;  // the swing's peak above the floor, m
+constexpr int kSwingFrames = 11;       // one step's swing, frames (0.37 s)
+constexpr double kStepTrigger = 0.09;  // a planted foot steps when it lags its nominal place by this (m) ...
+constexpr double kTurnTrigger = 0.3;   // ... or its yaw by this (rad)
+constexpr double kStepHeight = 0.07;   // the swing's peak above the floor, m
 constexpr double kLowestPelvis = 0.5;  // m above the floor: a deep squat
 
 double smoother(double e0, double e1, double x) {
@@ -30,7 +30,8 @@ Vec3 to_world(const Tensor& poses, int64_t f, const Vec3& p) {
 }
 Vec3 rotate(const Tensor& poses, int64_t f, const Vec3& d) {
   const float* m = poses.data() + f * 16;
-  return {m[0] * d.x + m[1] * d.y + m[2] * d.z, m[4] * d.x + m[5] * d.y + m[6] * d.z, m[8] * d.x + m[9] * d.y + m[10] * d.z};
+  return {m[0] * d.x + m[1] * d.y + m[2] * d.z, m[4] * d.x + m[5] * d.y + m[6] * d.z,
+          m[8] * d.x + m[9] * d.y + m[10] * d.z};
 }
 
 double wrap_angle(double a) {
@@ -52,9 +53,9 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
   for (int p = 0; p < 2; ++p) {
     Carrier& c = a.people[size_t(p)];
     c.end = p == 0 ? 1.0 : -1.0;
-    c.faces_object = true;  // both face the object (the one in front walks backward)
+    c.faces_object = true;                                     // both face the object (the one in front walks backward)
     const double forward_x = c.faces_object ? -c.end : c.end;  // the person's forward along the object's x
-    const double left_z = -forward_x;                           // up × forward
+    const double left_z = -forward_x;                          // up × forward
     const bool end_face = e.z > 0.6;  // too wide to hold both sides: hold the end face near its corners
     // How far in from its end a person's hands hold: near the corners of a box; on a cylinder well round its
     // sides, so that the forearms lie along the surface instead of pushing into it.
@@ -73,7 +74,8 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
         on = surface.closest(candidate);
         // The outward normal: the face's, turned away from the object's centre.
         const auto& f = object.mesh.faces[size_t(on.face)];
-        const Vec3 v0 = object.mesh.vertices[size_t(f[0])], v1 = object.mesh.vertices[size_t(f[1])], v2 = object.mesh.vertices[size_t(f[2])];
+        const Vec3 v0 = object.mesh.vertices[size_t(f[0])], v1 = object.mesh.vertices[size_t(f[1])],
+                   v2 = object.mesh.vertices[size_t(f[2])];
         n = normalized(geometry::cross(v1 - v0, v2 - v0));
         if (geometry::dot(n, on.point) < 0) n = -1.0 * n;
         if (std::fabs(n.y) <= 0.6) break;
@@ -101,7 +103,8 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
   CarrierMotion out;
   const double pelvis_standing = s.rest[joint::kPelvis].y - s.sole_y;
   const double shoulder_standing = 0.5 * (s.rest[joint::kLeftShoulder].y + s.rest[joint::kRightShoulder].y) - s.sole_y;
-  const double torso = 0.5 * (s.rest[joint::kLeftShoulder].y + s.rest[joint::kRightShoulder].y) - s.rest[joint::kPelvis].y;
+  const double torso =
+      0.5 * (s.rest[joint::kLeftShoulder].y + s.rest[joint::kRightShoulder].y) - s.rest[joint::kPelvis].y;
   const double ankle_height = 0.5 * (s.rest[joint::kLeftAnkle].y + s.rest[joint::kRightAnkle].y) - s.sole_y;
   const double foot_lateral = s.hip_width / 2 + 0.03;
 
@@ -173,7 +176,9 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
       double worst = 0;
       for (int side = 0; side < 2; ++side) {
         const double lag = geometry::norm(nominal(side, f + kSwingFrames) - feet[size_t(side)].at) / kStepTrigger;
-        const double turn = std::fabs(wrap_angle(yaw[size_t(std::min(f + kSwingFrames, T - 1))] - feet[size_t(side)].yaw)) / kTurnTrigger;
+        const double turn =
+            std::fabs(wrap_angle(yaw[size_t(std::min(f + kSwingFrames, T - 1))] - feet[size_t(side)].yaw)) /
+            kTurnTrigger;
         const double need = std::max(lag, turn);
         if (need > 1 && need > worst) worst = need, best = side;
       }

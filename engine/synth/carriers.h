@@ -31,11 +31,11 @@ struct GraspPoint {
 };
 
 struct Carrier {
-  double end = 1;              // +1: stands at the object's +x end (in front when walking), −1: at the −x end
-  bool faces_object = true;    // false: faces away from the object (the front person of a long object)
+  double end = 1;                   // +1: stands at the object's +x end (in front when walking), −1: at the −x end
+  bool faces_object = true;         // false: faces away from the object (the front person of a long object)
   std::array<GraspPoint, 2> hands;  // [left, right]
-  double standoff = 0.3;       // pelvis distance beyond the hands' midpoint, along the outward axis, m
-  double approach = 0.7;       // how far away the person starts (and steps back to), m
+  double standoff = 0.3;            // pelvis distance beyond the hands' midpoint, along the outward axis, m
+  double approach = 0.7;            // how far away the person starts (and steps back to), m
 };
 
 struct Arrangement {
@@ -47,8 +47,8 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
 // One person's motion: per frame the local joint rotations (J each) and the SMPL translation, and per hand
 // whether it holds the object and how far the solve left it from its grasp point.
 struct CarrierMotion {
-  std::vector<std::vector<Mat3>> local;  // (T) × (J)
-  std::vector<Vec3> transl;              // (T)
+  std::vector<std::vector<Mat3>> local;          // (T) × (J)
+  std::vector<Vec3> transl;                      // (T)
   std::vector<std::array<Vec3, 2>> grasp_world;  // (T) the grasp points in the world
   std::vector<std::array<uint8_t, 2>> contact;   // (T) 1 while the hand holds the object
   std::vector<std::array<uint8_t, 2>> planted;   // (T) 1 while the foot is planted

@@ -49,14 +49,16 @@ std::vector<PathSample> integrate_path(const CarryPlan& p) {
   const double D = double(p.lower_begin - p.lift_end) * dt;
   std::vector<double> speed(size_t(p.frames), 0.0), dist(size_t(p.frames), 0.0);
   for (int64_t f = 0; f < p.frames; ++f) speed[size_t(f)] = carry_speed(p, double(f - p.lift_end) * dt, D);
-  for (int64_t f = 1; f < p.frames; ++f) dist[size_t(f)] = dist[size_t(f - 1)] + 0.5 * (speed[size_t(f)] + speed[size_t(f - 1)]) * dt;
+  for (int64_t f = 1; f < p.frames; ++f)
+    dist[size_t(f)] = dist[size_t(f - 1)] + 0.5 * (speed[size_t(f)] + speed[size_t(f - 1)]) * dt;
   const double total = dist.back();
   std::vector<PathSample> path(size_t(p.frames));
   double x = p.start_x, z = p.start_z, prev_heading = p.heading;
   for (int64_t f = 0; f < p.frames; ++f) {
     double heading = p.heading;
     if (p.type == MotionType::CarryTurn && total > 0) heading += p.turn * dist[size_t(f)] / total;
-    if (p.type == MotionType::Rotate) heading += p.turn * smootherstep(double(p.lift_end), double(p.lower_begin), double(f));
+    if (p.type == MotionType::Rotate)
+      heading += p.turn * smootherstep(double(p.lift_end), double(p.lower_begin), double(f));
     if (f > 0) {  // advance along the mean heading of the step
       const double step = dist[size_t(f)] - dist[size_t(f - 1)], h = 0.5 * (heading + prev_heading);
       x += step * std::cos(h);
@@ -76,23 +78,34 @@ void require(bool ok, const std::string& what) {
 
 const char* motion_type_name(MotionType type) {
   switch (type) {
-    case MotionType::Lift: return "lift";
-    case MotionType::CarryStraight: return "carry-straight";
-    case MotionType::CarryTurn: return "carry-turn";
-    case MotionType::Rotate: return "rotate";
+    case MotionType::Lift:
+      return "lift";
+    case MotionType::CarryStraight:
+      return "carry-straight";
+    case MotionType::CarryTurn:
+      return "carry-turn";
+    case MotionType::Rotate:
+      return "rotate";
   }
   return "?";
 }
 
 const char* phase_name(Phase phase) {
   switch (phase) {
-    case Phase::Approach: return "approach";
-    case Phase::Grasp: return "grasp";
-    case Phase::Lift: return "lift";
-    case Phase::Carry: return "carry";
-    case Phase::Lower: return "lower";
-    case Phase::Release: return "release";
-    case Phase::StepBack: return "step-back";
+    case Phase::Approach:
+      return "approach";
+    case Phase::Grasp:
+      return "grasp";
+    case Phase::Lift:
+      return "lift";
+    case Phase::Carry:
+      return "carry";
+    case Phase::Lower:
+      return "lower";
+    case Phase::Release:
+      return "release";
+    case Phase::StepBack:
+      return "step-back";
   }
   return "?";
 }
@@ -118,7 +131,8 @@ CarryPlan random_plan(const SynthObject& object, MotionType type, int64_t frames
   p.tilt_pitch = rng.uniform(-max_tilt, max_tilt) * (rng.uniform() < 0.5 ? 1.0 : 0.3);
   p.tilt_roll = rng.uniform(-0.15, 0.15);
   switch (type) {
-    case MotionType::Lift: break;
+    case MotionType::Lift:
+      break;
     case MotionType::CarryStraight:
       p.peak_speed = rng.uniform(0.5, 1.3);
       p.stop_midway = frames >= 200 && rng.uniform() < 0.4;
@@ -128,7 +142,9 @@ CarryPlan random_plan(const SynthObject& object, MotionType type, int64_t frames
       p.turn = rng.uniform(kPi / 4, kPi) * (rng.uniform() < 0.5 ? -1.0 : 1.0);
       p.stop_midway = frames >= 200 && rng.uniform() < 0.3;
       break;
-    case MotionType::Rotate: p.turn = rng.uniform(kPi / 3, kPi) * (rng.uniform() < 0.5 ? -1.0 : 1.0); break;
+    case MotionType::Rotate:
+      p.turn = rng.uniform(kPi / 3, kPi) * (rng.uniform() < 0.5 ? -1.0 : 1.0);
+      break;
   }
   check_plan(p, object);
   return p;
@@ -139,7 +155,8 @@ void check_plan(const CarryPlan& p, const SynthObject& object) {
   require(0 < p.grasp && p.grasp <= p.lift_begin && p.lift_begin < p.lift_end && p.lift_end <= p.lower_begin &&
               p.lower_begin < p.lower_end && p.lower_end <= p.release && p.release < p.frames,
           "phases must increase: 0 < grasp <= lift_begin < lift_end <= lower_begin < lower_end <= release < frames");
-  for (double v : {p.start_x, p.start_z, p.heading, p.carry_height, p.peak_speed, p.turn, p.tilt_pitch, p.tilt_roll, p.bob})
+  for (double v :
+       {p.start_x, p.start_z, p.heading, p.carry_height, p.peak_speed, p.turn, p.tilt_pitch, p.tilt_roll, p.bob})
     require(std::isfinite(v), "a number is not finite");
   require(p.peak_speed >= 0 && p.peak_speed <= kMaxCarrySpeed, "peak_speed must be in [0, 1.5] m/s");
   require(std::fabs(p.tilt_pitch) <= kMaxTilt && std::fabs(p.tilt_roll) <= kMaxTilt, "tilts must be within 30 degrees");

@@ -19,7 +19,7 @@
 namespace stacom::synth {
 
 inline constexpr double kFps = 30.0;
-inline constexpr double kMaxCarrySpeed = 1.5;         // m/s, the object's horizontal speed
+inline constexpr double kMaxCarrySpeed = 1.5;           // m/s, the object's horizontal speed
 inline constexpr double kMaxTilt = 0.5235987755982988;  // 30° in radians
 
 enum class MotionType { Lift, CarryStraight, CarryTurn, Rotate };
@@ -36,14 +36,14 @@ struct CarryPlan {
   // [lift_begin, lift_end), carry [lift_end, lower_begin), lower [lower_begin, lower_end), release
   // [lower_end, release), step back [release, frames). The hands touch the object on [grasp, release).
   int64_t grasp = 0, lift_begin = 0, lift_end = 0, lower_begin = 0, lower_end = 0, release = 0;
-  double start_x = 0, start_z = 0;  // the object's centre at rest, m
-  double heading = 0;               // initial heading, rad about +Y (0 = +x)
-  double carry_height = 0.9;        // the centre's height while carried, m
-  double peak_speed = 1.0;          // m/s, the speed profile's plateau (0 for Lift and Rotate)
-  bool stop_midway = false;         // the carry slows to a stop and goes on
-  double turn = 0;                  // heading change over the carry (CarryTurn) or in place (Rotate), rad
+  double start_x = 0, start_z = 0;       // the object's centre at rest, m
+  double heading = 0;                    // initial heading, rad about +Y (0 = +x)
+  double carry_height = 0.9;             // the centre's height while carried, m
+  double peak_speed = 1.0;               // m/s, the speed profile's plateau (0 for Lift and Rotate)
+  bool stop_midway = false;              // the carry slows to a stop and goes on
+  double turn = 0;                       // heading change over the carry (CarryTurn) or in place (Rotate), rad
   double tilt_pitch = 0, tilt_roll = 0;  // peak tilts about the object's z and x axes, rad
-  double bob = 0;                   // amplitude of the carry height's variation, m
+  double bob = 0;                        // amplitude of the carry height's variation, m
 };
 
 // A plan of `frames` ≥ 128 frames drawn for this object and motion type. Deterministic in the generator.

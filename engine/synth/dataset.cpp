@@ -19,9 +19,12 @@ namespace {
 constexpr int64_t kAffordanceSamples = 1024;
 
 nlohmann::json quality_json(const Quality& q) {
-  return {{"hand_drift_max_m", q.hand_drift_max},          {"hand_drift_mean_m", q.hand_drift_mean},
-          {"hand_penetration_max_m", q.hand_penetration_max}, {"floor_penetration_max_m", q.floor_penetration_max},
-          {"foot_sliding_m_per_s", q.foot_sliding},         {"limb_clearance_min_m", q.body_gap_min},
+  return {{"hand_drift_max_m", q.hand_drift_max},
+          {"hand_drift_mean_m", q.hand_drift_mean},
+          {"hand_penetration_max_m", q.hand_penetration_max},
+          {"floor_penetration_max_m", q.floor_penetration_max},
+          {"foot_sliding_m_per_s", q.foot_sliding},
+          {"limb_clearance_min_m", q.body_gap_min},
           {"joint_limit_excess_rad", q.joint_limit_worst}};
 }
 
@@ -38,8 +41,7 @@ std::vector<Candidate> job_candidates(const DatasetJob& job) {
   int64_t object_index = 0;
   for (int64_t number = 0; number < job.count; ++number) {
     while (split_of(object_index) != job.split) ++object_index;
-    if (number % job.shards == job.shard)
-      out.push_back({number, object_index, MotionType(number % kMotionTypes)});
+    if (number % job.shards == job.shard) out.push_back({number, object_index, MotionType(number % kMotionTypes)});
     ++object_index;
   }
   return out;
@@ -60,9 +62,15 @@ std::string obj_text(const geometry::TriMesh& mesh) {
 }
 
 nlohmann::json rejected_entry(const Sequence& q, const DatasetJob& job, const Candidate& c) {
-  return {{"id", sequence_id(job, c)},       {"candidate", c.number}, {"object", q.object.id},
-          {"split", split_name(job.split)},  {"seed", job.seed},      {"motion_type", motion_type_name(c.type)},
-          {"written", false},                {"rejected", q.rejected}, {"quality", quality_json(q.quality)}};
+  return {{"id", sequence_id(job, c)},
+          {"candidate", c.number},
+          {"object", q.object.id},
+          {"split", split_name(job.split)},
+          {"seed", job.seed},
+          {"motion_type", motion_type_name(c.type)},
+          {"written", false},
+          {"rejected", q.rejected},
+          {"quality", quality_json(q.quality)}};
 }
 
 nlohmann::json write_sequence(const std::string& dir, const Sequence& q, const DatasetJob& job, const Candidate& c) {
@@ -76,10 +84,16 @@ nlohmann::json write_sequence(const std::string& dir, const Sequence& q, const D
     }
 
     output::MotionFile motion = q.motion;
-    nlohmann::json meta = {{"source", "stacom synth (procedural)"}, {"seed", job.seed}, {"candidate", c.number},
-                           {"object", q.object.id},                  {"object_mesh", "objects/" + q.object.id + ".obj"},
-                           {"object_mass_kg", q.object.mass},        {"split", split_name(job.split)},
-                           {"motion_type", motion_type_name(c.type)}, {"fps", 30}, {"hand_order", "left, right"},
+    nlohmann::json meta = {{"source", "stacom synth (procedural)"},
+                           {"seed", job.seed},
+                           {"candidate", c.number},
+                           {"object", q.object.id},
+                           {"object_mesh", "objects/" + q.object.id + ".obj"},
+                           {"object_mass_kg", q.object.mass},
+                           {"split", split_name(job.split)},
+                           {"motion_type", motion_type_name(c.type)},
+                           {"fps", 30},
+                           {"hand_order", "left, right"},
                            {"quality", quality_json(q.quality)}};
     motion.meta_json = meta.dump();
     output::write_motion_npz((fs::path(dir) / (id + ".npz")).string(), motion);

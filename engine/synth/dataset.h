@@ -19,7 +19,7 @@ namespace stacom::synth {
 
 struct DatasetJob {
   uint64_t seed = 1;
-  int64_t count = 100;    // candidates: catalogue objects 0, 1, … of the split until `count` are tried
+  int64_t count = 100;  // candidates: catalogue objects 0, 1, … of the split until `count` are tried
   Split split = Split::Train;
   int64_t shard = 0, shards = 1;  // this process makes the candidates c with c % shards == shard
   int64_t frames = 128;

@@ -59,12 +59,18 @@ void finish(SynthObject& o) {
 
 const char* kind_name(ObjectKind kind) {
   switch (kind) {
-    case ObjectKind::Box: return "box";
-    case ObjectKind::Crate: return "crate";
-    case ObjectKind::Plank: return "plank";
-    case ObjectKind::LowTable: return "table";
-    case ObjectKind::Cylinder: return "cylinder";
-    case ObjectKind::Mesh: return "mesh";
+    case ObjectKind::Box:
+      return "box";
+    case ObjectKind::Crate:
+      return "crate";
+    case ObjectKind::Plank:
+      return "plank";
+    case ObjectKind::LowTable:
+      return "table";
+    case ObjectKind::Cylinder:
+      return "cylinder";
+    case ObjectKind::Mesh:
+      return "mesh";
   }
   return "?";
 }
@@ -101,7 +107,8 @@ SynthObject catalogue_object(uint64_t seed, int64_t index) {
     }
     case ObjectKind::LowTable: {  // coffee tables and benches, 0.6-1.6 m
       const double x = rng.uniform(0.6, 1.6), y = rng.uniform(0.35, 0.55);
-      o.mesh = geometry::table_mesh({x, y, x * rng.uniform(0.45, 0.8)}, rng.uniform(0.03, 0.06), rng.uniform(0.04, 0.07));
+      o.mesh =
+          geometry::table_mesh({x, y, x * rng.uniform(0.45, 0.8)}, rng.uniform(0.03, 0.06), rng.uniform(0.04, 0.07));
       o.density = rng.uniform(400, 700);
       break;
     }
@@ -111,7 +118,8 @@ SynthObject catalogue_object(uint64_t seed, int64_t index) {
       o.density = rng.uniform(60, 220);
       break;
     }
-    case ObjectKind::Mesh: break;
+    case ObjectKind::Mesh:
+      break;
   }
   finish(o);
   return o;

@@ -15,12 +15,12 @@ inline constexpr int kProceduralKinds = 5;  // Box .. Cylinder
 const char* kind_name(ObjectKind kind);
 
 struct SynthObject {
-  std::string id;             // e.g. "box-000017": kind and catalogue index
+  std::string id;  // e.g. "box-000017": kind and catalogue index
   ObjectKind kind = ObjectKind::Box;
-  geometry::TriMesh mesh;     // object frame: centred on its bounding box, Y up, metres
-  geometry::Vec3 extent;      // bounding box size (x, y, z), m
-  double density = 0;         // kg/m³ (of the solid the mesh bounds)
-  double mass = 0;            // kg
+  geometry::TriMesh mesh;        // object frame: centred on its bounding box, Y up, metres
+  geometry::Vec3 extent;         // bounding box size (x, y, z), m
+  double density = 0;            // kg/m³ (of the solid the mesh bounds)
+  double mass = 0;               // kg
   bool carried_at_ends = false;  // long objects: the two people hold its two ends and walk forward
 };
 

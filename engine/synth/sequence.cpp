@@ -19,16 +19,15 @@ constexpr int kBodyJoints = body::kSmplxBodyJoints;  // 22: what motion.npz hold
 
 // Anatomical limits: the largest rotation angle (rad) of each body joint from the rest T-pose, generous ranges
 // of motion that include twist (the root is free). Index: SMPL-X joint.
-constexpr double kJointLimit[kBodyJoints] = {
-    1e9,                  // pelvis (global orientation)
-    2.2, 2.2, 0.8,        // hips, spine1
-    2.6, 2.6, 0.6,        // knees, spine2
-    1.2, 1.2, 0.6,        // ankles (with the foot's turn against the shin), spine3
-    1.0, 1.0, 0.9,        // feet (the toes bend up when the heel lifts), neck
-    0.6, 0.6, 0.9,        // collars, head
-    2.8, 2.8,             // shoulders (from the T-pose: arms down is π/2)
-    2.7, 2.7,             // elbows
-    2.2, 2.2};            // wrists (flexion with forearm twist)
+constexpr double kJointLimit[kBodyJoints] = {1e9,            // pelvis (global orientation)
+                                             2.2, 2.2, 0.8,  // hips, spine1
+                                             2.6, 2.6, 0.6,  // knees, spine2
+                                             1.2, 1.2, 0.6,  // ankles (with the foot's turn against the shin), spine3
+                                             1.0, 1.0, 0.9,  // feet (the toes bend up when the heel lifts), neck
+                                             0.6, 0.6, 0.9,  // collars, head
+                                             2.8, 2.8,       // shoulders (from the T-pose: arms down is π/2)
+                                             2.7, 2.7,       // elbows
+                                             2.2, 2.2};      // wrists (flexion with forearm twist)
 
 // Elbows and wrists are limited by their twist about the forearm and the rest of their rotation apart.
 constexpr double kForearmTwistLimit = 1.7;
@@ -36,16 +35,15 @@ constexpr double kElbowSwingLimit = 2.6, kWristSwingLimit = 1.4;
 
 // Half the thickness of the limb that ends at each joint (the bone from its parent), m: the two people overlap
 // where two bones come closer than the sum of theirs.
-constexpr double kBoneRadius[kBodyJoints] = {
-    0.0,                  // pelvis (no bone)
-    0.08, 0.08, 0.11,     // pelvis→hips, →spine1
-    0.07, 0.07, 0.11,     // thighs, →spine2
-    0.05, 0.05, 0.11,     // shins, →spine3
-    0.04, 0.04, 0.06,     // feet, neck
-    0.07, 0.07, 0.10,     // collars, head
-    0.06, 0.06,           // shoulders (collar→shoulder)
-    0.05, 0.05,           // upper arms
-    0.035, 0.035};        // forearms
+constexpr double kBoneRadius[kBodyJoints] = {0.0,                // pelvis (no bone)
+                                             0.08,  0.08, 0.11,  // pelvis→hips, →spine1
+                                             0.07,  0.07, 0.11,  // thighs, →spine2
+                                             0.05,  0.05, 0.11,  // shins, →spine3
+                                             0.04,  0.04, 0.06,  // feet, neck
+                                             0.07,  0.07, 0.10,  // collars, head
+                                             0.06,  0.06,        // shoulders (collar→shoulder)
+                                             0.05,  0.05,        // upper arms
+                                             0.035, 0.035};      // forearms
 
 double rotation_angle(const float* R) {
   const double c = std::clamp((double(R[0]) + R[4] + R[8] - 1) / 2, -1.0, 1.0);
@@ -68,8 +66,10 @@ double segment_distance(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Ve
       const double b = geometry::dot(d1, d2), denom = a * e - b * b;
       s = denom > 1e-12 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
       t = (b * s + f) / e;
-      if (t < 0) t = 0, s = std::clamp(-c / a, 0.0, 1.0);
-      else if (t > 1) t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
+      if (t < 0)
+        t = 0, s = std::clamp(-c / a, 0.0, 1.0);
+      else if (t > 1)
+        t = 1, s = std::clamp((b - c) / a, 0.0, 1.0);
     }
   }
   return geometry::norm((p0 + s * d1) - (q0 + t * d2));
@@ -81,7 +81,8 @@ std::vector<float> gather_vertices(const Tensor& vertices, const std::vector<int
   std::vector<float> out(size_t(T * N * 3));
   for (int64_t t = 0; t < T; ++t)
     for (int64_t i = 0; i < N; ++i)
-      for (int c = 0; c < 3; ++c) out[size_t((t * N + i) * 3 + c)] = vertices.data()[(t * V + which[size_t(i)]) * 3 + c];
+      for (int c = 0; c < 3; ++c)
+        out[size_t((t * N + i) * 3 + c)] = vertices.data()[(t * V + which[size_t(i)]) * 3 + c];
   return out;
 }
 
@@ -162,8 +163,8 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
     const Skeleton skeleton = make_skeleton(body, q.betas[size_t(p)].data(), 10);
     const CarrierMotion m = carrier_motion(skeleton, q.arrangement.people[size_t(p)], q.plan, q.poses);
     if (m.worst_hand_gap > options.bounds.hand_drift) {
-      q.rejected = "unreachable grasp: person " + std::to_string(p) + "'s arms end " + std::to_string(m.worst_hand_gap) +
-                   " m short of a grasp point";
+      q.rejected = "unreachable grasp: person " + std::to_string(p) + "'s arms end " +
+                   std::to_string(m.worst_hand_gap) + " m short of a grasp point";
       return q;
     }
     Tensor rot({T, J, 9}), betas({T, 10}), transl({T, 3});
@@ -181,8 +182,10 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
         float aa[3];
         body::matrix_to_axis_angle(&rot.data()[(t * J + j) * 9], aa);
         for (int c = 0; c < 3; ++c) {
-          if (j == 0) q.motion.global_orient[size_t((p * T + t) * 3 + c)] = aa[c];
-          else q.motion.body_pose[size_t(((p * T + t) * (J - 1) + (j - 1)) * 3 + c)] = aa[c];
+          if (j == 0)
+            q.motion.global_orient[size_t((p * T + t) * 3 + c)] = aa[c];
+          else
+            q.motion.body_pose[size_t(((p * T + t) * (J - 1) + (j - 1)) * 3 + c)] = aa[c];
         }
       }
       for (int c = 0; c < 3; ++c) q.motion.transl[size_t((p * T + t) * 3 + c)] = transl.at(t, c);
@@ -207,7 +210,8 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
     for (int64_t t = 0; t < T; ++t)
       for (int64_t j = 1; j < J; ++j) {
         const int64_t parent = body.parents[size_t(j)];
-        bones[size_t(p)].push_back({bo.joints.at(t, parent, 0), bo.joints.at(t, parent, 1), bo.joints.at(t, parent, 2)});
+        bones[size_t(p)].push_back(
+            {bo.joints.at(t, parent, 0), bo.joints.at(t, parent, 1), bo.joints.at(t, parent, 2)});
         bones[size_t(p)].push_back({bo.joints.at(t, j, 0), bo.joints.at(t, j, 1), bo.joints.at(t, j, 2)});
       }
     vertices[size_t(p)] = bo.vertices;
@@ -224,7 +228,8 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
     const Tensor& verts = vertices[size_t(p)];
     for (int64_t i = 0; i < T * V; ++i) floor = std::min(floor, double(verts.data()[i * 3 + 1]));
     for (int h = 0; h < 2; ++h) {
-      const std::vector<float> hand = gather_vertices(verts, metrics::vertices_of_joints(body, metrics::hand_joints(h)));
+      const std::vector<float> hand =
+          gather_vertices(verts, metrics::vertices_of_joints(body, metrics::hand_joints(h)));
       const int64_t n = int64_t(hand.size()) / (3 * T);
       std::vector<float> target(static_cast<size_t>(T * 3));
       std::vector<uint8_t> touching(static_cast<size_t>(T));
@@ -235,12 +240,14 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
       for (int64_t t = 0; t < T; ++t) {  // per frame, for the maximum
         if (!touching[size_t(t)]) continue;
         metrics::MeanAccumulator one;
-        metrics::add_hand_drift(&hand[size_t(t * n * 3)], 1, n, &target[size_t(t * 3)], &touching[size_t(t)], &valid[0], one);
+        metrics::add_hand_drift(&hand[size_t(t * n * 3)], 1, n, &target[size_t(t * 3)], &touching[size_t(t)], &valid[0],
+                                one);
         Q.hand_drift_max = std::max(Q.hand_drift_max, one.mean());
         drift.merge(one);
       }
       metrics::add_penetration(surface, q.poses.data(), hand.data(), T, n, valid.data(), hand_pen);
-      const std::vector<float> foot = gather_vertices(verts, metrics::vertices_of_joints(body, metrics::foot_joints(h)));
+      const std::vector<float> foot =
+          gather_vertices(verts, metrics::vertices_of_joints(body, metrics::foot_joints(h)));
       metrics::add_foot_sliding(foot.data(), T, int64_t(foot.size()) / (3 * T), valid.data(), sliding);
     }
   }
@@ -253,8 +260,9 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
     for (int64_t a = 0; a < J - 1; ++a)
       for (int64_t b = 0; b < J - 1; ++b) {
         const size_t ia = size_t((t * (J - 1) + a) * 2), ib = size_t((t * (J - 1) + b) * 2);
-        Q.body_gap_min = std::min(Q.body_gap_min, segment_distance(bones[0][ia], bones[0][ia + 1], bones[1][ib], bones[1][ib + 1]) -
-                                                      kBoneRadius[a + 1] - kBoneRadius[b + 1]);
+        Q.body_gap_min =
+            std::min(Q.body_gap_min, segment_distance(bones[0][ia], bones[0][ia + 1], bones[1][ib], bones[1][ib + 1]) -
+                                         kBoneRadius[a + 1] - kBoneRadius[b + 1]);
       }
   int worst_joint = 0;
   Q.joint_limit_worst = joint_limit_excess(q.rotations, P, T, &worst_joint);
@@ -263,16 +271,21 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
   if (Q.hand_drift_max > B.hand_drift)
     std::snprintf(line, sizeof line, "hand drift %.4f m > %.3f m", Q.hand_drift_max, B.hand_drift), Q.rejected = line;
   else if (Q.hand_penetration_max > B.hand_penetration)
-    std::snprintf(line, sizeof line, "hand penetration %.4f m > %.3f m", Q.hand_penetration_max, B.hand_penetration), Q.rejected = line;
+    std::snprintf(line, sizeof line, "hand penetration %.4f m > %.3f m", Q.hand_penetration_max, B.hand_penetration),
+        Q.rejected = line;
   else if (Q.floor_penetration_max > B.floor_penetration)
-    std::snprintf(line, sizeof line, "floor penetration %.4f m > %.3f m", Q.floor_penetration_max, B.floor_penetration), Q.rejected = line;
+    std::snprintf(line, sizeof line, "floor penetration %.4f m > %.3f m", Q.floor_penetration_max, B.floor_penetration),
+        Q.rejected = line;
   else if (Q.foot_sliding > B.foot_sliding)
-    std::snprintf(line, sizeof line, "foot sliding %.4f m/s > %.3f m/s", Q.foot_sliding, B.foot_sliding), Q.rejected = line;
+    std::snprintf(line, sizeof line, "foot sliding %.4f m/s > %.3f m/s", Q.foot_sliding, B.foot_sliding),
+        Q.rejected = line;
   else if (Q.body_gap_min < B.body_gap)
-    std::snprintf(line, sizeof line, "the two people come %.3f m close (< %.3f m)", Q.body_gap_min, B.body_gap), Q.rejected = line;
+    std::snprintf(line, sizeof line, "the two people come %.3f m close (< %.3f m)", Q.body_gap_min, B.body_gap),
+        Q.rejected = line;
   else if (Q.joint_limit_worst > 0)
     std::snprintf(line, sizeof line, "joint %d (%s) %.3f rad beyond its limit", worst_joint,
-                  body::kSmplxJointNames[worst_joint], Q.joint_limit_worst), Q.rejected = line;
+                  body::kSmplxJointNames[worst_joint], Q.joint_limit_worst),
+        Q.rejected = line;
   q.rejected = Q.rejected;
   q.motion.meta_json = "{}";
   return q;

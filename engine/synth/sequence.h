@@ -40,14 +40,14 @@ struct Sequence {
   SynthObject object;
   CarryPlan plan;
   Arrangement arrangement;
-  Tensor poses;                         // (T, 4, 4) world-from-object
+  Tensor poses;  // (T, 4, 4) world-from-object
   std::array<std::array<float, 10>, 2> betas{};
-  output::MotionFile motion;            // one sample, the motion.npz arrays
-  std::vector<float> rotations;         // (1, 2, T, 22, 9) local rotations, as Generation::rotations
-  Tensor contact_points;                // (T, 2, 2, 3) world, [person][left, right]: the gt_contact.npz layout
-  Tensor contact_valid;                 // (T, 2, 2) 0/1
+  output::MotionFile motion;     // one sample, the motion.npz arrays
+  std::vector<float> rotations;  // (1, 2, T, 22, 9) local rotations, as Generation::rotations
+  Tensor contact_points;         // (T, 2, 2, 3) world, [person][left, right]: the gt_contact.npz layout
+  Tensor contact_valid;          // (T, 2, 2) 0/1
   Quality quality;
-  std::string rejected;                 // why it cannot be made or fails its bounds (empty: a good sequence)
+  std::string rejected;  // why it cannot be made or fails its bounds (empty: a good sequence)
 };
 
 struct SequenceOptions {
@@ -63,7 +63,8 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
 // The anatomical limits the generator keeps to (per joint, the rotation angle from the rest pose): see
 // sequence.cpp. Returns radians beyond the limits over every frame and joint (0 when within) and, if asked, the
 // joint that went furthest.
-double joint_limit_excess(const std::vector<float>& rotations, int64_t persons, int64_t frames, int* worst_joint = nullptr);
+double joint_limit_excess(const std::vector<float>& rotations, int64_t persons, int64_t frames,
+                          int* worst_joint = nullptr);
 
 // Per-point affordance labels for surface points (N, 3) of the object frame: how close each point is to the
 // grasp points used (a Gaussian of 5 cm over the distance to the nearest), normalised to [0, 1].

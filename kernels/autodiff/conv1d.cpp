@@ -13,9 +13,11 @@ Var conv1d(Tape& tape, Var x, const Tensor& weight, const Tensor& bias, int64_t 
            int64_t dilation) {
   const Tensor xv = detail::contiguous_value(tape, x);
   const Shape& xs = xv.shape();
-  if (xs.nd != 2 && xs.nd != 3) throw std::invalid_argument("conv1d: input must be (N, Cin, L) or (Cin, L), got " + xs.str());
+  if (xs.nd != 2 && xs.nd != 3)
+    throw std::invalid_argument("conv1d: input must be (N, Cin, L) or (Cin, L), got " + xs.str());
   if (weight.ndim() != 3 || !weight.is_contiguous())
-    throw std::invalid_argument("conv1d: weight must be a contiguous (Cout, Cin, k) tensor, got " + weight.shape().str());
+    throw std::invalid_argument("conv1d: weight must be a contiguous (Cout, Cin, k) tensor, got " +
+                                weight.shape().str());
   Conv1dShape s;
   s.N = xs.nd == 3 ? xs.d[0] : 1;
   s.Cin = xs.d[xs.nd - 2];
@@ -26,12 +28,13 @@ Var conv1d(Tape& tape, Var x, const Tensor& weight, const Tensor& bias, int64_t 
   s.padding = padding;
   s.dilation = dilation;
   if (weight.dim(1) != s.Cin)
-    throw std::invalid_argument("conv1d: input " + xs.str() + " has " + std::to_string(s.Cin) +
-                                " channels, weight " + weight.shape().str() + " expects " + std::to_string(weight.dim(1)));
+    throw std::invalid_argument("conv1d: input " + xs.str() + " has " + std::to_string(s.Cin) + " channels, weight " +
+                                weight.shape().str() + " expects " + std::to_string(weight.dim(1)));
   if (stride < 1 || padding < 0 || dilation < 1 || s.k < 1)
     throw std::invalid_argument("conv1d: need stride ≥ 1, padding ≥ 0, dilation ≥ 1, k ≥ 1");
   if (!bias.empty() && bias.numel() != s.Cout)
-    throw std::invalid_argument("conv1d: bias " + bias.shape().str() + " does not match Cout " + std::to_string(s.Cout));
+    throw std::invalid_argument("conv1d: bias " + bias.shape().str() + " does not match Cout " +
+                                std::to_string(s.Cout));
   const int64_t lout = s.out_len();
   if (lout < 1)
     throw std::invalid_argument("conv1d: kernel " + std::to_string(s.k) + " (dilation " + std::to_string(dilation) +

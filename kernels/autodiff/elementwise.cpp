@@ -13,8 +13,7 @@ Var binary(Tape& tape, BinaryOp op, Var a, Var b) {
   return tape.record(y, {a, b}, [op, a, b, av, bv, bc](Tape& t, const Tensor& dy) {
     Tensor* da = t.grad_for(a);
     Tensor* db = t.grad_for(b);
-    binary_backward_f32(op, av.data(), bv.data(), dy.data(), bc, da ? da->data() : nullptr,
-                        db ? db->data() : nullptr);
+    binary_backward_f32(op, av.data(), bv.data(), dy.data(), bc, da ? da->data() : nullptr, db ? db->data() : nullptr);
   });
 }
 

@@ -19,14 +19,14 @@ Var layer_norm(Tape& tape, Var x, const Tensor& gamma, const Tensor& beta, float
   Tensor y = tape.arena().alloc(xv.shape());
   const bool keep = tape.needs_grad(x);
   // stats: (rows) mean and rstd — only when a backward can follow.
-  auto* stats = keep ? static_cast<LayerNormRowStats*>(tape.arena().alloc_bytes(size_t(rows) * sizeof(LayerNormRowStats)))
-                     : nullptr;
+  auto* stats =
+      keep ? static_cast<LayerNormRowStats*>(tape.arena().alloc_bytes(size_t(rows) * sizeof(LayerNormRowStats)))
+           : nullptr;
   layer_norm_forward_f32(xv.data(), rows, d, gamma.empty() ? nullptr : gamma.data(),
                          beta.empty() ? nullptr : beta.data(), eps, y.data(), stats);
   return tape.record(y, {x}, [x, xv, gamma, stats, rows, d](Tape& t, const Tensor& dy) {
     if (Tensor* dx = t.grad_for(x))
-      layer_norm_backward_f32(xv.data(), stats, dy.data(), rows, d, gamma.empty() ? nullptr : gamma.data(),
-                              dx->data());
+      layer_norm_backward_f32(xv.data(), stats, dy.data(), rows, d, gamma.empty() ? nullptr : gamma.data(), dx->data());
   });
 }
 

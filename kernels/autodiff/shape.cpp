@@ -151,8 +151,8 @@ Var index_select(Tape& tape, Var x, int dim, const std::vector<int64_t>& index) 
   for (size_t j = 0; j < index.size(); ++j)
     if (index[j] < 0 || index[j] >= n)
       throw std::invalid_argument("index_select: index[" + std::to_string(j) + "] = " + std::to_string(index[j]) +
-                                  " out of range [0, " + std::to_string(n) + ") for dim " + std::to_string(d) +
-                                  " of " + xs.str());
+                                  " out of range [0, " + std::to_string(n) + ") for dim " + std::to_string(d) + " of " +
+                                  xs.str());
   const int64_t outer = detail::extent_product(xs, 0, d), inner = detail::extent_product(xs, d + 1, xs.nd);
   Shape ys = xs;
   ys.d[d] = m;

@@ -94,8 +94,8 @@ template <int MR, int NV, bool kStridedA>
 }
 
 template <int MR, int NV>
-void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                       float alpha, float beta, const float* bias, const float* prefetch) {
+void micro_kernel_avx2(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n, float alpha,
+                       float beta, const float* bias, const float* prefetch) {
   micro_tile_avx2<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch);
 }
 
@@ -107,8 +107,8 @@ void micro_kernel_avx2_dual(int64_t kc, const float* ap, const float* bp, const 
 }
 
 template <int MR, int NV>
-void micro_kernel_avx2_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C,
-                                 int64_t ldc, int m, int n, float alpha, float beta) {
+void micro_kernel_avx2_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc,
+                                 int m, int n, float alpha, float beta) {
   micro_tile_avx2<MR, NV, true>(kc, ap, a_step, bp, C, ldc, m, n, alpha, beta, nullptr, nullptr);
 }
 

@@ -66,7 +66,7 @@ template <int MR, int NV, bool kStridedA>
 #pragma GCC unroll 16
     for (int i = 0; i < MR; ++i) {
       if (i >= m) break;
-      // Every line the row's NR floats touch (NR/16 + 1 when the row does not start on a line).
+        // Every line the row's NR floats touch (NR/16 + 1 when the row does not start on a line).
 #pragma GCC unroll 4
       for (int v = 0; v < NV; ++v) __builtin_prefetch(Cd + i * ldc + 16 * v, 1, 3);
       __builtin_prefetch(Cd + i * ldc + NR - 1, 1, 3);
@@ -130,8 +130,8 @@ template <int MR, int NV, bool kStridedA>
 }
 
 template <int MR, int NV>
-void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n,
-                         float alpha, float beta, const float* bias, const float* prefetch) {
+void micro_kernel_avx512(int64_t kc, const float* ap, const float* bp, float* C, int64_t ldc, int m, int n, float alpha,
+                         float beta, const float* bias, const float* prefetch) {
   micro_tile_avx512<MR, NV, false>(kc, ap, MR, bp, C, ldc, m, n, alpha, beta, bias, prefetch);
 }
 
@@ -143,8 +143,8 @@ void micro_kernel_avx512_dual(int64_t kc, const float* ap, const float* bp, cons
 }
 
 template <int MR, int NV>
-void micro_kernel_avx512_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C,
-                                   int64_t ldc, int m, int n, float alpha, float beta) {
+void micro_kernel_avx512_strided_a(int64_t kc, const float* ap, int64_t a_step, const float* bp, float* C, int64_t ldc,
+                                   int m, int n, float alpha, float beta) {
   micro_tile_avx512<MR, NV, true>(kc, ap, a_step, bp, C, ldc, m, n, alpha, beta, nullptr, nullptr);
 }
 
@@ -169,10 +169,10 @@ inline void transpose16x16(__m512 r[16]) {
     const __m512 v1 = _mm512_shuffle_f32x4(u[c], u[4 + c], 0xEE);       // lanes a2 a3 b2 b3
     const __m512 w0 = _mm512_shuffle_f32x4(u[8 + c], u[12 + c], 0x44);  // lanes c0 c1 d0 d1
     const __m512 w1 = _mm512_shuffle_f32x4(u[8 + c], u[12 + c], 0xEE);  // lanes c2 c3 d2 d3
-    r[0 + c] = _mm512_shuffle_f32x4(v0, w0, 0x88);   // lane 0 of a, b, c, d
-    r[4 + c] = _mm512_shuffle_f32x4(v0, w0, 0xDD);   // lane 1
-    r[8 + c] = _mm512_shuffle_f32x4(v1, w1, 0x88);   // lane 2
-    r[12 + c] = _mm512_shuffle_f32x4(v1, w1, 0xDD);  // lane 3
+    r[0 + c] = _mm512_shuffle_f32x4(v0, w0, 0x88);                      // lane 0 of a, b, c, d
+    r[4 + c] = _mm512_shuffle_f32x4(v0, w0, 0xDD);                      // lane 1
+    r[8 + c] = _mm512_shuffle_f32x4(v1, w1, 0x88);                      // lane 2
+    r[12 + c] = _mm512_shuffle_f32x4(v1, w1, 0xDD);                     // lane 3
   }
 }
 
@@ -258,6 +258,8 @@ constexpr GemmKernel kAvx512Kernels[] = {
 
 const GemmKernel& gemm_kernel_avx512() { return kAvx512Kernels[0]; }
 
-std::span<const GemmKernel> gemm_kernel_variants_avx512() { return {std::begin(kAvx512Kernels), std::end(kAvx512Kernels)}; }
+std::span<const GemmKernel> gemm_kernel_variants_avx512() {
+  return {std::begin(kAvx512Kernels), std::end(kAvx512Kernels)};
+}
 
 }  // namespace stacom::gemm_detail

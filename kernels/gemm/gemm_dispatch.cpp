@@ -13,7 +13,8 @@ namespace gemm_detail {
 
 const GemmKernel& gemm_kernel_for(Isa isa) {
   if (!isa_supported(isa))
-    throw std::invalid_argument(std::string("gemm: instruction set ") + isa_name(isa) + " is not supported by this CPU");
+    throw std::invalid_argument(std::string("gemm: instruction set ") + isa_name(isa) +
+                                " is not supported by this CPU");
   switch (isa) {
     case Isa::Avx512:
       return gemm_kernel_avx512();
@@ -36,8 +37,8 @@ std::span<const GemmKernel> gemm_kernel_variants_for(Isa isa) {
 
 namespace {
 
-void check_arguments(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, const float* A, int64_t lda,
-                     const float* B, int64_t ldb, const float* C, int64_t ldc) {
+void check_arguments(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B,
+                     int64_t ldb, const float* C, int64_t ldc) {
   const auto fail = [](const std::string& what) { throw std::invalid_argument("gemm_f32: " + what); };
   if (M < 0 || N < 0 || K < 0)
     fail("negative size M=" + std::to_string(M) + " N=" + std::to_string(N) + " K=" + std::to_string(K));
@@ -55,9 +56,7 @@ void check_arguments(Trans ta, Trans tb, int64_t M, int64_t N, int64_t K, const 
 
 // Tiny problems skip packing and threads: a row or column of outputs, or too little work to
 // amortise packing panels. A function of the shape alone (determinism).
-bool use_small_path(int64_t M, int64_t N, int64_t K) {
-  return M <= 2 || N <= 2 || M * N * K <= 32 * 32 * 32;
-}
+bool use_small_path(int64_t M, int64_t N, int64_t K) { return M <= 2 || N <= 2 || M * N * K <= 32 * 32 * 32; }
 
 }  // namespace
 

@@ -69,7 +69,6 @@ constexpr int64_t kColumnsPerChunk = 4096;  // NC, rounded down to a multiple of
 
 int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
 
-
 // [begin, end) of part i when n items are cut into `parts` nearly equal contiguous parts.
 int64_t part_begin(int64_t n, int64_t parts, int64_t i) { return n * i / parts; }
 
@@ -80,8 +79,7 @@ struct Grid {
 // The tm × tn (tm·tn ≤ threads) split with the least estimated time of the slowest thread:
 // its tiles' FMAs at 32 a cycle plus its packing at about 0.7 cycles an element (measured order of
 // magnitude on AVX-512; the estimate only ranks the candidates). With B prepacked only A is packed.
-Grid choose_grid(int threads, int64_t m_panels, int64_t n_panels, int64_t MR, int64_t NR, int64_t K,
-                 bool b_prepacked) {
+Grid choose_grid(int threads, int64_t m_panels, int64_t n_panels, int64_t MR, int64_t NR, int64_t K, bool b_prepacked) {
   Grid best;
   double best_cost = -1;
   for (int64_t tm = 1; tm <= threads; ++tm) {
@@ -183,8 +181,10 @@ void run_grid(const GemmKernel& kernel, Trans ta, int64_t M, int64_t N, int64_t 
 
   const auto run = [&](int64_t b) {
     const int64_t bi = b / grid.tn, bj = b % grid.tn;
-    const int64_t m0 = part_begin(m_panels, grid.tm, bi) * MR, m1 = std::min(M, part_begin(m_panels, grid.tm, bi + 1) * MR);
-    const int64_t n0 = part_begin(n_panels, grid.tn, bj) * NR, n1 = std::min(N, part_begin(n_panels, grid.tn, bj + 1) * NR);
+    const int64_t m0 = part_begin(m_panels, grid.tm, bi) * MR,
+                  m1 = std::min(M, part_begin(m_panels, grid.tm, bi + 1) * MR);
+    const int64_t n0 = part_begin(n_panels, grid.tn, bj) * NR,
+                  n1 = std::min(N, part_begin(n_panels, grid.tn, bj + 1) * NR);
     if (m0 < m1 && n0 < n1) gemm_block(kernel, ta, m0, m1, n0, n1, K, alpha, A, lda, src, beta, C, ldc, epilogue);
   };
   if (blocks == 1) {
@@ -238,8 +238,8 @@ void gemm_packed(const GemmKernel& kernel, Trans ta, Trans tb, int64_t M, int64_
   run_grid(kernel, ta, M, N, K, alpha, A, lda, src, beta, C, ldc, nullptr);
 }
 
-void gemm_packed_b(const GemmKernel& kernel, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
-                   int64_t lda, const PackedBView& B, float beta, float* C, int64_t ldc, const TileEpilogue& epilogue) {
+void gemm_packed_b(const GemmKernel& kernel, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
+                   const PackedBView& B, float beta, float* C, int64_t ldc, const TileEpilogue& epilogue) {
   BSource src;
   src.prepacked = B;
   const bool any = epilogue.bias != nullptr || epilogue.act != GemmActivation::None;

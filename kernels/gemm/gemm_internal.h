@@ -27,9 +27,9 @@ constexpr int64_t kPrefetchFloatsPerK = 4;
 struct GemmKernel {
   const char* name;  // e.g. "gemm_f32_avx512_8x48"
   Isa isa;
-  int mr, nr;        // register tile: MR rows of C × NR columns
-  int kc;            // k-block length: one B micro-panel (kc × NR floats) stays in L1
-  int mc;            // rows per A block: one packed A block (mc × kc floats) stays in L2
+  int mr, nr;  // register tile: MR rows of C × NR columns
+  int kc;      // k-block length: one B micro-panel (kc × NR floats) stays in L1
+  int mc;      // rows per A block: one packed A block (mc × kc floats) stays in L2
 
   // Packs op(A)[i0 : i0+mc, k0 : k0+kc] into ap (layout above).
   void (*pack_a)(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0, int64_t mc, int64_t kc, float* ap);
@@ -100,15 +100,15 @@ struct PackedBView {
 // C += bias[column], then C = act(C) (gemm_strassen_b: the bias with a C block's first product, the
 // activation after its last). Elementwise, so it cannot depend on the thread count.
 struct TileEpilogue {
-  const float* bias = nullptr;           // (N) or nullptr
+  const float* bias = nullptr;  // (N) or nullptr
   GemmActivation act = GemmActivation::None;
 };
 
 // C = epilogue(alpha·A·op(B) + beta·C) with op(B) prepacked for `kernel`, A (M, K) not transposed.
 // Loop nest, tiles and k-blocks exactly as gemm_packed: bitwise the same C as gemm_packed followed by
 // the epilogue, for any thread count.
-void gemm_packed_b(const GemmKernel& kernel, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
-                   int64_t lda, const PackedBView& B, float beta, float* C, int64_t ldc, const TileEpilogue& epilogue);
+void gemm_packed_b(const GemmKernel& kernel, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
+                   const PackedBView& B, float beta, float* C, int64_t ldc, const TileEpilogue& epilogue);
 
 // Threads worth starting for an M × N × K product (1 inside a parallel region), and the calling
 // thread's grow-only packed-A buffer (at least `floats` floats, 64-byte aligned; gemm_driver.cpp).
@@ -134,9 +134,9 @@ struct StrassenOperandSum {
   int r1, c1, r2, c2;
   float s2;
 };
-constexpr StrassenOperandSum kStrassenOperandSums[] = {
-    {0, 0, 1, 1, 1.f}, {0, 0, -1, 0, 0.f}, {0, 1, 1, 1, -1.f}, {1, 0, 0, 0, -1.f},
-    {1, 1, -1, 0, 0.f}, {0, 0, 0, 1, 1.f}, {1, 0, 1, 1, 1.f}};
+constexpr StrassenOperandSum kStrassenOperandSums[] = {{0, 0, 1, 1, 1.f},  {0, 0, -1, 0, 0.f}, {0, 1, 1, 1, -1.f},
+                                                       {1, 0, 0, 0, -1.f}, {1, 1, -1, 0, 0.f}, {0, 0, 0, 1, 1.f},
+                                                       {1, 0, 1, 1, 1.f}};
 constexpr int kStrassenOperands = int(std::size(kStrassenOperandSums));
 
 // C = epilogue(A·op(B) + beta·C) through Strassen's seven products of half size (rows M/2 × depth K/2 ×

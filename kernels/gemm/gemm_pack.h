@@ -51,8 +51,7 @@ inline void panel_from_cols(const float* src, int64_t ld, int cols, int64_t kc, 
 // Packs op(A)[i0 : i0+mc, k0 : k0+kc] into MR-row panels (gemm_internal.h). RowsToPanel is the
 // transposing primitive (scalar here, 8×8 register transposes in the AVX files).
 template <int MR, void (*RowsToPanel)(const float*, int64_t, int, int64_t, float*)>
-void pack_a_panels(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0, int64_t mc, int64_t kc,
-                   float* ap) {
+void pack_a_panels(Trans ta, const float* A, int64_t lda, int64_t i0, int64_t k0, int64_t mc, int64_t kc, float* ap) {
   for (int64_t p = 0; p * MR < mc; ++p) {
     const int rows = int(std::min<int64_t>(MR, mc - p * MR));
     const int64_t i = i0 + p * MR;
@@ -94,8 +93,7 @@ void pack_a_sum_panels(const float* A1, const float* A2, float s2, int64_t lda, 
 
 // Packs op(B)[k0 : k0+kc, j0 : j0+nc] into NR-column panels.
 template <int NR, void (*RowsToPanel)(const float*, int64_t, int, int64_t, float*)>
-void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0, int64_t kc, int64_t nc,
-                   float* bp) {
+void pack_b_panels(Trans tb, const float* B, int64_t ldb, int64_t k0, int64_t j0, int64_t kc, int64_t nc, float* bp) {
   for (int64_t q = 0; q * NR < nc; ++q) {
     const int cols = int(std::min<int64_t>(NR, nc - q * NR));
     const int64_t j = j0 + q * NR;

@@ -59,13 +59,13 @@ struct Term {
 
 // Strassen's seven (file comment), in the order each C block receives them.
 constexpr Term kStrassenTerms[] = {
-    {0, 0, 1, 1, 1.f, 0, 0, 0, 1.f, 1, 1, 1.f},     // M1 = (A11 + A22)(B11 + B22)
-    {1, 0, 1, 1, 1.f, 1, 1, 0, 1.f, 1, 1, -1.f},    // M2 = (A21 + A22) B11
-    {0, 0, -1, 0, 0.f, 2, 0, 1, 1.f, 1, 1, 1.f},    // M3 = A11 (B12 − B22)
-    {1, 1, -1, 0, 0.f, 3, 0, 0, 1.f, 1, 0, 1.f},    // M4 = A22 (B21 − B11)
-    {0, 0, 0, 1, 1.f, 4, 0, 0, -1.f, 0, 1, 1.f},    // M5 = (A11 + A12) B22
-    {1, 0, 0, 0, -1.f, 5, 1, 1, 1.f, -1, 0, 0.f},   // M6 = (A21 − A11)(B11 + B12)
-    {0, 1, 1, 1, -1.f, 6, 0, 0, 1.f, -1, 0, 0.f},   // M7 = (A12 − A22)(B21 + B22)
+    {0, 0, 1, 1, 1.f, 0, 0, 0, 1.f, 1, 1, 1.f},    // M1 = (A11 + A22)(B11 + B22)
+    {1, 0, 1, 1, 1.f, 1, 1, 0, 1.f, 1, 1, -1.f},   // M2 = (A21 + A22) B11
+    {0, 0, -1, 0, 0.f, 2, 0, 1, 1.f, 1, 1, 1.f},   // M3 = A11 (B12 − B22)
+    {1, 1, -1, 0, 0.f, 3, 0, 0, 1.f, 1, 0, 1.f},   // M4 = A22 (B21 − B11)
+    {0, 0, 0, 1, 1.f, 4, 0, 0, -1.f, 0, 1, 1.f},   // M5 = (A11 + A12) B22
+    {1, 0, 0, 0, -1.f, 5, 1, 1, 1.f, -1, 0, 0.f},  // M6 = (A21 − A11)(B11 + B12)
+    {0, 1, 1, 1, -1.f, 6, 0, 0, 1.f, -1, 0, 0.f},  // M7 = (A12 − A22)(B21 + B22)
 };
 
 // The plain product of one row block [a1 a2] from the same operands (B11 = op 1, B22 = op 4,
@@ -159,8 +159,8 @@ void run_terms(const Problem& pr, const Term* terms, int n_terms, const int64_t 
           float* c2 = dual ? pr.C + (row0[tm.d2_r] + p * MR) * pr.ldc + tm.d2_c * nh + col : nullptr;
           // A panels 0, 1, ... each pull one slice of the next panel, while the slice lies inside it.
           const float* pf = next.panel && (p + 1) * slice <= next.floats ? next.panel + p * slice : nullptr;
-          kernel.micro_dual(kc, ap + p * kc * MR, bp + q * kc * NR, pf, m, n, pr.ldc, c1, tm.s1, beta1, bias1, c2, tm.s2,
-                            beta2, bias2);
+          kernel.micro_dual(kc, ap + p * kc * MR, bp + q * kc * NR, pf, m, n, pr.ldc, c1, tm.s1, beta1, bias1, c2,
+                            tm.s2, beta2, bias2);
           if (last_block && act != GemmActivation::None) {
             if (last1) apply_tile_activation(kernel, act, c1, pr.ldc, m, n);
             if (last2) apply_tile_activation(kernel, act, c2, pr.ldc, m, n);

@@ -23,17 +23,24 @@ inline float sigmoid(float x) {
 
 inline float forward_one(Activation act, float x, float slope) {
   switch (act) {
-    case Activation::GeluErf: return x * 0.5f * (1.f + std::erf(x * kSqrt1_2));
+    case Activation::GeluErf:
+      return x * 0.5f * (1.f + std::erf(x * kSqrt1_2));
     case Activation::GeluTanh: {
       const float u = kSqrt2OverPi * (x + 0.044715f * x * x * x);
       return 0.5f * x * (1.f + std::tanh(u));
     }
-    case Activation::Silu: return x * sigmoid(x);
-    case Activation::Relu: return x > 0.f ? x : 0.f;
-    case Activation::LeakyRelu: return x > 0.f ? x : slope * x;
-    case Activation::Sigmoid: return sigmoid(x);
-    case Activation::Tanh: return std::tanh(x);
-    case Activation::LogSigmoid: return std::fmin(x, 0.f) - std::log1p(std::exp(-std::fabs(x)));
+    case Activation::Silu:
+      return x * sigmoid(x);
+    case Activation::Relu:
+      return x > 0.f ? x : 0.f;
+    case Activation::LeakyRelu:
+      return x > 0.f ? x : slope * x;
+    case Activation::Sigmoid:
+      return sigmoid(x);
+    case Activation::Tanh:
+      return std::tanh(x);
+    case Activation::LogSigmoid:
+      return std::fmin(x, 0.f) - std::log1p(std::exp(-std::fabs(x)));
   }
   return 0.f;
 }
@@ -55,11 +62,16 @@ inline float derivative_one(Activation act, float x, float y, float slope) {
       const float s = sigmoid(x);
       return s * (1.f + x * (1.f - s));
     }
-    case Activation::Relu: return x > 0.f ? 1.f : 0.f;
-    case Activation::LeakyRelu: return x > 0.f ? 1.f : slope;
-    case Activation::Sigmoid: return y * (1.f - y);  // inverts y = σ(x)
-    case Activation::Tanh: return 1.f - y * y;       // inverts y = tanh x
-    case Activation::LogSigmoid: return sigmoid(-x); // inverts y = log σ(x)
+    case Activation::Relu:
+      return x > 0.f ? 1.f : 0.f;
+    case Activation::LeakyRelu:
+      return x > 0.f ? 1.f : slope;
+    case Activation::Sigmoid:
+      return y * (1.f - y);  // inverts y = σ(x)
+    case Activation::Tanh:
+      return 1.f - y * y;  // inverts y = tanh x
+    case Activation::LogSigmoid:
+      return sigmoid(-x);  // inverts y = log σ(x)
   }
   return 0.f;
 }
@@ -68,14 +80,22 @@ inline float derivative_one(Activation act, float x, float y, float slope) {
 
 const char* activation_name(Activation a) {
   switch (a) {
-    case Activation::GeluErf: return "gelu_erf";
-    case Activation::GeluTanh: return "gelu_tanh";
-    case Activation::Silu: return "silu";
-    case Activation::Relu: return "relu";
-    case Activation::LeakyRelu: return "leaky_relu";
-    case Activation::Sigmoid: return "sigmoid";
-    case Activation::Tanh: return "tanh";
-    case Activation::LogSigmoid: return "log_sigmoid";
+    case Activation::GeluErf:
+      return "gelu_erf";
+    case Activation::GeluTanh:
+      return "gelu_tanh";
+    case Activation::Silu:
+      return "silu";
+    case Activation::Relu:
+      return "relu";
+    case Activation::LeakyRelu:
+      return "leaky_relu";
+    case Activation::Sigmoid:
+      return "sigmoid";
+    case Activation::Tanh:
+      return "tanh";
+    case Activation::LogSigmoid:
+      return "log_sigmoid";
   }
   return "?";
 }
@@ -91,8 +111,12 @@ void activation_forward_f32(Isa isa, Activation act, const float* x, int64_t n, 
   for (int64_t c = 0; c < chunks; ++c) {
     const int64_t b = c * kChunk, len = (n - b < kChunk) ? n - b : kChunk;
     switch (isa) {
-      case Isa::Avx512: activation_forward_f32_avx512(act, x + b, len, y + b); break;
-      case Isa::Avx2: activation_forward_f32_avx2(act, x + b, len, y + b); break;
+      case Isa::Avx512:
+        activation_forward_f32_avx512(act, x + b, len, y + b);
+        break;
+      case Isa::Avx2:
+        activation_forward_f32_avx2(act, x + b, len, y + b);
+        break;
       case Isa::Generic:
         for (int64_t i = b; i < b + len; ++i) y[i] = forward_one(act, x[i], slope);
         break;
@@ -109,8 +133,12 @@ void activation_backward_f32(Isa isa, Activation act, const float* x, const floa
   for (int64_t c = 0; c < chunks; ++c) {
     const int64_t b = c * kChunk, len = (n - b < kChunk) ? n - b : kChunk;
     switch (isa) {
-      case Isa::Avx512: activation_backward_f32_avx512(act, x + b, dy + b, len, dx + b); break;
-      case Isa::Avx2: activation_backward_f32_avx2(act, x + b, dy + b, len, dx + b); break;
+      case Isa::Avx512:
+        activation_backward_f32_avx512(act, x + b, dy + b, len, dx + b);
+        break;
+      case Isa::Avx2:
+        activation_backward_f32_avx2(act, x + b, dy + b, len, dx + b);
+        break;
       case Isa::Generic:
         for (int64_t i = b; i < b + len; ++i) dx[i] += dy[i] * derivative_one(act, x[i], y ? y[i] : 0.f, slope);
         break;

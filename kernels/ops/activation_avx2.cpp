@@ -12,8 +12,8 @@ using namespace simd_avx2;
 
 constexpr float kSqrt1_2 = 0.70710678118654752440f;
 constexpr float kInvSqrt2Pi = 0.39894228040143267794f;
-constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f,
-                kA4 = -1.453152027f, kA5 = 1.061405429f;
+constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f, kA4 = -1.453152027f,
+                kA5 = 1.061405429f;
 
 inline void normal_cdf(__m256 x, __m256& cdf, __m256& gauss) {
   const __m256 sign_mask = _mm256_set1_ps(-0.0f);
@@ -46,9 +46,12 @@ inline __m256 forward_lanes(Activation act, __m256 v) {
     case Activation::GeluErf:
       normal_cdf(v, cdf, gauss);
       return _mm256_mul_ps(v, cdf);  // y = x·Φ(x)
-    case Activation::Silu: return _mm256_mul_ps(v, sigmoid(v));  // y = x·σ(x)
-    case Activation::Sigmoid: return sigmoid(v);
-    default: break;
+    case Activation::Silu:
+      return _mm256_mul_ps(v, sigmoid(v));  // y = x·σ(x)
+    case Activation::Sigmoid:
+      return sigmoid(v);
+    default:
+      break;
   }
   return _mm256_setzero_ps();
 }
@@ -69,7 +72,8 @@ inline __m256 derivative_lanes(Activation act, __m256 v) {
       const __m256 s = sigmoid(v);
       return _mm256_mul_ps(s, _mm256_sub_ps(one, s));
     }
-    default: break;
+    default:
+      break;
   }
   return _mm256_setzero_ps();
 }
@@ -106,7 +110,8 @@ void forward_loop(const float* x, int64_t n, float* y) {
 template <Activation A>
 void backward_loop(const float* x, const float* dy, int64_t n, float* dx) {
   for_each_block(n, [&](int64_t i, int64_t len) {
-    alignas(32) float xb[8] = {0, 0, 0, 0, 0, 0, 0, 0}, gb[8] = {0, 0, 0, 0, 0, 0, 0, 0}, db[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    alignas(32) float xb[8] = {0, 0, 0, 0, 0, 0, 0, 0}, gb[8] = {0, 0, 0, 0, 0, 0, 0, 0},
+                      db[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     const float *xp = x + i, *gp = dy + i, *dp = dx + i;
     if (len < 8) {
       for (int64_t k = 0; k < len; ++k) xb[k] = x[i + k], gb[k] = dy[i + k], db[k] = dx[i + k];
@@ -127,19 +132,27 @@ void backward_loop(const float* x, const float* dy, int64_t n, float* dx) {
 
 void activation_forward_f32_avx2(Activation act, const float* x, int64_t n, float* y) {
   switch (act) {
-    case Activation::GeluErf: return forward_loop<Activation::GeluErf>(x, n, y);
-    case Activation::Silu: return forward_loop<Activation::Silu>(x, n, y);
-    case Activation::Sigmoid: return forward_loop<Activation::Sigmoid>(x, n, y);
-    default: return;  // no vector kernel: the caller runs the scalar loop
+    case Activation::GeluErf:
+      return forward_loop<Activation::GeluErf>(x, n, y);
+    case Activation::Silu:
+      return forward_loop<Activation::Silu>(x, n, y);
+    case Activation::Sigmoid:
+      return forward_loop<Activation::Sigmoid>(x, n, y);
+    default:
+      return;  // no vector kernel: the caller runs the scalar loop
   }
 }
 
 void activation_backward_f32_avx2(Activation act, const float* x, const float* dy, int64_t n, float* dx) {
   switch (act) {
-    case Activation::GeluErf: return backward_loop<Activation::GeluErf>(x, dy, n, dx);
-    case Activation::Silu: return backward_loop<Activation::Silu>(x, dy, n, dx);
-    case Activation::Sigmoid: return backward_loop<Activation::Sigmoid>(x, dy, n, dx);
-    default: return;
+    case Activation::GeluErf:
+      return backward_loop<Activation::GeluErf>(x, dy, n, dx);
+    case Activation::Silu:
+      return backward_loop<Activation::Silu>(x, dy, n, dx);
+    case Activation::Sigmoid:
+      return backward_loop<Activation::Sigmoid>(x, dy, n, dx);
+    default:
+      return;
   }
 }
 

@@ -20,8 +20,8 @@ using namespace simd_avx512;
 constexpr float kSqrt1_2 = 0.70710678118654752440f;
 constexpr float kInvSqrt2Pi = 0.39894228040143267794f;
 // A&S 7.1.26
-constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f,
-                kA4 = -1.453152027f, kA5 = 1.061405429f;
+constexpr float kP = 0.3275911f, kA1 = 0.254829592f, kA2 = -0.284496736f, kA3 = 1.421413741f, kA4 = -1.453152027f,
+                kA5 = 1.061405429f;
 
 // Φ(x) and e^(−x²/2) for 16 lanes.
 inline void normal_cdf(__m512 x, __m512& cdf, __m512& gauss) {
@@ -54,9 +54,12 @@ inline __m512 forward_lanes(Activation act, __m512 v) {
     case Activation::GeluErf:
       normal_cdf(v, cdf, gauss);
       return _mm512_mul_ps(v, cdf);  // y = x·Φ(x)
-    case Activation::Silu: return _mm512_mul_ps(v, sigmoid(v));  // y = x·σ(x)
-    case Activation::Sigmoid: return sigmoid(v);
-    default: break;
+    case Activation::Silu:
+      return _mm512_mul_ps(v, sigmoid(v));  // y = x·σ(x)
+    case Activation::Sigmoid:
+      return sigmoid(v);
+    default:
+      break;
   }
   return _mm512_setzero_ps();
 }
@@ -80,7 +83,8 @@ inline __m512 derivative_lanes(Activation act, __m512 v) {
       const __m512 s = sigmoid(v);  // inverts y = σ(x): σ(1 − σ)
       return _mm512_mul_ps(s, _mm512_sub_ps(one, s));
     }
-    default: break;
+    default:
+      break;
   }
   return _mm512_setzero_ps();
 }
@@ -109,19 +113,27 @@ void backward_loop(const float* x, const float* dy, int64_t n, float* dx) {
 
 void activation_forward_f32_avx512(Activation act, const float* x, int64_t n, float* y) {
   switch (act) {
-    case Activation::GeluErf: return forward_loop<Activation::GeluErf>(x, n, y);
-    case Activation::Silu: return forward_loop<Activation::Silu>(x, n, y);
-    case Activation::Sigmoid: return forward_loop<Activation::Sigmoid>(x, n, y);
-    default: return;  // no vector kernel: the caller runs the scalar loop
+    case Activation::GeluErf:
+      return forward_loop<Activation::GeluErf>(x, n, y);
+    case Activation::Silu:
+      return forward_loop<Activation::Silu>(x, n, y);
+    case Activation::Sigmoid:
+      return forward_loop<Activation::Sigmoid>(x, n, y);
+    default:
+      return;  // no vector kernel: the caller runs the scalar loop
   }
 }
 
 void activation_backward_f32_avx512(Activation act, const float* x, const float* dy, int64_t n, float* dx) {
   switch (act) {
-    case Activation::GeluErf: return backward_loop<Activation::GeluErf>(x, dy, n, dx);
-    case Activation::Silu: return backward_loop<Activation::Silu>(x, dy, n, dx);
-    case Activation::Sigmoid: return backward_loop<Activation::Sigmoid>(x, dy, n, dx);
-    default: return;
+    case Activation::GeluErf:
+      return backward_loop<Activation::GeluErf>(x, dy, n, dx);
+    case Activation::Silu:
+      return backward_loop<Activation::Silu>(x, dy, n, dx);
+    case Activation::Sigmoid:
+      return backward_loop<Activation::Sigmoid>(x, dy, n, dx);
+    default:
+      return;
   }
 }
 

@@ -106,9 +106,9 @@ struct CoreScratch {
       floats += round_up(n, 16);
       return at;
     };
-    kp = take(S_rows * D);  // k-block dc at kp + dc·S_rows: panels (S_rows / MR, kc, MR)
-    vp = take(S * D_pad);   // k-block sc at vp + sc·D_pad: panels (D_pad / NR, kc, NR)
-    qp = take(D * NR);      // k-block dc at qp + dc·NR: one panel (kc, NR)
+    kp = take(S_rows * D);        // k-block dc at kp + dc·S_rows: panels (S_rows / MR, kc, MR)
+    vp = take(S * D_pad);         // k-block sc at vp + sc·D_pad: panels (D_pad / NR, kc, NR)
+    qp = take(D * NR);            // k-block dc at qp + dc·NR: one panel (kc, NR)
     lt = take(S_rows * NR + MR);  // (S_rows, NR); MR more: P·v's last row block may read past it
     inv = take(NR);
     zero_e = take(NR);
@@ -152,8 +152,8 @@ void attend_packed(const gemm_detail::GemmKernel& kern, const MhaShape& s, const
       const int64_t kc = std::min(cs.KD, D - dc);
       kern.pack_b(Trans::Yes, q + i0 * ldq, ldq, dc, 0, kc, nq, qp + dc * NR);
       for (int64_t j = 0; j < S; j += MR)
-        kern.micro(kc, kp + dc * cs.S_rows + j * kc, qp + dc * NR, lt + j * NR, NR, int(std::min(MR, S - j)),
-                   int(nq), scale, dc == 0 ? 0.f : 1.f, nullptr, nullptr);
+        kern.micro(kc, kp + dc * cs.S_rows + j * kc, qp + dc * NR, lt + j * NR, NR, int(std::min(MR, S - j)), int(nq),
+                   scale, dc == 0 ? 0.f : 1.f, nullptr, nullptr);
     }
     if (mask)
       for (int64_t j = 0; j < S; ++j)
@@ -208,9 +208,8 @@ PairSlices pair_slices(const MhaShape& s, SeqView q, SeqView k, SeqView v, const
 }
 
 // The core of pair bh, its keys and values packed first.
-void attention_pair(const gemm_detail::GemmKernel& kern, const MhaShape& s, const CoreScratch& cs, SeqView q,
-                    SeqView k, SeqView v, const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t bh,
-                    float* scratch) {
+void attention_pair(const gemm_detail::GemmKernel& kern, const MhaShape& s, const CoreScratch& cs, SeqView q, SeqView k,
+                    SeqView v, const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t bh, float* scratch) {
   const PairSlices p = pair_slices(s, q, k, v, key_padding_mask, probs, ctx, bh);
   pack_keys_values(kern, s, cs, p.k, k.row_stride, p.v, v.row_stride, scratch);
   attend_packed(kern, s, cs, p.q, q.row_stride, p.mask, p.probs, p.ctx, ctx.row_stride, scratch);
@@ -305,8 +304,8 @@ void mha_forward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, c
   if (saved) *saved = MhaSaved{q, k, v, probs};
 }
 
-void mha_backward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, const MhaSaved& saved,
-                      const float* dy, float* dquery, float* dkey, float* dvalue, Arena& arena) {
+void mha_backward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, const MhaSaved& saved, const float* dy,
+                      float* dquery, float* dkey, float* dvalue, Arena& arena) {
   check_inputs(s, w, inputs, nullptr, "mha_backward_f32");
   if (!saved.probs) throw std::invalid_argument("mha_backward_f32: the forward kept no probabilities");
   // Which projected gradients are needed: key/value ones only when an input gradient wants them
@@ -353,7 +352,7 @@ void mha_backward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, 
   for (int64_t bh = 0; bh < pairs; ++bh) {
     const int64_t b = bh / H, h = bh % H;
     const float* p = saved.probs + bh * L * Sz;  // (L, Sz)
-    float* ds = dlogits + bh * L * Sz;          // (L, Sz); only [:, :S] is used
+    float* ds = dlogits + bh * L * Sz;           // (L, Sz); only [:, :S] is used
     const float* dctx_bh = dctx.at(b, 0) + h * D;
     // ctx = P·v  →  dP = dctx·vᵀ,  dv = Pᵀ·dctx   (the zero value's column of dP is 0)
     gemm_f32(Trans::No, Trans::Yes, L, S, D, 1.f, dctx_bh, dctx.row_stride, v.at(b, 0) + h * D, v.row_stride, 0.f, ds,
@@ -379,8 +378,8 @@ void mha_backward_f32(const MhaShape& s, const MhaWeights& w, MhaInputs inputs, 
       gemm_f32(Trans::No, Trans::No, L, D, S, 1.f, ds, Sz, k.at(b, 0) + h * D, k.row_stride, 0.f, dq.at(b, 0) + h * D,
                dq.row_stride);
     if (need_kv)
-      gemm_f32(Trans::Yes, Trans::No, S, D, L, 1.f, ds, Sz, q.at(b, 0) + h * D, q.row_stride, 0.f,
-               dk.at(b, 0) + h * D, dk.row_stride);
+      gemm_f32(Trans::Yes, Trans::No, S, D, L, 1.f, ds, Sz, q.at(b, 0) + h * D, q.row_stride, 0.f, dk.at(b, 0) + h * D,
+               dk.row_stride);
   }
   // q = query·W_qᵀ + b_q etc.  →  dquery += dq·W_q (biases do not reach the inputs).
   const float* W = w.in_proj_weight;
@@ -403,8 +402,7 @@ bool same_tensor(const Tensor& a, const Tensor& b) { return a.data() == b.data()
 
 }  // namespace
 
-MhaShape mha_shape_for(const MhaParams& p, const Shape& query, const Shape& key, const Shape& value,
-                       const char* who) {
+MhaShape mha_shape_for(const MhaParams& p, const Shape& query, const Shape& key, const Shape& value, const char* who) {
   auto fail = [&](const std::string& what) { throw std::invalid_argument(std::string(who) + ": " + what); };
   if (query.nd != 3) fail("query: expected 3-D (B, L, E) or (L, B, E), got " + query.str());
   if (key.nd != 3) fail("key: expected 3-D, got " + key.str());
@@ -420,13 +418,17 @@ MhaShape mha_shape_for(const MhaParams& p, const Shape& query, const Shape& key,
   s.q_len = p.batch_first ? query[1] : query[0];
   s.kv_len = p.batch_first ? key[1] : key[0];
   const int64_t key_batch = p.batch_first ? key[0] : key[1];
-  if (query[2] != s.embed_dim) fail("query: last dimension " + std::to_string(query[2]) + " != E " + std::to_string(s.embed_dim));
-  if (key[2] != s.embed_dim) fail("key: last dimension " + std::to_string(key[2]) + " != E " + std::to_string(s.embed_dim));
-  if (key_batch != s.batch) fail("key: batch " + std::to_string(key_batch) + " != query batch " + std::to_string(s.batch));
+  if (query[2] != s.embed_dim)
+    fail("query: last dimension " + std::to_string(query[2]) + " != E " + std::to_string(s.embed_dim));
+  if (key[2] != s.embed_dim)
+    fail("key: last dimension " + std::to_string(key[2]) + " != E " + std::to_string(s.embed_dim));
+  if (key_batch != s.batch)
+    fail("key: batch " + std::to_string(key_batch) + " != query batch " + std::to_string(s.batch));
   if (!p.in_proj_bias.empty() && p.in_proj_bias.shape() != Shape{3 * s.embed_dim})
     fail("in_proj_bias: expected (" + std::to_string(3 * s.embed_dim) + "), got " + p.in_proj_bias.shape().str());
   if (p.out_proj_weight.shape() != Shape{s.embed_dim, s.embed_dim})
-    fail("out_proj_weight: expected (E, E) with E " + std::to_string(s.embed_dim) + ", got " + p.out_proj_weight.shape().str());
+    fail("out_proj_weight: expected (E, E) with E " + std::to_string(s.embed_dim) + ", got " +
+         p.out_proj_weight.shape().str());
   if (!p.out_proj_bias.empty() && p.out_proj_bias.shape() != Shape{s.embed_dim})
     fail("out_proj_bias: expected (" + std::to_string(s.embed_dim) + "), got " + p.out_proj_bias.shape().str());
   s.validate(who);
@@ -465,8 +467,8 @@ void mha_inference_f32(const MhaParams& p, const Tensor& query, const Tensor& ke
   const MhaShape s = mha_shape_for(p, query.shape(), key.shape(), value.shape(), who);
   const MhaWeights w = mha_weights_of(p, who);
   const MhaInputs inputs = same_tensor(query, key) && same_tensor(key, value) ? MhaInputs::SelfAttention
-                           : same_tensor(key, value)                           ? MhaInputs::SharedKeyValue
-                                                                               : MhaInputs::Distinct;
+                           : same_tensor(key, value)                          ? MhaInputs::SharedKeyValue
+                                                                              : MhaInputs::Distinct;
   const Tensor qc = query.contiguous(), kc = key.contiguous(), vc = value.contiguous();
   if (y.empty()) y = arena.alloc(query.shape());
   if (y.shape() != query.shape() || !y.is_contiguous())

@@ -30,16 +30,16 @@ namespace stacom {
 
 // Sizes and flags of one attention call. Sequences: L queries, S keys/values per batch item.
 struct MhaShape {
-  int64_t batch = 1;      // B
-  int64_t q_len = 0;      // L
-  int64_t kv_len = 0;     // S (without the zero key)
-  int64_t embed_dim = 0;  // E
-  int64_t num_heads = 1;  // H
+  int64_t batch = 1;           // B
+  int64_t q_len = 0;           // L
+  int64_t kv_len = 0;          // S (without the zero key)
+  int64_t embed_dim = 0;       // E
+  int64_t num_heads = 1;       // H
   bool batch_first = true;     // inputs (B, L, E) if true, else (L, B, E), as torch
   bool add_zero_attn = false;  // append a zero key/value after the in-projection
 
-  int64_t head_dim() const { return embed_dim / num_heads; }                 // D
-  int64_t key_count() const { return kv_len + (add_zero_attn ? 1 : 0); }    // Sz, softmax width
+  int64_t head_dim() const { return embed_dim / num_heads; }              // D
+  int64_t key_count() const { return kv_len + (add_zero_attn ? 1 : 0); }  // Sz, softmax width
   int64_t q_rows() const { return batch * q_len; }
   int64_t kv_rows() const { return batch * kv_len; }
   // Throws std::invalid_argument "<who>: ..." for non-positive sizes or E not divisible by H.
@@ -72,7 +72,7 @@ struct SeqView {
 
 // What the forward keeps for the backward (arena memory, valid until the arena's reset).
 struct MhaSaved {
-  SeqView q, k, v;        // projected q (B, L, E) and k, v (B, S, E) in the inputs' layout
+  SeqView q, k, v;         // projected q (B, L, E) and k, v (B, S, E) in the inputs' layout
   float* probs = nullptr;  // (B, H, L, Sz) softmax probabilities (masked entries exactly 0)
 };
 
@@ -83,9 +83,8 @@ struct MhaSaved {
 // std::invalid_argument (torch would return NaN). Temporaries and, with `saved`, the buffers the
 // backward needs come from `arena`; saved == nullptr is the inference path (the probabilities live
 // only in per-thread scratch, q/k/v are dropped with the arena).
-void mha_forward_f32(const MhaShape& shape, const MhaWeights& w, MhaInputs inputs, const float* query,
-                     const float* key, const float* value, const uint8_t* key_padding_mask, float* y, Arena& arena,
-                     MhaSaved* saved);
+void mha_forward_f32(const MhaShape& shape, const MhaWeights& w, MhaInputs inputs, const float* query, const float* key,
+                     const float* value, const uint8_t* key_padding_mask, float* y, Arena& arena, MhaSaved* saved);
 
 // Input gradients for the output gradient dy (B·L, E): ADDS into dquery (B·L, E), dkey and
 // dvalue (B·S, E); nullptr skips one. SelfAttention: dquery receives the sum over the three uses
@@ -97,16 +96,15 @@ void mha_backward_f32(const MhaShape& shape, const MhaWeights& w, MhaInputs inpu
 // P = softmax((q/√D)·kᵀ + mask) and ctx = P·v written into the ctx view. probs: (B, H, L, Sz) to keep
 // the probabilities, or nullptr (per-thread scratch from `arena`). Exposed for the benchmarks and for
 // callers that project keys/values once and reuse them (the two persons share the object's K/V).
-void attention_core_forward_f32(const MhaShape& shape, SeqView q, SeqView k, SeqView v,
-                                const uint8_t* key_padding_mask, float* probs, SeqView ctx, Arena& arena);
+void attention_core_forward_f32(const MhaShape& shape, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
+                                float* probs, SeqView ctx, Arena& arena);
 
 // The same core for the batch items [b0, b1) only, on the calling thread alone (no OpenMP region):
 // for callers that split the work over their own threads. scratch: attention_core_scratch_floats(shape)
 // floats, 64-byte aligned, private to the calling thread. Same bits as attention_core_forward_f32.
 int64_t attention_core_scratch_floats(const MhaShape& shape);
-void attention_core_serial_f32(const MhaShape& shape, SeqView q, SeqView k, SeqView v,
-                               const uint8_t* key_padding_mask, float* probs, SeqView ctx, int64_t b0, int64_t b1,
-                               float* scratch);
+void attention_core_serial_f32(const MhaShape& shape, SeqView q, SeqView k, SeqView v, const uint8_t* key_padding_mask,
+                               float* probs, SeqView ctx, int64_t b0, int64_t b1, float* scratch);
 
 // The Tensor-level form: weights as PyTorch stores them (state_dict names of nn.MultiheadAttention).
 struct MhaParams {
@@ -128,8 +126,7 @@ MhaParams mha_params_from_state_dict(const std::function<const Tensor&(const std
 
 // Checks every tensor's shape against query (B, L, E) / (L, B, E) and key, value (B, S, E) / (S, B, E)
 // and returns the call's MhaShape; throws std::invalid_argument "<who>: <tensor>: ..." on a mismatch.
-MhaShape mha_shape_for(const MhaParams& p, const Shape& query, const Shape& key, const Shape& value,
-                       const char* who);
+MhaShape mha_shape_for(const MhaParams& p, const Shape& query, const Shape& key, const Shape& value, const char* who);
 // Raw pointers of p's (contiguous) weights; throws if one is not contiguous.
 MhaWeights mha_weights_of(const MhaParams& p, const char* who);
 

@@ -19,26 +19,40 @@ constexpr int64_t kParallelMin = 1 << 15;
 
 const char* binary_op_name(BinaryOp op) {
   switch (op) {
-    case BinaryOp::Add: return "add";
-    case BinaryOp::Sub: return "sub";
-    case BinaryOp::Mul: return "mul";
-    case BinaryOp::Div: return "div";
+    case BinaryOp::Add:
+      return "add";
+    case BinaryOp::Sub:
+      return "sub";
+    case BinaryOp::Mul:
+      return "mul";
+    case BinaryOp::Div:
+      return "div";
   }
   return "?";
 }
 
 const char* unary_op_name(UnaryOp op) {
   switch (op) {
-    case UnaryOp::Neg: return "neg";
-    case UnaryOp::Scale: return "scale";
-    case UnaryOp::AddScalar: return "add_scalar";
-    case UnaryOp::Square: return "square";
-    case UnaryOp::Sqrt: return "sqrt";
-    case UnaryOp::Exp: return "exp";
-    case UnaryOp::Log: return "log";
-    case UnaryOp::Reciprocal: return "reciprocal";
-    case UnaryOp::ClampMin: return "clamp_min";
-    case UnaryOp::Abs: return "abs";
+    case UnaryOp::Neg:
+      return "neg";
+    case UnaryOp::Scale:
+      return "scale";
+    case UnaryOp::AddScalar:
+      return "add_scalar";
+    case UnaryOp::Square:
+      return "square";
+    case UnaryOp::Sqrt:
+      return "sqrt";
+    case UnaryOp::Exp:
+      return "exp";
+    case UnaryOp::Log:
+      return "log";
+    case UnaryOp::Reciprocal:
+      return "reciprocal";
+    case UnaryOp::ClampMin:
+      return "clamp_min";
+    case UnaryOp::Abs:
+      return "abs";
   }
   return "?";
 }
@@ -72,10 +86,14 @@ namespace {
 
 inline float apply(BinaryOp op, float a, float b) {
   switch (op) {
-    case BinaryOp::Add: return a + b;
-    case BinaryOp::Sub: return a - b;
-    case BinaryOp::Mul: return a * b;
-    case BinaryOp::Div: return a / b;
+    case BinaryOp::Add:
+      return a + b;
+    case BinaryOp::Sub:
+      return a - b;
+    case BinaryOp::Mul:
+      return a * b;
+    case BinaryOp::Div:
+      return a / b;
   }
   return 0.f;
 }
@@ -114,10 +132,14 @@ void forward_rows(const float* a, const float* b, const Broadcast& bc, float* y)
 // d y / d(input) · g for one output element, in double (the reference's arithmetic).
 inline double grad_term(BinaryOp op, bool wrt_a, double g, double av, double bv) {
   switch (op) {
-    case BinaryOp::Add: return g;                                // y = a + b
-    case BinaryOp::Sub: return wrt_a ? g : -g;                   // y = a − b
-    case BinaryOp::Mul: return wrt_a ? g * bv : g * av;          // y = a·b
-    case BinaryOp::Div: return wrt_a ? g / bv : -g * av / (bv * bv);  // y = a/b
+    case BinaryOp::Add:
+      return g;  // y = a + b
+    case BinaryOp::Sub:
+      return wrt_a ? g : -g;  // y = a − b
+    case BinaryOp::Mul:
+      return wrt_a ? g * bv : g * av;  // y = a·b
+    case BinaryOp::Div:
+      return wrt_a ? g / bv : -g * av / (bv * bv);  // y = a/b
   }
   return 0;
 }
@@ -153,8 +175,8 @@ void backward_one(BinaryOp op, bool wrt_a, const float* a, const float* b, const
   }
   // x is broadcast: accumulate in double over the output rows in ascending order. When x keeps the
   // last dim, threads split its columns (each x element still owned by one thread); otherwise serial.
-  const int64_t nx = (xs[3] == 0 ? 1 : n3) * ((xs[0] == 0 ? 1 : bc.out[0]) * (xs[1] == 0 ? 1 : bc.out[1]) *
-                                              (xs[2] == 0 ? 1 : bc.out[2]));
+  const int64_t nx = (xs[3] == 0 ? 1 : n3) *
+                     ((xs[0] == 0 ? 1 : bc.out[0]) * (xs[1] == 0 ? 1 : bc.out[1]) * (xs[2] == 0 ? 1 : bc.out[2]));
   std::vector<double> acc(static_cast<size_t>(nx), 0.0);  // acc: (numel of x)
   const int64_t sx = xs[3];
   const bool split_columns = sx != 0 && bc.numel() >= kParallelMin;
@@ -182,15 +204,23 @@ void backward_one(BinaryOp op, bool wrt_a, const float* a, const float* b, const
 
 void binary_forward_f32(BinaryOp op, const float* a, const float* b, const Broadcast& bc, float* y) {
   switch (op) {
-    case BinaryOp::Add: forward_rows<BinaryOp::Add>(a, b, bc, y); break;
-    case BinaryOp::Sub: forward_rows<BinaryOp::Sub>(a, b, bc, y); break;
-    case BinaryOp::Mul: forward_rows<BinaryOp::Mul>(a, b, bc, y); break;
-    case BinaryOp::Div: forward_rows<BinaryOp::Div>(a, b, bc, y); break;
+    case BinaryOp::Add:
+      forward_rows<BinaryOp::Add>(a, b, bc, y);
+      break;
+    case BinaryOp::Sub:
+      forward_rows<BinaryOp::Sub>(a, b, bc, y);
+      break;
+    case BinaryOp::Mul:
+      forward_rows<BinaryOp::Mul>(a, b, bc, y);
+      break;
+    case BinaryOp::Div:
+      forward_rows<BinaryOp::Div>(a, b, bc, y);
+      break;
   }
 }
 
-void binary_backward_f32(BinaryOp op, const float* a, const float* b, const float* dy, const Broadcast& bc,
-                         float* da, float* db) {
+void binary_backward_f32(BinaryOp op, const float* a, const float* b, const float* dy, const Broadcast& bc, float* da,
+                         float* db) {
   if (da) backward_one(op, true, a, b, dy, bc, da);
   if (db) backward_one(op, false, a, b, dy, bc, db);
 }
@@ -198,16 +228,26 @@ void binary_backward_f32(BinaryOp op, const float* a, const float* b, const floa
 namespace {
 inline float unary(UnaryOp op, float p, float x) {
   switch (op) {
-    case UnaryOp::Neg: return -x;
-    case UnaryOp::Scale: return p * x;
-    case UnaryOp::AddScalar: return x + p;
-    case UnaryOp::Square: return x * x;
-    case UnaryOp::Sqrt: return std::sqrt(x);
-    case UnaryOp::Exp: return std::exp(x);
-    case UnaryOp::Log: return std::log(x);
-    case UnaryOp::Reciprocal: return 1.f / x;
-    case UnaryOp::ClampMin: return x < p ? p : x;
-    case UnaryOp::Abs: return std::fabs(x);
+    case UnaryOp::Neg:
+      return -x;
+    case UnaryOp::Scale:
+      return p * x;
+    case UnaryOp::AddScalar:
+      return x + p;
+    case UnaryOp::Square:
+      return x * x;
+    case UnaryOp::Sqrt:
+      return std::sqrt(x);
+    case UnaryOp::Exp:
+      return std::exp(x);
+    case UnaryOp::Log:
+      return std::log(x);
+    case UnaryOp::Reciprocal:
+      return 1.f / x;
+    case UnaryOp::ClampMin:
+      return x < p ? p : x;
+    case UnaryOp::Abs:
+      return std::fabs(x);
   }
   return 0.f;
 }
@@ -223,16 +263,36 @@ void unary_backward_f32(UnaryOp op, float p, const float* x, const float* y, con
   for (int64_t i = 0; i < n; ++i) {
     float d = 0.f;  // f'(x), computed as in the reference
     switch (op) {
-      case UnaryOp::Neg: d = -1.f; break;                                   // inverts y = −x
-      case UnaryOp::Scale: d = p; break;                                    // y = p·x
-      case UnaryOp::AddScalar: d = 1.f; break;                              // y = x + p
-      case UnaryOp::Square: d = 2.f * x[i]; break;                          // y = x²
-      case UnaryOp::Sqrt: d = 0.5f / y[i]; break;                           // y = √x
-      case UnaryOp::Exp: d = y[i]; break;                                   // y = eˣ
-      case UnaryOp::Log: d = 1.f / x[i]; break;                             // y = ln x
-      case UnaryOp::Reciprocal: d = -1.f / (x[i] * x[i]); break;            // y = 1/x
-      case UnaryOp::ClampMin: d = x[i] >= p ? 1.f : 0.f; break;             // y = max(x, p)
-      case UnaryOp::Abs: d = x[i] > 0.f ? 1.f : (x[i] < 0.f ? -1.f : 0.f); break;  // y = |x|
+      case UnaryOp::Neg:
+        d = -1.f;
+        break;  // inverts y = −x
+      case UnaryOp::Scale:
+        d = p;
+        break;  // y = p·x
+      case UnaryOp::AddScalar:
+        d = 1.f;
+        break;  // y = x + p
+      case UnaryOp::Square:
+        d = 2.f * x[i];
+        break;  // y = x²
+      case UnaryOp::Sqrt:
+        d = 0.5f / y[i];
+        break;  // y = √x
+      case UnaryOp::Exp:
+        d = y[i];
+        break;  // y = eˣ
+      case UnaryOp::Log:
+        d = 1.f / x[i];
+        break;  // y = ln x
+      case UnaryOp::Reciprocal:
+        d = -1.f / (x[i] * x[i]);
+        break;  // y = 1/x
+      case UnaryOp::ClampMin:
+        d = x[i] >= p ? 1.f : 0.f;
+        break;  // y = max(x, p)
+      case UnaryOp::Abs:
+        d = x[i] > 0.f ? 1.f : (x[i] < 0.f ? -1.f : 0.f);
+        break;  // y = |x|
     }
     dx[i] += dy[i] * d;
   }

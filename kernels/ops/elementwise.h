@@ -24,9 +24,9 @@ const char* binary_op_name(BinaryOp op);
 
 // The broadcast of a against b: padded 4-D output extents and per-input element strides.
 struct Broadcast {
-  Shape out_shape;                   // the broadcast result shape (rank = max of the two ranks)
-  std::array<int64_t, 4> out{};      // out_shape padded on the left with 1s
-  std::array<int64_t, 4> a_stride{}; // stride of a (contiguous) per padded dim, 0 where a is broadcast
+  Shape out_shape;                    // the broadcast result shape (rank = max of the two ranks)
+  std::array<int64_t, 4> out{};       // out_shape padded on the left with 1s
+  std::array<int64_t, 4> a_stride{};  // stride of a (contiguous) per padded dim, 0 where a is broadcast
   std::array<int64_t, 4> b_stride{};
   int64_t numel() const { return out[0] * out[1] * out[2] * out[3]; }
 };
@@ -37,8 +37,8 @@ Broadcast make_broadcast(const Shape& a, const Shape& b);
 void binary_forward_f32(BinaryOp op, const float* a, const float* b, const Broadcast& bc, float* y);
 // da += reduce(dy · ∂y/∂a), db += reduce(dy · ∂y/∂b) over broadcast dims. a, b are needed by Mul/Div.
 // da: (shape of a), db: (shape of b), dy: (bc.out_shape).
-void binary_backward_f32(BinaryOp op, const float* a, const float* b, const float* dy, const Broadcast& bc,
-                         float* da, float* db);
+void binary_backward_f32(BinaryOp op, const float* a, const float* b, const float* dy, const Broadcast& bc, float* da,
+                         float* db);
 
 enum class UnaryOp : uint8_t {
   Neg,         // −x

@@ -104,8 +104,8 @@ const char* layer_norm_variant() {
   return isa >= Isa::Avx512 ? "avx512" : isa >= Isa::Avx2 ? "avx2" : "generic";
 }
 
-void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float* gamma, const float* beta,
-                            float eps, float* y, LayerNormRowStats* stats) {
+void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float* gamma, const float* beta, float eps,
+                            float* y, LayerNormRowStats* stats) {
   if (rows < 0 || d <= 0) throw std::invalid_argument("layer_norm_forward_f32: need rows >= 0 and d > 0");
   if (!(eps >= 0.f)) throw std::invalid_argument("layer_norm_forward_f32: eps must be >= 0");
   const RowForward forward = row_forward();
@@ -142,8 +142,8 @@ void layer_norm_modulated_forward_f32(const float* x, int64_t rows, int64_t d, f
   }
 }
 
-void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows,
-                             int64_t d, const float* gamma, float* dx) {
+void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows, int64_t d,
+                             const float* gamma, float* dx) {
   if (rows < 0 || d <= 0) throw std::invalid_argument("layer_norm_backward_f32: need rows >= 0 and d > 0");
   const RowBackward backward = row_backward();
 #pragma omp parallel for schedule(static) if (rows * d >= 32768)

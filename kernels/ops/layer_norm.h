@@ -29,8 +29,8 @@ struct LayerNormRowStats {
 
 // x, y: (rows, d) contiguous; gamma, beta: (d) or nullptr (non-affine); stats: (rows) or nullptr when
 // no backward will follow (inference).
-void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float* gamma, const float* beta,
-                            float eps, float* y, LayerNormRowStats* stats);
+void layer_norm_forward_f32(const float* x, int64_t rows, int64_t d, const float* gamma, const float* beta, float eps,
+                            float* y, LayerNormRowStats* stats);
 
 // The release's AdaLN (model/layers.py: LN without affine, then ·(1 + scale) + shift) as one affine
 // LN whose γ and β change with the row: row r uses γ = gamma + (r % period)·mod_stride and
@@ -42,8 +42,8 @@ void layer_norm_modulated_forward_f32(const float* x, int64_t rows, int64_t d, f
 
 // Inverts y = x̂·γ + β, x̂ = (x − μ)·r:  g = dy·γ,  dx += r·(g − mean(g) − x̂·mean(g·x̂)). ADDS into dx.
 // x, dy, dx: (rows, d); stats: (rows) from the forward; gamma: (d) or nullptr.
-void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows,
-                             int64_t d, const float* gamma, float* dx);
+void layer_norm_backward_f32(const float* x, const LayerNormRowStats* stats, const float* dy, int64_t rows, int64_t d,
+                             const float* gamma, float* dx);
 
 // The variants behind the dispatch, exposed for tests and benchmarks. One row each.
 LayerNormRowStats layer_norm_forward_row_generic(const float* x, int64_t d, const float* gamma, const float* beta,

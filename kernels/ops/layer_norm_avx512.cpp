@@ -70,8 +70,7 @@ void layer_norm_backward_row_avx512(const float* x, const LayerNormRowStats& st,
     const __mmask16 m = tail_mask(d - j);
     __m512 g = _mm512_maskz_loadu_ps(m, dy + j);
     if (gamma) g = _mm512_mul_ps(g, _mm512_maskz_loadu_ps(m, gamma + j));
-    const __m512 xhat =
-        _mm512_mul_ps(_mm512_sub_ps(_mm512_sub_ps(_mm512_maskz_loadu_ps(m, x + j), vhi), vlo), vrstd);
+    const __m512 xhat = _mm512_mul_ps(_mm512_sub_ps(_mm512_sub_ps(_mm512_maskz_loadu_ps(m, x + j), vhi), vlo), vrstd);
     sg = _mm512_add_ps(sg, g);
     sgx = _mm512_fmadd_ps(g, xhat, sgx);
   }
@@ -82,8 +81,7 @@ void layer_norm_backward_row_avx512(const float* x, const LayerNormRowStats& st,
     const __mmask16 m = tail_mask(d - j);
     __m512 g = _mm512_maskz_loadu_ps(m, dy + j);
     if (gamma) g = _mm512_mul_ps(g, _mm512_maskz_loadu_ps(m, gamma + j));
-    const __m512 xhat =
-        _mm512_mul_ps(_mm512_sub_ps(_mm512_sub_ps(_mm512_maskz_loadu_ps(m, x + j), vhi), vlo), vrstd);
+    const __m512 xhat = _mm512_mul_ps(_mm512_sub_ps(_mm512_sub_ps(_mm512_maskz_loadu_ps(m, x + j), vhi), vlo), vrstd);
     const __m512 inner = _mm512_fnmadd_ps(xhat, mean_gx, _mm512_sub_ps(g, mean_g));
     _mm512_mask_storeu_ps(dx + j, m, _mm512_fmadd_ps(vrstd, inner, _mm512_maskz_loadu_ps(m, dx + j)));
   }

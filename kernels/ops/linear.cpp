@@ -5,8 +5,8 @@
 
 namespace stacom {
 
-void linear_forward_f32(const float* x, const float* weight, const float* bias, int64_t rows, int64_t in,
-                        int64_t out, float* y) {
+void linear_forward_f32(const float* x, const float* weight, const float* bias, int64_t rows, int64_t in, int64_t out,
+                        float* y) {
   // y (rows, out) = x (rows, in) · Wᵀ (in, out)
   gemm_f32(Trans::No, Trans::Yes, rows, out, in, 1.f, x, in, weight, in, 0.f, y, out);
   if (!bias) return;
@@ -17,8 +17,7 @@ void linear_forward_f32(const float* x, const float* weight, const float* bias, 
   }
 }
 
-void linear_backward_input_f32(const float* dy, const float* weight, int64_t rows, int64_t in, int64_t out,
-                               float* dx) {
+void linear_backward_input_f32(const float* dy, const float* weight, int64_t rows, int64_t in, int64_t out, float* dx) {
   // dx (rows, in) += dy (rows, out) · W (out, in); beta = 1 accumulates into the tape's gradient.
   gemm_f32(Trans::No, Trans::No, rows, in, out, 1.f, dy, out, weight, in, 1.f, dx, in);
 }

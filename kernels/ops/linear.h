@@ -8,11 +8,10 @@
 namespace stacom {
 
 // x: (rows, in), weight: (out, in), bias: (out) or nullptr → y: (rows, out)
-void linear_forward_f32(const float* x, const float* weight, const float* bias, int64_t rows, int64_t in,
-                        int64_t out, float* y);
+void linear_forward_f32(const float* x, const float* weight, const float* bias, int64_t rows, int64_t in, int64_t out,
+                        float* y);
 
 // Inverts y = x·Wᵀ + b for x:  dx (rows, in) += dy (rows, out) · W (out, in)
-void linear_backward_input_f32(const float* dy, const float* weight, int64_t rows, int64_t in, int64_t out,
-                               float* dx);
+void linear_backward_input_f32(const float* dy, const float* weight, int64_t rows, int64_t in, int64_t out, float* dx);
 
 }  // namespace stacom

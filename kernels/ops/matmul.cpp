@@ -24,16 +24,16 @@ void bmm_backward_f32(const BmmShape& s, const float* A, const float* B, const f
     if (dA) {
       float* da = dA + i * s.stride_a;
       if (s.ta == Trans::No)  // da (M, K) += dc (M, N) · op(B)ᵀ (N, K)
-        gemm_f32(Trans::No, s.tb == Trans::No ? Trans::Yes : Trans::No, s.M, s.K, s.N, 1.f, dc, s.N, b, ldb, 1.f,
-                 da, lda);
+        gemm_f32(Trans::No, s.tb == Trans::No ? Trans::Yes : Trans::No, s.M, s.K, s.N, 1.f, dc, s.N, b, ldb, 1.f, da,
+                 lda);
       else  // A stored (K, M): da (K, M) += op(B) (K, N) · dcᵀ (N, M)
         gemm_f32(s.tb, Trans::Yes, s.K, s.M, s.N, 1.f, b, ldb, dc, s.N, 1.f, da, lda);
     }
     if (dB) {
       float* db = dB + i * s.stride_b;
       if (s.tb == Trans::No)  // db (K, N) += op(A)ᵀ (K, M) · dc (M, N)
-        gemm_f32(s.ta == Trans::No ? Trans::Yes : Trans::No, Trans::No, s.K, s.N, s.M, 1.f, a, lda, dc, s.N, 1.f,
-                 db, ldb);
+        gemm_f32(s.ta == Trans::No ? Trans::Yes : Trans::No, Trans::No, s.K, s.N, s.M, 1.f, a, lda, dc, s.N, 1.f, db,
+                 ldb);
       else  // B stored (N, K): db (N, K) += dcᵀ (N, M) · op(A) (M, K)
         gemm_f32(Trans::Yes, s.ta, s.N, s.K, s.M, 1.f, dc, s.N, a, lda, 1.f, db, ldb);
     }

@@ -81,8 +81,8 @@ void concat_backward_f32(const float* dy, const int64_t* lens, int count, int64_
   }
 }
 
-void index_select_forward_f32(const float* x, int64_t outer, int64_t n, int64_t inner, const int64_t* index,
-                              int64_t m, float* y) {
+void index_select_forward_f32(const float* x, int64_t outer, int64_t n, int64_t inner, const int64_t* index, int64_t m,
+                              float* y) {
 #pragma omp parallel for schedule(static) if (outer * m * inner >= kParallelMin)
   for (int64_t o = 0; o < outer; ++o)
     for (int64_t j = 0; j < m; ++j)

@@ -35,8 +35,8 @@ void concat_backward_f32(const float* dy, const int64_t* lens, int count, int64_
                          float* const* dxs);
 
 // index_select along a dimension: x: (outer, n, inner), index: (m) values in [0, n) → y: (outer, m, inner).
-void index_select_forward_f32(const float* x, int64_t outer, int64_t n, int64_t inner, const int64_t* index,
-                              int64_t m, float* y);
+void index_select_forward_f32(const float* x, int64_t outer, int64_t n, int64_t inner, const int64_t* index, int64_t m,
+                              float* y);
 // Inverts it by scatter-add: dx[o, index[j], i] += dy[o, j, i], j ascending (repeated indices accumulate).
 void index_select_backward_f32(const float* dy, int64_t outer, int64_t n, int64_t inner, const int64_t* index,
                                int64_t m, float* dx);

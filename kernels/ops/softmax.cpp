@@ -19,7 +19,6 @@ float fold(const float (&lane)[kLanes]) {
   return ((lane[0] + lane[4]) + (lane[1] + lane[5])) + ((lane[2] + lane[6]) + (lane[3] + lane[7]));
 }
 
-
 }  // namespace
 
 void softmax_row_generic(const float* x, int64_t n, float* y) {

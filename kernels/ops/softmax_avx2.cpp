@@ -4,8 +4,8 @@
 // sum ≥ 1, which is invisible.
 #include <limits>
 
-#include "kernels/ops/softmax.h"
 #include "kernels/ops/simd_avx2.h"
+#include "kernels/ops/softmax.h"
 
 namespace stacom {
 
@@ -31,8 +31,8 @@ void softmax_row_avx2(const float* x, int64_t n, float* y) {
   __m256 sum = _mm256_setzero_ps();
   for (int64_t j = 0; j < n; j += 8) {
     const __m256i k = tail_mask(n - j);
-    const __m256 e = _mm256_and_ps(_mm256_castsi256_ps(k),
-                                   exp_nonpositive(_mm256_sub_ps(_mm256_maskload_ps(x + j, k), vm)));
+    const __m256 e =
+        _mm256_and_ps(_mm256_castsi256_ps(k), exp_nonpositive(_mm256_sub_ps(_mm256_maskload_ps(x + j, k), vm)));
     sum = _mm256_add_ps(sum, e);
     _mm256_maskstore_ps(y + j, k, e);
   }

@@ -3,8 +3,8 @@
 // (−inf maps to 0, a NaN stays NaN).
 #include <limits>
 
-#include "kernels/ops/softmax.h"
 #include "kernels/ops/simd_avx512.h"
+#include "kernels/ops/softmax.h"
 
 namespace stacom {
 
@@ -50,7 +50,8 @@ void softmax_row_group(const float* x, int64_t ldx, int64_t n, float* y, int64_t
   for (int64_t j = 0; j < n; j += 16) {
     const __mmask16 k = tail_mask(n - j);
     for (int r = 0; r < R; ++r) {
-      const __m512 e = _mm512_maskz_mov_ps(k, exp_nonpositive(_mm512_sub_ps(_mm512_maskz_loadu_ps(k, x + r * ldx + j), vm[r])));
+      const __m512 e =
+          _mm512_maskz_mov_ps(k, exp_nonpositive(_mm512_sub_ps(_mm512_maskz_loadu_ps(k, x + r * ldx + j), vm[r])));
       sum[r] = _mm512_add_ps(sum[r], e);
       _mm512_mask_storeu_ps(y + r * ldy + j, k, e);
     }

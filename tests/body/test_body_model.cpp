@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "engine/body/body_model.h"
-#include "engine/body/reference/body_model_ref.h"
 #include "engine/body/lbs.h"
+#include "engine/body/reference/body_model_ref.h"
 #include "engine/body/rotations.h"
 #include "engine/body/synthetic_body.h"
 #include "tests/gradient_check.h"
@@ -155,7 +155,9 @@ TEST_CASE("synthetic body: SMPL-X tree, 1.70 m, closed surface, consistent regre
     const float* a = &m.v_template[m.faces[f * 3] * 3];
     const float* b = &m.v_template[m.faces[f * 3 + 1] * 3];
     const float* c = &m.v_template[m.faces[f * 3 + 2] * 3];
-    vol += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0;
+    vol +=
+        (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) /
+        6.0;
   }
   CHECK(vol > 0.05);
   CHECK(vol < 0.15);
@@ -171,7 +173,7 @@ TEST_CASE("synthetic body: SMPL-X tree, 1.70 m, closed surface, consistent regre
   CHECK(joint(21, 0) == doctest::Approx(-0.69).epsilon(1e-5));  // right wrist mirrored
   CHECK(joint(7, 1) == doctest::Approx(-1.22).epsilon(1e-5));   // ankle
   CHECK(joint(15, 1) == doctest::Approx(0.27).epsilon(1e-5));   // head
-  for (int j = 0; j < 55; ++j) {  // left/right symmetry of the regressed joints
+  for (int j = 0; j < 55; ++j) {                                // left/right symmetry of the regressed joints
     const std::string name = kSmplxJointNames[j];
     if (name.rfind("left_", 0) != 0) continue;
     int r = -1;
@@ -199,8 +201,8 @@ TEST_CASE("synthetic body: SMPL-X tree, 1.70 m, closed surface, consistent regre
   for (const auto& p : pairs)
     for (int k = 0; k < 3; ++k)
       CHECK(rest.keypoints.at(0, p[0], k) == doctest::Approx(rest.joints.at(0, p[1], k)).epsilon(1e-5));
-  CHECK(rest.keypoints.at(0, 0, 2) > 0.08);                      // nose at the front of the face
-  CHECK(rest.keypoints.at(0, 17, 1) > 0.37);                     // head top
+  CHECK(rest.keypoints.at(0, 0, 2) > 0.08);                          // nose at the front of the face
+  CHECK(rest.keypoints.at(0, 17, 1) > 0.37);                         // head top
   CHECK(rest.keypoints.at(0, 24, 2) < rest.keypoints.at(0, 20, 2));  // heel behind the big toe
 }
 
@@ -213,7 +215,8 @@ TEST_CASE("synthetic body: shape directions change stature, limb lengths and gir
   };
   auto height = [&](const BodyOutputs& o) {
     double lo = 1e9, hi = -1e9;
-    for (int v = 0; v < m.num_vertices; ++v) lo = std::min(lo, double(o.vertices.at(0, v, 1))), hi = std::max(hi, double(o.vertices.at(0, v, 1)));
+    for (int v = 0; v < m.num_vertices; ++v)
+      lo = std::min(lo, double(o.vertices.at(0, v, 1))), hi = std::max(hi, double(o.vertices.at(0, v, 1)));
     return hi - lo;
   };
   const BodyOutputs base = shaped(0, 0.0f);
@@ -221,14 +224,14 @@ TEST_CASE("synthetic body: shape directions change stature, limb lengths and gir
   CHECK(height(shaped(0, 2.0f)) - h0 > 0.08);  // stature: +2 → taller by more than 8 cm
   CHECK(height(shaped(0, -2.0f)) - h0 < -0.08);
   const BodyOutputs legs = shaped(2, 1.0f);
-  CHECK(height(legs) - h0 > 0.04);                                    // longer legs → taller
-  CHECK(legs.joints.at(0, 7, 1) < base.joints.at(0, 7, 1) - 0.04);    // ankles lower
+  CHECK(height(legs) - h0 > 0.04);                                               // longer legs → taller
+  CHECK(legs.joints.at(0, 7, 1) < base.joints.at(0, 7, 1) - 0.04);               // ankles lower
   CHECK(std::fabs(legs.joints.at(0, 16, 1) - base.joints.at(0, 16, 1)) < 1e-6);  // shoulders unchanged
   const BodyOutputs arms = shaped(3, 1.0f);
   CHECK(arms.joints.at(0, 20, 0) - base.joints.at(0, 20, 0) > 0.03);  // longer arms reach further
   const BodyOutputs girth = shaped(1, 1.0f);
-  CHECK(std::fabs(height(girth) - h0) < 0.01);                        // girth does not change stature
-  double widest0 = 0, widest1 = 0;                                    // waist half-width at spine1 height
+  CHECK(std::fabs(height(girth) - h0) < 0.01);  // girth does not change stature
+  double widest0 = 0, widest1 = 0;              // waist half-width at spine1 height
   for (int v = 0; v < m.num_vertices; ++v)
     if (std::fabs(m.v_template[v * 3 + 1] + 0.24f) < 0.01f && std::fabs(m.v_template[v * 3]) < 0.2f) {
       widest0 = std::max(widest0, double(base.vertices.at(0, v, 0)));
@@ -288,9 +291,11 @@ TEST_CASE("body forward: optimised path equals the naive reference") {
     for (int i = 0; i < 10; ++i) bd[i] = betas.data()[n * 10 + i];
     for (int i = 0; i < 3; ++i) td[i] = transl.data()[n * 3 + i];
     lbs_reference<double>(m, Rd.data(), bd.data(), 10, td.data(), vd.data(), jd.data());
-    std::vector<float> vo(out.vertices.data() + n * m.num_vertices * 3, out.vertices.data() + (n + 1) * m.num_vertices * 3);
+    std::vector<float> vo(out.vertices.data() + n * m.num_vertices * 3,
+                          out.vertices.data() + (n + 1) * m.num_vertices * 3);
     std::vector<float> jo(out.joints.data() + n * 165, out.joints.data() + (n + 1) * 165);
-    const test::DiffReport rv = test::compare(std::vector<double>(vo.begin(), vo.end()).data(), vd.data(), m.num_vertices * 3);
+    const test::DiffReport rv =
+        test::compare(std::vector<double>(vo.begin(), vo.end()).data(), vd.data(), m.num_vertices * 3);
     const test::DiffReport rj = test::compare(std::vector<double>(jo.begin(), jo.end()).data(), jd.data(), 165);
     CHECK_MESSAGE(rv.relative() < 1e-5, rv.str());
     CHECK_MESSAGE(rj.relative() < 1e-5, rj.str());
@@ -390,7 +395,8 @@ TEST_CASE("FK/LBS backward against central differences (double)") {
     const std::vector<double> b = test::random_doubles(13, 5, -1.5, 1.5);
     for (int i = 0; i < 13; ++i) x[Jr * 9 + i] = b[i];
     const std::vector<double> analytic = loss.grad(x);
-    const std::vector<double> numeric = test::numeric_gradient(x, [&] { return loss.eval(x); }, 1e-6);
+    const std::vector<double> numeric = test::numeric_gradient(
+        x, [&] { return loss.eval(x); }, 1e-6);
     const test::DiffReport r = test::compare(analytic.data(), numeric.data(), static_cast<int64_t>(x.size()));
     CHECK_MESSAGE(r.relative() < 1e-6, "Jr=" << Jr << " " << r.str());
     CHECK(r.max_abs_ref > 1e-2);  // the check is not vacuous
@@ -561,7 +567,8 @@ TEST_CASE("SMPL-X module state: hand PCA, jaw/eye poses and expression become th
   // The expectation, independently: every joint's rotation given (22..54 from the full pose in double) to the
   // naive reference on a template moved by the expression.
   std::vector<double> full(165, 0.0);
-  for (int k = 0; k < 3; ++k) full[66 + k] = st.jaw_pose[k], full[69 + k] = st.leye_pose[k], full[72 + k] = st.reye_pose[k];
+  for (int k = 0; k < 3; ++k)
+    full[66 + k] = st.jaw_pose[k], full[69 + k] = st.leye_pose[k], full[72 + k] = st.reye_pose[k];
   for (int i = 0; i < 45; ++i)
     for (int c = 0; c < 6; ++c) {
       full[75 + i] += double(st.left_hand_pose[c]) * st.left_hand_components[c * 45 + i];
@@ -584,16 +591,16 @@ TEST_CASE("SMPL-X module state: hand PCA, jaw/eye poses and expression become th
   for (int i = 0; i < 3; ++i) td[i] = transl.data()[i];
   lbs_reference<double>(moved, Rd.data(), bd.data(), 10, td.data(), vd.data(), jd.data());
   const BodyOutputs out = body_forward(applied, R22, betas, transl, {true, nullptr});
-  const test::DiffReport rv = test::compare(std::vector<double>(out.vertices.data(), out.vertices.data() + V * 3).data(),
-                                            vd.data(), V * 3);
-  const test::DiffReport rj = test::compare(std::vector<double>(out.joints.data(), out.joints.data() + 165).data(), jd.data(), 165);
+  const test::DiffReport rv =
+      test::compare(std::vector<double>(out.vertices.data(), out.vertices.data() + V * 3).data(), vd.data(), V * 3);
+  const test::DiffReport rj =
+      test::compare(std::vector<double>(out.joints.data(), out.joints.data() + 165).data(), jd.data(), 165);
   CHECK_MESSAGE(rv.relative() < 1e-5, rv.str());
   CHECK_MESSAGE(rj.relative() < 1e-5, rj.str());
   // ... and the state did move the hands and the face: the model without it is far from that.
   const BodyOutputs plain = body_forward(m, R22, betas, transl, {true, nullptr});
   const test::DiffReport moved_by = test::compare(plain.joints, out.joints);
   CHECK(moved_by.max_abs_diff > 1e-3);
-
 
   // States that do not fit are errors.
   const auto rejects = [&](SmplxModuleState bad, const std::string& part) {
@@ -667,14 +674,16 @@ TEST_CASE("SMPL-X module state: hands_mean without pose_mean, axis-angle hands, 
   for (int j = 22; j < 55; ++j) {
     double aa[3] = {0, 0, 0};
     for (int k = 0; k < 3; ++k) {
-      if (j >= 25 && j < 40) aa[k] = double(raw.left_hand_pose[size_t((j - 25) * 3 + k)]) + m.hands_mean[size_t((j - 25) * 3 + k)];
+      if (j >= 25 && j < 40)
+        aa[k] = double(raw.left_hand_pose[size_t((j - 25) * 3 + k)]) + m.hands_mean[size_t((j - 25) * 3 + k)];
       if (j >= 40) aa[k] = m.hands_mean[size_t((j - 25) * 3 + k)];
     }
     rodrigues_double(aa, &Rd[size_t(j) * 9]);
   }
   lbs_reference<double>(m, Rd.data(), bd.data(), 10, td.data(), vd.data(), jd.data());
   const BodyOutputs out = body_forward(posed, R22, Tensor(), Tensor(), {true, nullptr});
-  const test::DiffReport rj = test::compare(std::vector<double>(out.joints.data(), out.joints.data() + 165).data(), jd.data(), 165);
+  const test::DiffReport rj =
+      test::compare(std::vector<double>(out.joints.data(), out.joints.data() + 165).data(), jd.data(), 165);
   CHECK_MESSAGE(rj.relative() < 1e-5, rj.str());
   CHECK(test::compare(plain.joints, out.joints).max_abs_diff > 1e-3);
 }

@@ -25,7 +25,8 @@ struct ParityResult {
 // loss = Σ rj·joints + Σ rk·keypoints + Σ rv·verts, as the fixture defines it. `release` chains
 // 6D → matrix → axis-angle → batch_rodrigues before the body, as the release's guidance does.
 ParityResult run(const BodyModel& m, const KeypointPlan& plan, const wf::NpzReader& z, bool release) {
-  const Tensor d6 = z.read("d6").to_tensor(), betas = z.read("betas").to_tensor(), transl = z.read("transl").to_tensor();
+  const Tensor d6 = z.read("d6").to_tensor(), betas = z.read("betas").to_tensor(),
+               transl = z.read("transl").to_tensor();
   const Tensor rj = z.read("rj").to_tensor(), rk = z.read("rk").to_tensor(), rv = z.read("rv").to_tensor();
   Tape tape;
   Var x = tape.input(d6, true), b = tape.input(betas, true), t = tape.input(transl, true);
@@ -40,20 +41,24 @@ ParityResult run(const BodyModel& m, const KeypointPlan& plan, const wf::NpzRead
     }
   });
   tape.backward(loss);
-  return {tape.value(out.joints).clone(), tape.value(out.keypoints).clone(), tape.value(out.vertices).clone(),
-          tape.grad(x).clone(), tape.grad(b).clone(), tape.grad(t).clone()};
+  return {tape.value(out.joints).clone(),
+          tape.value(out.keypoints).clone(),
+          tape.value(out.vertices).clone(),
+          tape.grad(x).clone(),
+          tape.grad(b).clone(),
+          tape.grad(t).clone()};
 }
 
 void check_against(const ParityResult& r, const wf::NpzReader& z, const std::string& mode) {
-  const std::pair<const Tensor*, const char*> forward[] = {{&r.joints, "_joints"}, {&r.keypoints, "_keypoints"},
-                                                           {&r.verts, "_verts"}};
+  const std::pair<const Tensor*, const char*> forward[] = {
+      {&r.joints, "_joints"}, {&r.keypoints, "_keypoints"}, {&r.verts, "_verts"}};
   for (const auto& [t, key] : forward) {
     const test::DiffReport d = test::compare(*t, z.read(mode + key).to_tensor());
     if (std::getenv("STACOM_BODY_REPORT")) MESSAGE(mode << std::string(key) << " " << d.str());
     CHECK_MESSAGE(d.relative() <= 1e-5, mode << std::string(key) << " " << d.str());
   }
-  const std::pair<const Tensor*, const char*> grads[] = {{&r.dd6, "_dd6"}, {&r.dbetas, "_dbetas"},
-                                                         {&r.dtransl, "_dtransl"}};
+  const std::pair<const Tensor*, const char*> grads[] = {
+      {&r.dd6, "_dd6"}, {&r.dbetas, "_dbetas"}, {&r.dtransl, "_dtransl"}};
   for (const auto& [t, key] : grads) {
     const test::DiffReport d = test::compare(*t, z.read(mode + key).to_tensor());
     if (std::getenv("STACOM_BODY_REPORT")) MESSAGE(mode << std::string(key) << " " << d.str());
@@ -72,8 +77,8 @@ TEST_CASE("body parity with torch: random SMPL-X-format model written by numpy (
   CHECK(m.hands_mean.size() == 90);
   const wf::NpzReader z(parity_path);
   const Tensor reg = z.read("regressor").to_tensor();
-  const KeypointPlan plan =
-      make_keypoint_plan(m, SparseRows::from_dense(reg.data(), static_cast<int>(reg.dim(0)), static_cast<int>(reg.dim(1))));
+  const KeypointPlan plan = make_keypoint_plan(
+      m, SparseRows::from_dense(reg.data(), static_cast<int>(reg.dim(0)), static_cast<int>(reg.dim(1))));
   check_against(run(m, plan, z, false), z, "matrix");
   check_against(run(m, plan, z, true), z, "release");
 }

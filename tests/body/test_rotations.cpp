@@ -23,7 +23,8 @@ constexpr double kPi = 3.14159265358979323846;
 // Central differences of g·f(x) against the analytic backward; returns max |analytic − numeric| / max(1, max|numeric|).
 template <int In, int Out>
 double grad_check(const std::function<void(const double*, double*)>& f,
-                  const std::function<void(const double*, const double*, double*)>& b, const double* x0, uint64_t seed) {
+                  const std::function<void(const double*, const double*, double*)>& b, const double* x0,
+                  uint64_t seed) {
   const std::vector<double> g = test::random_doubles(Out, seed);
   double analytic[In] = {};
   b(x0, g.data(), analytic);
@@ -134,15 +135,14 @@ TEST_CASE("rotations: backward against central differences (double)") {
     CHECK(grad_check<4, 9>([](const double* x, double* y) { quaternion_to_matrix(x, y); },
                            [](const double* x, const double* g, double* d) { quaternion_to_matrix_backward(x, g, d); },
                            x4.data(), s) < tol);
-    CHECK(grad_check<4, 3>([](const double* x, double* y) { quaternion_to_axis_angle(x, y); },
-                           [](const double* x, const double* g, double* d) {
-                             quaternion_to_axis_angle_backward(x, g, d);
-                           },
-                           x4.data(), s) < tol);
+    CHECK(grad_check<4, 3>(
+              [](const double* x, double* y) { quaternion_to_axis_angle(x, y); },
+              [](const double* x, const double* g, double* d) { quaternion_to_axis_angle_backward(x, g, d); },
+              x4.data(), s) < tol);
     const std::vector<double> x9 = test::random_doubles(9, 450 + s);
     CHECK(grad_check<9, 6>([](const double* x, double* y) { matrix_to_rot6d(x, y); },
-                           [](const double*, const double* g, double* d) { matrix_to_rot6d_backward(g, d); },
-                           x9.data(), s) < tol);
+                           [](const double*, const double* g, double* d) { matrix_to_rot6d_backward(g, d); }, x9.data(),
+                           s) < tol);
   }
   // matrix → quaternion / axis-angle: rotations whose largest candidate is each of the four, plus a perturbed
   // (non-orthonormal) one, so every branch's backward is checked.
@@ -163,9 +163,10 @@ TEST_CASE("rotations: backward against central differences (double)") {
   }
   // Small-angle series branch of quaternion → axis-angle (|θ| < 1e-6): x ± h must stay in the branch.
   const double qs[4] = {1.0, 1e-8, -2e-8, 3e-8};
-  CHECK(grad_check<4, 3>([](const double* x, double* y) { quaternion_to_axis_angle(x, y); },
-                         [](const double* x, const double* g, double* d) { quaternion_to_axis_angle_backward(x, g, d); },
-                         qs, 9) < 1e-4);
+  CHECK(
+      grad_check<4, 3>([](const double* x, double* y) { quaternion_to_axis_angle(x, y); },
+                       [](const double* x, const double* g, double* d) { quaternion_to_axis_angle_backward(x, g, d); },
+                       qs, 9) < 1e-4);
 }
 
 TEST_CASE("rotations: tape ops equal the templates, 1 vs 2 threads bit for bit") {

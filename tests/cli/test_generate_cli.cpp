@@ -34,8 +34,10 @@ int line_count(const std::string& text) { return int(std::count(text.begin(), te
 const std::string& weights_dir() {
   static const std::string dir = [] {
     const std::string d = test::temp_dir("cli_weights");
-    REQUIRE(run_stacom("make-test-weights --arch velocity --size reduced --seed 3 --out " + d + "/velocity.npz", d).exit_code == 0);
-    REQUIRE(run_stacom("make-test-weights --arch contact --size reduced --seed 3 --out " + d + "/contact.npz", d).exit_code == 0);
+    REQUIRE(run_stacom("make-test-weights --arch velocity --size reduced --seed 3 --out " + d + "/velocity.npz", d)
+                .exit_code == 0);
+    REQUIRE(run_stacom("make-test-weights --arch contact --size reduced --seed 3 --out " + d + "/contact.npz", d)
+                .exit_code == 0);
     return d;
   }();
   return dir;
@@ -76,16 +78,19 @@ TEST_CASE("stacom generate --help lists the flags") {
   const std::string dir = test::temp_dir("cli_help");
   const Run r = run_stacom("generate --help", dir);
   CHECK(r.exit_code == 0);
-  for (const char* flag : {"--obj-mesh", "--obj-scale", "--obj-traj", "--affordance", "--contact-weights", "--motion-weights",
-                           "--body-model", "--output-dir", "--physics", "--seed", "--steps", "--threads", "--contacts",
-                           "--contacts-file", "--batch", "--quiet", "--json", "--inject", "--dump", "--contact-guidance",
-                           "--smooth-guidance", "--prior-guidance"})
+  for (const char* flag :
+       {"--obj-mesh",        "--obj-scale",     "--obj-traj",   "--affordance",    "--contact-weights",
+        "--motion-weights",  "--body-model",    "--output-dir", "--physics",       "--seed",
+        "--steps",           "--threads",       "--contacts",   "--contacts-file", "--batch",
+        "--quiet",           "--json",          "--inject",     "--dump",          "--contact-guidance",
+        "--smooth-guidance", "--prior-guidance"})
     CHECK_MESSAGE(r.out.find(flag) != std::string::npos, flag);
 }
 
 TEST_CASE("stacom generate on the embedded default: three outputs, --json summary, zero glTF validator errors") {
   const std::string dir = test::temp_dir("cli_default");
-  const Run r = run_stacom("generate --steps 3 --batch 2 --physics --json --output-dir " + dir + "/out" + reduced_weights(), dir);
+  const Run r =
+      run_stacom("generate --steps 3 --batch 2 --physics --json --output-dir " + dir + "/out" + reduced_weights(), dir);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(entries(dir + "/out") == std::vector<std::string>{"motion.npz", "preview.png", "scene.glb"});
@@ -128,7 +133,8 @@ TEST_CASE("stacom generate on the release demo's inputs (stacom_test01) with its
   // The ground truth's contacts in storage order [left, right]: frame 60, person 0, left hand.
   const wf::NpyArray gt = wf::NpzReader(*contacts).read("points");
   const std::vector<float> gt_points = gt.to_float32();
-  for (int c = 0; c < 3; ++c) CHECK(m.contact_points[size_t((60 * 4 + 0) * 3 + c)] == gt_points[size_t((60 * 4 + 0) * 3 + c)]);
+  for (int c = 0; c < 3; ++c)
+    CHECK(m.contact_points[size_t((60 * 4 + 0) * 3 + c)] == gt_points[size_t((60 * 4 + 0) * 3 + c)]);
   const auto run = test::run_gltf_validator(dir + "/out/scene.glb");
   if (run.ran) CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
 }
@@ -191,9 +197,9 @@ TEST_CASE("stacom generate: bad inputs exit with their documented code, one line
 // (That seed 99 alone gives another motion is checked in tests/pipeline.)
 TEST_CASE("stacom generate --dump writes the intermediates and --inject x0 reproduces the run under another seed") {
   const std::string dir = test::temp_dir("cli_dump");
-  const Run first = run_stacom("generate --quiet --steps 3 --seed 7 --dump " + dir + "/dump.npz --output-dir " + dir +
-                                   "/a" + reduced_weights(),
-                               dir);
+  const Run first = run_stacom(
+      "generate --quiet --steps 3 --seed 7 --dump " + dir + "/dump.npz --output-dir " + dir + "/a" + reduced_weights(),
+      dir);
   INFO(first.err);
   REQUIRE(first.exit_code == 0);
   const wf::NpzReader dump(dir + "/dump.npz");
@@ -205,8 +211,8 @@ TEST_CASE("stacom generate --dump writes the intermediates and --inject x0 repro
   const std::vector<float> all = x_steps.to_float32();
   const std::vector<float> x0(all.begin(), all.begin() + 128 * 2 * 235);
   wf::write_npz(dir + "/inject.npz", {{"x0", wf::NpyArray::from_float32(x0.data(), {1, 128, 2, 235})}});
-  const Run second = run_stacom("generate --quiet --steps 3 --seed 99 --inject " + dir + "/inject.npz --output-dir " + dir +
-                                    "/b" + reduced_weights(),
+  const Run second = run_stacom("generate --quiet --steps 3 --seed 99 --inject " + dir + "/inject.npz --output-dir " +
+                                    dir + "/b" + reduced_weights(),
                                 dir);
   INFO(second.err);
   REQUIRE(second.exit_code == 0);
@@ -218,11 +224,16 @@ TEST_CASE("stacom generate --dump writes the intermediates and --inject x0 repro
 TEST_CASE("stacom generate --prior-guidance needs discriminator weights and uses them when given") {
   const std::string dir = test::temp_dir("cli_prior");
   check_refused("--prior-guidance 1" + reduced_weights(), 3, "--body-disc-weights");
-  REQUIRE(run_stacom("make-test-weights --arch body-disc --size reduced --out " + dir + "/body.npz", dir).exit_code == 0);
-  REQUIRE(run_stacom("make-test-weights --arch interaction-disc --size reduced --out " + dir + "/inter.npz", dir).exit_code == 0);
-  const std::string discs = " --body-disc-weights " + dir + "/body.npz --interaction-disc-weights " + dir + "/inter.npz";
-  const Run off = run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/off" + reduced_weights() + discs, dir);
-  const Run on = run_stacom("generate --steps 2 --prior-guidance 5 --output-dir " + dir + "/on" + reduced_weights() + discs, dir);
+  REQUIRE(run_stacom("make-test-weights --arch body-disc --size reduced --out " + dir + "/body.npz", dir).exit_code ==
+          0);
+  REQUIRE(run_stacom("make-test-weights --arch interaction-disc --size reduced --out " + dir + "/inter.npz", dir)
+              .exit_code == 0);
+  const std::string discs =
+      " --body-disc-weights " + dir + "/body.npz --interaction-disc-weights " + dir + "/inter.npz";
+  const Run off =
+      run_stacom("generate --quiet --steps 2 --output-dir " + dir + "/off" + reduced_weights() + discs, dir);
+  const Run on =
+      run_stacom("generate --steps 2 --prior-guidance 5 --output-dir " + dir + "/on" + reduced_weights() + discs, dir);
   INFO(on.err);
   REQUIRE(off.exit_code == 0);
   REQUIRE(on.exit_code == 0);

@@ -67,7 +67,8 @@ TEST_CASE("stacom synth: shards split a job into disjoint candidates that cover 
   const std::string dir = test::temp_dir("synth_shards");
   std::set<int64_t> seen;
   for (int i = 0; i < 3; ++i) {
-    REQUIRE(test::run_stacom("synth --quiet --count 7 --seed 2 --shard " + std::to_string(i) + "/3 --out " + dir, dir).exit_code == 0);
+    REQUIRE(test::run_stacom("synth --quiet --count 7 --seed 2 --shard " + std::to_string(i) + "/3 --out " + dir, dir)
+                .exit_code == 0);
     const nlohmann::json index = index_of(fs::path(dir) / ("index_shard" + std::to_string(i) + ".json"));
     for (const nlohmann::json& e : index["sequences"]) {
       const int64_t c = e["candidate"].get<int64_t>();

@@ -70,7 +70,8 @@ void write_tetrahedron_gltf(const std::string& path) {
   std::copy_n(reinterpret_cast<const uint8_t*>(indices), sizeof indices, bytes.data() + sizeof positions);
   write_text(path, R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
  "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
- "buffers": [{"byteLength": 72, "uri": "data:application/octet-stream;base64,)" + base64(bytes) + R"("}],
+ "buffers": [{"byteLength": 72, "uri": "data:application/octet-stream;base64,)" +
+                       base64(bytes) + R"("}],
  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 24}],
  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]},
                {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"}]})");
@@ -174,7 +175,8 @@ TEST_CASE("inspect gt_contact.npz and affordance .npz of the demo, and broken on
     const metrics::ContactLabels c = metrics::read_gt_contact_npz(*path);
     const test::CliRun r = run_stacom("inspect " + *path, dir);
     CHECK(r.exit_code == 0);
-    CHECK(contains(r.out, "ground-truth contacts (the release's gt_contact.npz), " + std::to_string(c.frames) + " frames"));
+    CHECK(contains(r.out,
+                   "ground-truth contacts (the release's gt_contact.npz), " + std::to_string(c.frames) + " frames"));
     for (int e = 0; e < 4; ++e) {
       int64_t n = 0;
       for (int64_t t = 0; t < c.frames; ++t) n += c.valid[size_t(t * 4 + e)];
@@ -192,11 +194,15 @@ TEST_CASE("inspect gt_contact.npz and affordance .npz of the demo, and broken on
   }
   // Broken: validity 0.5, points of the wrong shape, NaN scores, 2-D scores.
   const std::vector<float> points(size_t(5 * 12), 0.1f), half(size_t(5 * 4), 0.5f), ones(size_t(5 * 4), 1.f);
-  wf::write_npz(dir + "/soft.npz", {{"points", wf::NpyArray::from_float32(points.data(), {5, 2, 2, 3})},
-                                    {"valid", wf::NpyArray::from_float32(half.data(), {5, 2, 2})}}, false);
+  wf::write_npz(dir + "/soft.npz",
+                {{"points", wf::NpyArray::from_float32(points.data(), {5, 2, 2, 3})},
+                 {"valid", wf::NpyArray::from_float32(half.data(), {5, 2, 2})}},
+                false);
   check_rejected(dir + "/soft.npz", "soft.npz: valid: element 0 is 0.5", dir);
-  wf::write_npz(dir + "/shape.npz", {{"points", wf::NpyArray::from_float32(points.data(), {5, 4, 3})},
-                                     {"valid", wf::NpyArray::from_float32(ones.data(), {5, 2, 2})}}, false);
+  wf::write_npz(dir + "/shape.npz",
+                {{"points", wf::NpyArray::from_float32(points.data(), {5, 4, 3})},
+                 {"valid", wf::NpyArray::from_float32(ones.data(), {5, 2, 2})}},
+                false);
   check_rejected(dir + "/shape.npz", "shape.npz: points: expected (T, 2, 2, 3)", dir);
   const std::vector<float> scores = {0.1f, NAN, 0.3f, 0.2f};
   wf::write_npz(dir + "/aff_nan.npz", {{"sampled_scores", wf::NpyArray::from_float32(scores.data(), {4})}}, false);
@@ -213,7 +219,7 @@ TEST_CASE("inspect motion.npz: the section 5b layout, planned contacts, and brok
   for (int64_t t = 0; t < 6; ++t)
     for (int k = 0; k < 16; ++k) m.object_poses[size_t(t * 16 + k)] = k % 5 == 0 ? 1.f : 0.f;
   m.valid[5] = 0;
-  for (int k = 0; k < 16; ++k) m.object_poses[size_t(5 * 16 + k)] = 0.f;  // padding
+  for (int k = 0; k < 16; ++k) m.object_poses[size_t(5 * 16 + k)] = 0.f;                          // padding
   for (int64_t t = 1; t <= 3; ++t) m.contact_valid[size_t(((1 * 6 + t) * 2 + 1) * 2 + 0)] = 1.f;  // s 1, person 1, left
   output::write_motion_npz(dir + "/motion.npz", m);
   const test::CliRun r = run_stacom("inspect " + dir + "/motion.npz", dir);

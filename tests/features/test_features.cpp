@@ -16,8 +16,8 @@ using namespace stacom::features;
 
 TEST_CASE("features: decoding 6D to matrix and axis-angle matches torch (rotations.npz)") {
   const wf::NpzReader z(test::fixture_path("release/rotations.npz"));
-  const Tensor d6 = z.read("d6").to_tensor();              // (64, 6)
-  const Tensor rotmats = z.read("rotmats").to_tensor();    // (64, 3, 3)
+  const Tensor d6 = z.read("d6").to_tensor();                  // (64, 6)
+  const Tensor rotmats = z.read("rotmats").to_tensor();        // (64, 3, 3)
   const Tensor axis_angle = z.read("axis_angle").to_tensor();  // (64, 3)
   const int64_t T = d6.dim(0);
   // Each fixture row becomes joint 5 of frame t (the others are the identity's 6D).
@@ -47,7 +47,8 @@ TEST_CASE("features: decoding 6D to matrix and axis-angle matches torch (rotatio
 TEST_CASE("features: encode then decode gives the parameters back") {
   const int64_t T = 5;
   Tensor rot({T, kPoseJoints, 9}), betas = test::random_tensor({T, kNumBetas}, 3),
-      transl = test::random_tensor({T, 3}, 4), halpe = test::random_tensor({T, kHalpeKeypoints, 3}, 5);
+                                   transl = test::random_tensor({T, 3}, 4),
+                                   halpe = test::random_tensor({T, kHalpeKeypoints, 3}, 5);
   const Tensor d6 = test::random_tensor({T * kPoseJoints, 6}, 6);
   for (int64_t i = 0; i < T * kPoseJoints; ++i) {
     // A proper rotation from random 6D via a decode of a one-frame vector.
@@ -88,7 +89,7 @@ TEST_CASE("features: normalisation round trip with the release's 1e-6 std entrie
 TEST_CASE("features: object pose12, tiled BPS and the contact regressor's object points") {
   const wf::NpzReader z(test::fixture_path("release/window_inputs.npz"));
   const Tensor pose = z.read("obj_pose").to_tensor().select(0, 0).contiguous();  // (128, 4, 4)
-  const Tensor p12 = object_pose12(pose);                                         // (128, 12)
+  const Tensor p12 = object_pose12(pose);                                        // (128, 12)
   REQUIRE(p12.shape() == Shape({128, 12}));
   for (int64_t t = 0; t < 128; t += 17) {
     CHECK(p12.at(t, 5) == pose.at(t, 1, 2));   // R row-major: [1][2] is entry 5
@@ -169,13 +170,13 @@ TEST_CASE("features: hand order mapping and the contact gradient mask") {
   for (uint8_t k : keep) kept += k;
   CHECK(kept == 2 + 14 * 6 + 2);
   CHECK(keep[0] == 1);
-  CHECK(keep[2] == 0);     // root 6D dims 2..5 are zeroed
-  CHECK(keep[6] == 0);     // joint 1 (left hip)
-  CHECK(keep[18] == 1);    // joint 3 (spine1)
-  CHECK(keep[90] == 0);    // joint 15 (head)
-  CHECK(keep[143] == 1);   // joint 23
-  CHECK(keep[150] == 0);   // betas
+  CHECK(keep[2] == 0);    // root 6D dims 2..5 are zeroed
+  CHECK(keep[6] == 0);    // joint 1 (left hip)
+  CHECK(keep[18] == 1);   // joint 3 (spine1)
+  CHECK(keep[90] == 0);   // joint 15 (head)
+  CHECK(keep[143] == 1);  // joint 23
+  CHECK(keep[150] == 0);  // betas
   CHECK(keep[155] == 1);
-  CHECK(keep[156] == 0);   // transl z
-  CHECK(keep[200] == 0);   // Halpe
+  CHECK(keep[156] == 0);  // transl z
+  CHECK(keep[200] == 0);  // Halpe
 }

@@ -23,7 +23,8 @@ namespace {
 // The axis-aligned box [lo, hi] as 8 vertices (index = x + 2y + 4z bits) and 12 outward triangles.
 TriMesh make_box(const Vec3& lo, const Vec3& hi) {
   TriMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
   m.faces = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
              {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
   return m;
@@ -38,7 +39,8 @@ std::optional<TriMesh> box001() {
 double brute_force_distance(const TriMesh& m, const Vec3& q) {
   double best = INFINITY;
   for (const auto& t : m.faces)
-    best = std::min(best, squared_norm(closest_point_on_triangle(q, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]) - q));
+    best = std::min(
+        best, squared_norm(closest_point_on_triangle(q, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]) - q));
   return std::sqrt(best);
 }
 
@@ -51,7 +53,9 @@ double box_boundary_distance(const Aabb& b, const Vec3& q, bool inside) {
 
 }  // namespace
 
-TEST_CASE("closest point on a triangle: never farther than a dense barycentric grid, never closer than it by more than its spacing") {
+TEST_CASE(
+    "closest point on a triangle: never farther than a dense barycentric grid, never closer than it by more than its "
+    "spacing") {
   Rng rng(3);
   for (int trial = 0; trial < 300; ++trial) {
     const Vec3 a{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
@@ -129,15 +133,13 @@ TEST_CASE("signed distance on box001: negative inside, positive outside, magnitu
   const Aabb box = bounding_box(mesh->vertices);  // extent 0.50 × 0.63 × 0.81 m
   const Vec3 centre = (box.lo + box.hi) * 0.5, half = box.extent() * 0.5;
   // Clearly inside: the centre and points at 60 % of the half-extent towards corners and faces.
-  const std::vector<Vec3> inside = {centre,
-                                    centre + Vec3{0.6 * half.x, 0.6 * half.y, 0.6 * half.z},
+  const std::vector<Vec3> inside = {centre, centre + Vec3{0.6 * half.x, 0.6 * half.y, 0.6 * half.z},
                                     centre - Vec3{0.6 * half.x, 0.6 * half.y, 0.6 * half.z},
-                                    centre + Vec3{0.6 * half.x, -0.6 * half.y, 0},
-                                    centre + Vec3{0, 0, -0.8 * half.z}};
+                                    centre + Vec3{0.6 * half.x, -0.6 * half.y, 0}, centre + Vec3{0, 0, -0.8 * half.z}};
   // Clearly outside: beyond the bounding box on every side.
   const std::vector<Vec3> outside = {centre + Vec3{1.2 * half.x, 0, 0}, centre - Vec3{1.2 * half.x, 0, 0},
                                      centre + Vec3{0, 1.5 * half.y, 0}, centre - Vec3{0, 0, 1.1 * half.z},
-                                     box.hi + Vec3{0.1, 0.1, 0.1},     box.lo - Vec3{1, 2, 3}};
+                                     box.hi + Vec3{0.1, 0.1, 0.1},      box.lo - Vec3{1, 2, 3}};
   for (const Vec3& q : inside) {
     const double sd = distance.signed_distance(q);
     CHECK(sd < 0);
@@ -173,7 +175,8 @@ TEST_CASE("convex hull: cube with interior points, random ball, box001; errors")
   std::vector<Vec3> points;
   for (int i = 0; i < 8; ++i) points.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
   Rng rng(8);
-  for (int i = 0; i < 300; ++i) points.push_back({rng.uniform(0.01, 0.99), rng.uniform(0.01, 0.99), rng.uniform(0.01, 0.99)});
+  for (int i = 0; i < 300; ++i)
+    points.push_back({rng.uniform(0.01, 0.99), rng.uniform(0.01, 0.99), rng.uniform(0.01, 0.99)});
   std::shuffle(points.begin(), points.end(), std::mt19937(4));
   const TriMesh cube = convex_hull(points);
   CHECK(cube.vertices.size() == 8);
@@ -225,7 +228,8 @@ TEST_CASE("mass properties: unit cube and a translated, rotated box exactly") {
   CHECK(unit.mass == doctest::Approx(1.0).epsilon(1e-14));
   for (int k = 0; k < 3; ++k) CHECK(unit.centre_of_mass[k] == doctest::Approx(0.5).epsilon(1e-14));
   for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) CHECK(unit.inertia[r * 3 + k] == doctest::Approx(r == k ? 1.0 / 6.0 : 0.0).epsilon(1e-13));
+    for (int k = 0; k < 3; ++k)
+      CHECK(unit.inertia[r * 3 + k] == doctest::Approx(r == k ? 1.0 / 6.0 : 0.0).epsilon(1e-13));
 
   // A 0.50 × 0.63 × 0.81 m box of density 700 kg/m³ centred at (1, 2, 3): I_xx = m(b² + c²)/12, etc.
   const double a = 0.50, b = 0.63, c = 0.81, density = 700;

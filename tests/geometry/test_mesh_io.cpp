@@ -35,7 +35,9 @@ std::string error_of(F&& fn) {
   return "";
 }
 
-bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
+bool contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
 
 bool any_warning_contains(const std::vector<std::string>& warnings, const std::string& needle) {
   for (const auto& w : warnings)
@@ -67,12 +69,15 @@ std::string tetra_gltf(const std::string& nodes_and_scenes, const std::string& i
   std::memcpy(buffer, kTetraPositions, 48);
   std::memcpy(buffer + 48, kTetraIndices, 24);
   return R"({"asset": {"version": "2.0"},
-  "buffers": [{"byteLength": 72, "uri": "data:application/octet-stream;base64,)" + base64(buffer, 72) + R"("}],
+  "buffers": [{"byteLength": 72, "uri": "data:application/octet-stream;base64,)" +
+         base64(buffer, 72) + R"("}],
   "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 24}],
   "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,1]},
-                {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR")" + index_accessor_extra + R"(}],
+                {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR")" +
+         index_accessor_extra + R"(}],
   "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": 4}]}],
-  )" + nodes_and_scenes + "}";
+  )" + nodes_and_scenes +
+         "}";
 }
 
 }  // namespace
@@ -84,10 +89,10 @@ TEST_CASE("obj: v, vn, vt, every corner form, negative indices, polygons fanned"
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1 0.2 0.3 0.4\n"  // the last one with vertex colours
       "vt 0 0\nvt 1 0\nvt 1 1\n"
       "vn 0 0 -1\nvn 0 0 1\r\n"
-      "f 1//1 4//1 3//1 2//1\n"    // the base: a quad (v//vn), fanned into 2 triangles
-      "f 1/1/2 2/2/2 5/3/2\n"      // v/vt/vn
-      "f -4/1 -3/2 -1/3\n"         // negative v/vt: 2 3 5
-      "f 3 4 5\n"                  // plain v
+      "f 1//1 4//1 3//1 2//1\n"  // the base: a quad (v//vn), fanned into 2 triangles
+      "f 1/1/2 2/2/2 5/3/2\n"    // v/vt/vn
+      "f -4/1 -3/2 -1/3\n"       // negative v/vt: 2 3 5
+      "f 3 4 5\n"                // plain v
       "f 4 1 5\n";
   const LoadedMesh m = parse_obj(text, "pyramid.obj");
   CHECK(m.mesh.vertices.size() == 5);
@@ -115,13 +120,15 @@ TEST_CASE("validate_and_clean: meshes built in code") {
   TriMesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   m.faces = {{0, 1, 3}};
-  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }), "code: face 0: vertex index 3 out of range [0, 3)"));
+  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }),
+                 "code: face 0: vertex index 3 out of range [0, 3)"));
   m.faces = {{0, 1, 2}};
   m.vertices[1].y = NAN;
   CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }), "code: vertex 1: non-finite coordinate"));
   m.vertices[1].y = 0;
   m.vertex_normals = {{0, 0, 1}};
-  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }), "code: vertex_normals: expected 3 normals, got 1"));
+  CHECK(contains(error_of([&] { validate_and_clean(m, "code", warnings); }),
+                 "code: vertex_normals: expected 3 normals, got 1"));
   m.vertex_normals.clear();
   validate_and_clean(m, "code", warnings);
   CHECK(warnings.empty());
@@ -153,11 +160,13 @@ TEST_CASE("obj: every error names the file and the line") {
   };
   CHECK(contains(err(""), "bad.obj: vertices: the mesh has no vertices"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\n"), "bad.obj: faces: the mesh has no triangles"));
-  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"), "bad.obj: line 4: vertex index 4 out of range (3 vertices)"));
+  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"),
+                 "bad.obj: line 4: vertex index 4 out of range (3 vertices)"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n"), "line 4: vertex index 0 out of range"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 2 3\n"), "line 4: vertex index -4 out of range"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2 2 3\n"), "line 4: texture index 2 out of range (0 vt)"));
-  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//2 2 3\n"), "line 5: normal index 2 out of range (1 vn)"));
+  CHECK(
+      contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//2 2 3\n"), "line 5: normal index 2 out of range (1 vn)"));
   CHECK(contains(err("v 0 0 0\nv 1 nan 0\n"), "line 2: non-finite coordinate 'nan'"));
   CHECK(contains(err("v 0 0 inf\n"), "line 1: non-finite coordinate 'inf'"));
   CHECK(contains(err("v 0 0 1e999\n"), "line 1: bad number '1e999'"));
@@ -167,7 +176,8 @@ TEST_CASE("obj: every error names the file and the line") {
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n"), "line 4: bad face corner"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf a 2 3\n"), "line 4: bad vertex index"));
   CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"), "faces: every face is degenerate"));
-  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 99999999999\n"), "line 5: vertex index 99999999999 out of range"));
+  CHECK(contains(err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 99999999999\n"),
+                 "line 5: vertex index 99999999999 out of range"));
   CHECK(contains(err("v 0 0 0\nvt 0 0\nf 1/-2 1 1\n"), "line 3: texture index '-2' out of range"));
   LoadOptions negative_scale;
   negative_scale.scale = -1;
@@ -223,7 +233,8 @@ TEST_CASE("gltf: node transforms (TRS and matrix, nested), default scene only, m
   const double s = std::sqrt(0.5);
   const std::string nodes = R"("nodes": [
       {"translation": [1, 2, 3], "scale": [2, 2, 2], "children": [1]},
-      {"rotation": [0, 0, )" + std::to_string(s) + ", " + std::to_string(s) + R"(], "mesh": 0},
+      {"rotation": [0, 0, )" +
+                            std::to_string(s) + ", " + std::to_string(s) + R"(], "mesh": 0},
       {"matrix": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,-5,1], "mesh": 0},
       {"translation": [100, 0, 0], "mesh": 0}],
     "scene": 0, "scenes": [{"nodes": [0, 2]}, {"nodes": [3]}])";
@@ -278,10 +289,15 @@ TEST_CASE("gltf: every loader error is a FormatError naming the file and field")
   CHECK(contains(load_text("noscene.gltf", tetra_gltf(R"("nodes": [{"mesh": 0}])")), "scenes: the file has no scene"));
   CHECK(contains(load_text("badnode.gltf", tetra_gltf(R"("nodes": [{"mesh": 0}], "scenes": [{"nodes": [7]}])")),
                  "node index 7 out of range"));
-  CHECK(contains(load_text("cycle.gltf", tetra_gltf(R"("nodes": [{"children": [1]}, {"children": [0], "mesh": 0}], "scenes": [{"nodes": [0]}])")),
-                 "node reached twice"));
-  CHECK(contains(load_text("badquat.gltf", tetra_gltf(R"("nodes": [{"mesh": 0, "rotation": [0, 0, 0, 0]}], "scenes": [{"nodes": [0]}])")),
-                 "rotation: zero or non-finite quaternion"));
+  CHECK(contains(
+      load_text(
+          "cycle.gltf",
+          tetra_gltf(R"("nodes": [{"children": [1]}, {"children": [0], "mesh": 0}], "scenes": [{"nodes": [0]}])")),
+      "node reached twice"));
+  CHECK(
+      contains(load_text("badquat.gltf",
+                         tetra_gltf(R"("nodes": [{"mesh": 0, "rotation": [0, 0, 0, 0]}], "scenes": [{"nodes": [0]}])")),
+               "rotation: zero or non-finite quaternion"));
   // An index past the 4 vertices: patch index 3 → 9 in the buffer.
   {
     uint16_t indices[12];
@@ -293,7 +309,8 @@ TEST_CASE("gltf: every loader error is a FormatError naming the file and field")
     std::string text = tetra_gltf(one_node);
     const size_t start = text.find("base64,") + 7;
     text.replace(start, text.find('"', start) - start, base64(buffer, 72));
-    CHECK(contains(load_text("badindex.gltf", text), "primitives[0].indices: index 9 at position 5 out of range [0, 4)"));
+    CHECK(
+        contains(load_text("badindex.gltf", text), "primitives[0].indices: index 9 at position 5 out of range [0, 4)"));
   }
   // A NaN coordinate.
   {

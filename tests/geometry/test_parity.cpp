@@ -15,8 +15,8 @@ using namespace stacom::geometry;
 
 TEST_CASE("parity: normalisation and BPS features against torch.cdist") {
   const wf::NpzReader fixture(test::fixture_path("geometry/bps_torch.npz"));
-  const Tensor basis = fixture.read("basis").to_tensor();         // (256, 3)
-  const Tensor points = fixture.read("points").to_tensor();       // (1000, 3)
+  const Tensor basis = fixture.read("basis").to_tensor();    // (256, 3)
+  const Tensor points = fixture.read("points").to_tensor();  // (1000, 3)
   const Tensor expected_normalised = fixture.read("normalised").to_tensor();
   const Tensor expected_distances = fixture.read("distances").to_tensor();  // (256,)
   const std::vector<int64_t> expected_nearest = fixture.read("nearest").to_int64();
@@ -57,6 +57,7 @@ TEST_CASE("parity: re-orthonormalised rotations equal torch.linalg.svd's U·Vᵀ
   double worst = 0;
   for (int64_t f = 0; f < 12; ++f)
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) worst = std::max(worst, std::fabs(double(t.poses.at(f, i, j)) - rotations[f * 9 + i * 3 + j]));
+      for (int j = 0; j < 3; ++j)
+        worst = std::max(worst, std::fabs(double(t.poses.at(f, i, j)) - rotations[f * 9 + i * 3 + j]));
   CHECK(worst < 1e-7);  // float32 storage of the result
 }

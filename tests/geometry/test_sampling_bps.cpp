@@ -154,7 +154,8 @@ TEST_CASE("fps: greedy max-min property, distinct indices, cube corners first") 
   CHECK(std::set<int64_t>(chosen.begin(), chosen.end()).size() == size_t(k));
   auto d2 = [&](int64_t i, int64_t j) {
     double s = 0;
-    for (int c = 0; c < 3; ++c) s += (double(points.at(i, c)) - points.at(j, c)) * (double(points.at(i, c)) - points.at(j, c));
+    for (int c = 0; c < 3; ++c)
+      s += (double(points.at(i, c)) - points.at(j, c)) * (double(points.at(i, c)) - points.at(j, c));
     return s;
   };
   // Each choice maximises the distance to the points chosen before it (checked by brute force).
@@ -321,11 +322,15 @@ TEST_CASE("bps: basis file errors") {
   };
   const float ok[6] = {0.1f, 0.2f, 0.3f, -0.5f, 0.5f, 0.5f};
   CHECK(load_bps_basis(write("ok.npy", wf::NpyArray::from_float32(ok, {2, 3}))).at(1, 0) == -0.5f);
-  CHECK(error_of(write("shape.npy", wf::NpyArray::from_float32(ok, {3, 2}))).find("shape: expected (N, 3)") != std::string::npos);
+  CHECK(error_of(write("shape.npy", wf::NpyArray::from_float32(ok, {3, 2}))).find("shape: expected (N, 3)") !=
+        std::string::npos);
   const float outside[3] = {0.9f, 0.9f, 0.f};
-  CHECK(error_of(write("outside.npy", wf::NpyArray::from_float32(outside, {1, 3}))).find("exceeds 1") != std::string::npos);
+  CHECK(error_of(write("outside.npy", wf::NpyArray::from_float32(outside, {1, 3}))).find("exceeds 1") !=
+        std::string::npos);
   const float nan[3] = {NAN, 0.f, 0.f};
-  CHECK(error_of(write("nan.npy", wf::NpyArray::from_float32(nan, {1, 3}))).find("basis[0]: non-finite") != std::string::npos);
+  CHECK(error_of(write("nan.npy", wf::NpyArray::from_float32(nan, {1, 3}))).find("basis[0]: non-finite") !=
+        std::string::npos);
   const int64_t ints[3] = {0, 0, 0};
-  CHECK(error_of(write("int.npy", wf::NpyArray::from_int64(ints, {1, 3}))).find("dtype: expected float32 or float64") != std::string::npos);
+  CHECK(error_of(write("int.npy", wf::NpyArray::from_int64(ints, {1, 3}))).find("dtype: expected float32 or float64") !=
+        std::string::npos);
 }

@@ -176,10 +176,12 @@ TEST_CASE("trajectory: every error names the source and the field") {
 
   const std::string dir = test::temp_dir("trajectory_errors");
   wf::write_npy(dir + "/shape.npy", as_f32(std::vector<double>(36, 0.0), {3, 3, 4}));
-  CHECK(contains(error_of([&] { load_trajectory(dir + "/shape.npy"); }), "shape.npy: shape: expected (T, 4, 4) or (T, 16), got (3, 3, 4)"));
+  CHECK(contains(error_of([&] { load_trajectory(dir + "/shape.npy"); }),
+                 "shape.npy: shape: expected (T, 4, 4) or (T, 16), got (3, 3, 4)"));
   const int64_t ints[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   wf::write_npy(dir + "/int.npy", wf::NpyArray::from_int64(ints, {1, 4, 4}));
-  CHECK(contains(error_of([&] { load_trajectory(dir + "/int.npy"); }), "int.npy: dtype: expected float32 or float64, got int64"));
+  CHECK(contains(error_of([&] { load_trajectory(dir + "/int.npy"); }),
+                 "int.npy: dtype: expected float32 or float64, got int64"));
   CHECK(contains(error_of([&] { load_trajectory(dir + "/poses.txt"); }), "expected .npy or .npz"));
   CHECK(!error_of([&] { load_trajectory(dir + "/absent.npy"); }).empty());
   wf::write_npz(dir + "/empty.npz", {});
@@ -195,8 +197,8 @@ TEST_CASE("trajectory: the matrices as given are kept beside the repaired ones (
   CHECK(contains(t.warnings[0], "the networks read the matrices as given"));
   REQUIRE(t.given_poses.shape() == t.poses.shape());
   for (int64_t i = 0; i < 5 * 16; ++i) CHECK(t.given_poses.data()[i] == float(frames[size_t(i)]));
-  CHECK(t.poses.at(2, 0, 0) != t.given_poses.at(2, 0, 0));   // repaired
-  CHECK(t.poses.at(1, 0, 0) == t.given_poses.at(1, 0, 0));   // untouched frames agree bit for bit
+  CHECK(t.poses.at(2, 0, 0) != t.given_poses.at(2, 0, 0));  // repaired
+  CHECK(t.poses.at(1, 0, 0) == t.given_poses.at(1, 0, 0));  // untouched frames agree bit for bit
   CHECK(t.poses.at(3, 0, 3) == t.given_poses.at(3, 0, 3));
 
   const Trajectory w = pad_trajectory(t, 8);  // windows carry both, the padding all zeros in both

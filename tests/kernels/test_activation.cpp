@@ -16,12 +16,14 @@ using namespace stacom;
 
 namespace {
 
-const Activation kAll[] = {Activation::GeluErf, Activation::GeluTanh, Activation::Silu,    Activation::Relu,
-                           Activation::LeakyRelu, Activation::Sigmoid, Activation::Tanh, Activation::LogSigmoid};
+const Activation kAll[] = {Activation::GeluErf,   Activation::GeluTanh, Activation::Silu, Activation::Relu,
+                           Activation::LeakyRelu, Activation::Sigmoid,  Activation::Tanh, Activation::LogSigmoid};
 
 }  // namespace
 
-TEST_CASE("vector kernels (GELU erf, SiLU, sigmoid) on every ISA against the double reference, sizes 1..20000, values to ±1e4") {
+TEST_CASE(
+    "vector kernels (GELU erf, SiLU, sigmoid) on every ISA against the double reference, sizes 1..20000, values to "
+    "±1e4") {
   for (Isa isa : {Isa::Generic, Isa::Avx2, Isa::Avx512}) {
     if (!isa_supported(isa)) {
       MESSAGE("skipping ", isa_name(isa), ": not supported by this CPU");
@@ -29,7 +31,8 @@ TEST_CASE("vector kernels (GELU erf, SiLU, sigmoid) on every ISA against the dou
     }
     for (Activation act : {Activation::GeluErf, Activation::Silu, Activation::Sigmoid})
       for (int64_t n : {1, 3, 17, 255, 1000, 20000}) {
-        const Tensor x = n == 1000 ? test::wide_range_tensor({n}, 40 + n) : test::random_tensor({n}, 40 + n, -12.f, 12.f);
+        const Tensor x =
+            n == 1000 ? test::wide_range_tensor({n}, 40 + n) : test::random_tensor({n}, 40 + n, -12.f, 12.f);
         Tensor y({n}), dx({n});
         const Tensor dy = test::random_tensor({n}, 90 + n);
         activation_forward_f32(isa, act, x.data(), n, y.data());
@@ -107,10 +110,14 @@ TEST_CASE("activations: tape op against torch fixtures") {
     const char* fixture;
     Activation act;
   };
-  const Case cases[] = {{"act_gelu_erf", Activation::GeluErf},     {"act_gelu_erf_1024", Activation::GeluErf},
-                        {"act_gelu_tanh", Activation::GeluTanh},   {"act_silu", Activation::Silu},
-                        {"act_relu", Activation::Relu},            {"act_leaky_relu", Activation::LeakyRelu},
-                        {"act_sigmoid", Activation::Sigmoid},      {"act_tanh", Activation::Tanh},
+  const Case cases[] = {{"act_gelu_erf", Activation::GeluErf},
+                        {"act_gelu_erf_1024", Activation::GeluErf},
+                        {"act_gelu_tanh", Activation::GeluTanh},
+                        {"act_silu", Activation::Silu},
+                        {"act_relu", Activation::Relu},
+                        {"act_leaky_relu", Activation::LeakyRelu},
+                        {"act_sigmoid", Activation::Sigmoid},
+                        {"act_tanh", Activation::Tanh},
                         {"act_log_sigmoid", Activation::LogSigmoid}};
   for (const Case& c : cases) {
     const auto z = test::open_kernel_fixture(c.fixture);

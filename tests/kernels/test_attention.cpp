@@ -257,7 +257,8 @@ TEST_CASE("mha reference backward matches central differences in double") {
     }
     // x is one of q, k, v; loss reads all three.
     auto numeric = [&](std::vector<double>& x) {
-      return test::numeric_gradient(x, [&] { return loss(q, k, v); }, 1e-6);
+      return test::numeric_gradient(
+          x, [&] { return loss(q, k, v); }, 1e-6);
     };
     check_close(dq, numeric(q), 1e-7, "dquery vs central differences");
     if (c.inputs != MhaInputs::SelfAttention) check_close(dk, numeric(k), 1e-7, "dkey vs central differences");
@@ -299,9 +300,9 @@ void check_fixture_tensor(const Tensor& got, const Tensor& ref, double tol, cons
 }  // namespace
 
 TEST_CASE("mha tape op and inference path match torch nn.MultiheadAttention fixtures") {
-  for (const char* name : {"self_bf_zero", "self_seq_plain", "self_bf_mask", "cross_kv_bf_zero_mask",
-                           "cross_kv_seq_zero", "cross_distinct_seq_mask", "cross_distinct_bf_zero", "self_bf_256",
-                           "cross_kv_bf_zero_512"}) {
+  for (const char* name :
+       {"self_bf_zero", "self_seq_plain", "self_bf_mask", "cross_kv_bf_zero_mask", "cross_kv_seq_zero",
+        "cross_distinct_seq_mask", "cross_distinct_bf_zero", "self_bf_256", "cross_kv_bf_zero_512"}) {
     CAPTURE(std::string(name));
     wf::NpzReader npz(test::fixture_path(std::string("kernels/mha_") + name + ".npz"));
     const int mode = int(npz.read("meta").to_int64()[3]);
@@ -380,8 +381,8 @@ TEST_CASE("mha gives the same bits with 1 and 2 OpenMP threads") {
       omp_set_num_threads(t + 1);
       Arena arena;
       MhaSaved saved;
-      mha_forward_f32(p.shape, w, inputs, p.query.data(), p.k().data(), p.v().data(), p.mask_ptr(), y[t].data(),
-                      arena, &saved);
+      mha_forward_f32(p.shape, w, inputs, p.query.data(), p.k().data(), p.v().data(), p.mask_ptr(), y[t].data(), arena,
+                      &saved);
       mha_backward_f32(p.shape, w, inputs, saved, dy.data(), dq[t].data(), dk[t].data(), nullptr, arena);
     }
     omp_set_num_threads(saved_threads);

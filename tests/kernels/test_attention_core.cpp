@@ -26,7 +26,7 @@ struct CoreCase {
   const char* name;
   int64_t batch, L, S, E, H;
   bool zero_attn, masked, shared_kv;  // shared_kv: one K/V sequence for every batch item
-  int64_t row_pad;                     // extra floats per row of q, k, v, ctx (views of wider rows)
+  int64_t row_pad;                    // extra floats per row of q, k, v, ctx (views of wider rows)
 };
 
 const CoreCase kCases[] = {
@@ -40,9 +40,9 @@ const CoreCase kCases[] = {
 
 struct CoreData {
   MhaShape shape;
-  int64_t ld = 0;                    // row stride of every view
-  std::vector<float> q, k, v, ctx;   // q, ctx: (B, L, ld); k, v: (B or 1, S, ld)
-  std::vector<uint8_t> mask;         // (B, S) or empty
+  int64_t ld = 0;                   // row stride of every view
+  std::vector<float> q, k, v, ctx;  // q, ctx: (B, L, ld); k, v: (B or 1, S, ld)
+  std::vector<uint8_t> mask;        // (B, S) or empty
   bool shared = false;
   explicit CoreData(const CoreCase& c, uint64_t seed) : shared(c.shared_kv) {
     shape.batch = c.batch;
@@ -96,7 +96,8 @@ struct CoreData {
           for (int64_t j = 0; j < S; ++j) sum += (logit[size_t(j)] = std::exp(logit[size_t(j)] - mx));
           for (int64_t e = 0; e < D; ++e) {
             double acc = 0;
-            for (int64_t j = 0; j < S; ++j) acc += logit[size_t(j)] / sum * double(v[size_t((kb * S + j) * ld + h * D + e)]);
+            for (int64_t j = 0; j < S; ++j)
+              acc += logit[size_t(j)] / sum * double(v[size_t((kb * S + j) * ld + h * D + e)]);
             out[size_t((b * L + i) * ld + h * D + e)] = acc;
           }
         }
@@ -184,7 +185,7 @@ TEST_CASE("attention core: a batch range outside the shape is an error") {
   CoreData d(kCases[2], 5);
   std::vector<float> out = d.ctx;
   std::vector<float> scratch(size_t(attention_core_scratch_floats(d.shape) + 16));
-  CHECK_THROWS_WITH_AS(attention_core_serial_f32(d.shape, d.qv(), d.kv(), d.vv(), nullptr, nullptr, d.cv(out), 1, 4,
-                                                 scratch.data()),
-                       doctest::Contains("batch range [1, 4)"), std::invalid_argument);
+  CHECK_THROWS_WITH_AS(
+      attention_core_serial_f32(d.shape, d.qv(), d.kv(), d.vv(), nullptr, nullptr, d.cv(out), 1, 4, scratch.data()),
+      doctest::Contains("batch range [1, 4)"), std::invalid_argument);
 }

@@ -18,22 +18,24 @@ Conv1dShape shape_of(int64_t N, int64_t Cin, int64_t L, int64_t Cout, int64_t k,
   return s;
 }
 const Conv1dShape kShapes[] = {
-    shape_of(1, 1, 1, 1, 1, 1, 0, 1),      shape_of(2, 3, 17, 5, 1, 1, 0, 1),   // pointwise (GEMM path)
-    shape_of(1, 17, 255, 3, 1, 1, 0, 1),   shape_of(2, 3, 17, 4, 3, 1, 1, 1),   // general
-    shape_of(1, 5, 255, 2, 5, 2, 2, 1),    shape_of(3, 2, 17, 3, 3, 3, 0, 2),
-    shape_of(1, 3, 1000, 2, 1, 2, 1, 1),   // k = 1 with stride / padding: the general path
+    shape_of(1, 1, 1, 1, 1, 1, 0, 1),    shape_of(2, 3, 17, 5, 1, 1, 0, 1),  // pointwise (GEMM path)
+    shape_of(1, 17, 255, 3, 1, 1, 0, 1), shape_of(2, 3, 17, 4, 3, 1, 1, 1),  // general
+    shape_of(1, 5, 255, 2, 5, 2, 2, 1),  shape_of(3, 2, 17, 3, 3, 3, 0, 2),
+    shape_of(1, 3, 1000, 2, 1, 2, 1, 1),  // k = 1 with stride / padding: the general path
 };
 }  // namespace
 
 TEST_CASE("conv1d: optimised vs reference (values to ±1e4)") {
   for (const Conv1dShape& s : kShapes) {
     const int64_t lout = s.out_len();
-    const Tensor x = test::wide_range_tensor({s.N * s.Cin * s.L}, 1), w = test::random_tensor({s.Cout * s.Cin * s.k}, 2),
-                 b = test::random_tensor({s.Cout}, 3), dy = test::random_tensor({s.N * s.Cout * lout}, 4);
+    const Tensor x = test::wide_range_tensor({s.N * s.Cin * s.L}, 1),
+                 w = test::random_tensor({s.Cout * s.Cin * s.k}, 2), b = test::random_tensor({s.Cout}, 3),
+                 dy = test::random_tensor({s.N * s.Cout * lout}, 4);
     Tensor y({s.N * s.Cout * lout}), yr({y.numel()}), dx({x.numel()}), dxr({x.numel()});
     conv1d_forward_f32(s, x.data(), w.data(), b.data(), y.data());
     conv1d_backward_input_f32(s, dy.data(), w.data(), dx.data());
-    const std::vector<double> xd = test::to_double(x), wd = test::to_double(w), bd = test::to_double(b), dyd = test::to_double(dy);
+    const std::vector<double> xd = test::to_double(x), wd = test::to_double(w), bd = test::to_double(b),
+                              dyd = test::to_double(dy);
     std::vector<double> yd(size_t(y.numel())), dxd(size_t(x.numel()), 0.0);
     ref::conv1d_forward_ref<double>(s, xd.data(), wd.data(), bd.data(), yd.data());
     ref::conv1d_backward_input_ref<double>(s, dyd.data(), wd.data(), dxd.data());
@@ -50,7 +52,8 @@ TEST_CASE("conv1d: optimised vs reference (values to ±1e4)") {
 TEST_CASE("conv1d: input gradient vs central differences in double") {
   for (const Conv1dShape& s : {shape_of(2, 3, 11, 4, 3, 2, 1, 2), shape_of(1, 4, 9, 3, 1, 1, 0, 1)}) {
     const std::vector<double> x = test::random_doubles(size_t(s.N * s.Cin * s.L), 1),
-                              w = test::random_doubles(size_t(s.Cout * s.Cin * s.k), 2), b = test::random_doubles(size_t(s.Cout), 3),
+                              w = test::random_doubles(size_t(s.Cout * s.Cin * s.k), 2),
+                              b = test::random_doubles(size_t(s.Cout), 3),
                               r = test::random_doubles(size_t(s.N * s.Cout * s.out_len()), 4);
     const auto f = [&](const std::vector<double>& in) {
       std::vector<double> y(r.size());
@@ -66,7 +69,8 @@ TEST_CASE("conv1d: input gradient vs central differences in double") {
 TEST_CASE("conv1d: tape op vs torch fixtures") {
   for (const char* name : {"conv1d_general", "conv1d_k5_pad2", "conv1d_pointwise"}) {
     const auto z = test::open_kernel_fixture(name);
-    const Tensor x = test::fixture_tensor(z, "x"), w = test::fixture_tensor(z, "weight"), r = test::fixture_tensor(z, "r");
+    const Tensor x = test::fixture_tensor(z, "x"), w = test::fixture_tensor(z, "weight"),
+                 r = test::fixture_tensor(z, "r");
     const Tensor b = z.has("bias") ? test::fixture_tensor(z, "bias") : Tensor();
     const std::vector<int64_t> p = test::fixture_ints(z, "params");
     Tape tape;

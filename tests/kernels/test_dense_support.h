@@ -29,7 +29,9 @@ constexpr double kGradTol = 1e-4;
 inline wf::NpzReader open_kernel_fixture(const std::string& name) {
   return wf::NpzReader(fixture_path("kernels/" + name + ".npz"));
 }
-inline Tensor fixture_tensor(const wf::NpzReader& z, const std::string& key) { return z.read(key).to_tensor(z.path(), key); }
+inline Tensor fixture_tensor(const wf::NpzReader& z, const std::string& key) {
+  return z.read(key).to_tensor(z.path(), key);
+}
 inline std::vector<int64_t> fixture_ints(const wf::NpzReader& z, const std::string& key) {
   return z.read(key).to_int64(z.path(), key);
 }

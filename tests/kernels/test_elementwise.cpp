@@ -19,8 +19,8 @@ struct ShapePair {
 // The patterns the models use plus awkward ones: same shape, trailing (T, D) + (D), middle
 // (B, T, D)·(B, 1, D), outer (T, 1)·(1, D), scalar-like (1) against 4-D, broadcasting on both sides.
 const ShapePair kPairs[] = {
-    {{17, 3}, {17, 3}},       {{255, 17}, {17}},        {{3, 17, 5}, {3, 1, 5}}, {{17, 1}, {1, 255}},
-    {{1}, {2, 3, 4, 5}},      {{2, 1, 4, 1}, {3, 1, 6}}, {{1000}, {1000}},       {{1, 1}, {3, 1}},
+    {{17, 3}, {17, 3}},  {{255, 17}, {17}},         {{3, 17, 5}, {3, 1, 5}}, {{17, 1}, {1, 255}},
+    {{1}, {2, 3, 4, 5}}, {{2, 1, 4, 1}, {3, 1, 6}}, {{1000}, {1000}},        {{1, 1}, {3, 1}},
 };
 const BinaryOp kOps[] = {BinaryOp::Add, BinaryOp::Sub, BinaryOp::Mul, BinaryOp::Div};
 
@@ -110,10 +110,14 @@ TEST_CASE("unary ops: optimised vs reference, gradients vs central differences, 
     UnaryOp op;
     bool positive;  // domain x > 0
   };
-  const Case cases[] = {{"unary_exp", UnaryOp::Exp, false},          {"unary_log", UnaryOp::Log, true},
-                        {"unary_sqrt", UnaryOp::Sqrt, true},         {"unary_square", UnaryOp::Square, false},
-                        {"unary_reciprocal", UnaryOp::Reciprocal, true}, {"unary_clamp_min", UnaryOp::ClampMin, false},
-                        {"unary_abs", UnaryOp::Abs, false},          {"unary_neg", UnaryOp::Neg, false},
+  const Case cases[] = {{"unary_exp", UnaryOp::Exp, false},
+                        {"unary_log", UnaryOp::Log, true},
+                        {"unary_sqrt", UnaryOp::Sqrt, true},
+                        {"unary_square", UnaryOp::Square, false},
+                        {"unary_reciprocal", UnaryOp::Reciprocal, true},
+                        {"unary_clamp_min", UnaryOp::ClampMin, false},
+                        {"unary_abs", UnaryOp::Abs, false},
+                        {"unary_neg", UnaryOp::Neg, false},
                         {"unary_scale", UnaryOp::Scale, false}};
   for (const Case& c : cases) {
     const auto z = test::open_kernel_fixture(c.fixture);

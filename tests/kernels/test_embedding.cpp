@@ -72,7 +72,8 @@ TEST_CASE("embeddings vs the release's torch formulas (fixtures)") {
                       "positional encoding, window rows");
     for (size_t i = size_t(window_rows); i < positions.size(); ++i) {
       double worst = 0;
-      for (int64_t j = 0; j < 512; ++j) worst = std::fmax(worst, std::fabs(got.at(int64_t(i), j) - want.at(int64_t(i), j)));
+      for (int64_t j = 0; j < 512; ++j)
+        worst = std::fmax(worst, std::fabs(got.at(int64_t(i), j) - want.at(int64_t(i), j)));
       INFO("position " << positions[i] << ": max|diff| " << worst);
       CHECK(worst <= 2.0 * std::ldexp(1.0, -24) * double(positions[i]) * 2.0);
     }

@@ -40,9 +40,9 @@ const char* trans_name(Trans t) { return t == Trans::No ? "N" : "T"; }
 
 std::string describe(const Problem& p) {
   char b[160];
-  std::snprintf(b, sizeof b, "%s%s M=%lld N=%lld K=%lld lda=%lld ldb=%lld ldc=%lld alpha=%g beta=%g",
-                trans_name(p.ta), trans_name(p.tb), (long long)p.M, (long long)p.N, (long long)p.K,
-                (long long)p.lda, (long long)p.ldb, (long long)p.ldc, p.alpha, p.beta);
+  std::snprintf(b, sizeof b, "%s%s M=%lld N=%lld K=%lld lda=%lld ldb=%lld ldc=%lld alpha=%g beta=%g", trans_name(p.ta),
+                trans_name(p.tb), (long long)p.M, (long long)p.N, (long long)p.K, (long long)p.lda, (long long)p.ldb,
+                (long long)p.ldc, p.alpha, p.beta);
   return b;
 }
 
@@ -174,7 +174,8 @@ TEST_CASE("gemm: cpu dispatch names a kernel of the active ISA") {
   const std::string name = gemm_f32_kernel_name();
   MESSAGE("active gemm kernel: " << name << " (isa " << std::string(isa_name(active_isa())) << ")");
   CHECK(name.find(std::string("gemm_f32_") + isa_name(active_isa()) + "_") == 0);
-  for (Isa isa : supported_isas()) CHECK(std::string(gemm_f32_kernel_name(isa)).find(isa_name(isa)) != std::string::npos);
+  for (Isa isa : supported_isas())
+    CHECK(std::string(gemm_f32_kernel_name(isa)).find(isa_name(isa)) != std::string::npos);
 }
 
 TEST_CASE("gemm: every kernel vs gemm_ref<double> on sizes 1, 3, 17, 255, all transpositions") {
@@ -241,8 +242,8 @@ TEST_CASE("gemm: K = 0 gives beta·C, and beta = 0 never reads C (NaN stays out)
     for (float c : C) CHECK(c == 8.f);
     std::vector<float> big_c(300 * 200, std::numeric_limits<float>::quiet_NaN());
     const std::vector<float> big_a(300 * 50, 0.5f), big_b(50 * 200, 0.25f);
-    gemm_f32_isa(isa, Trans::No, Trans::No, 300, 200, 50, 2.f, big_a.data(), 50, big_b.data(), 200, 0.f,
-                 big_c.data(), 200);
+    gemm_f32_isa(isa, Trans::No, Trans::No, 300, 200, 50, 2.f, big_a.data(), 50, big_b.data(), 200, 0.f, big_c.data(),
+                 200);
     for (float c : big_c) CHECK(c == 12.5f);
 
     std::vector<float> c0 = {1.f, 2.f, 3.f, 4.f};
@@ -266,8 +267,8 @@ TEST_CASE("gemm: the velocity network's shapes (rows 256, y = x·Wᵀ)") {
     const Reference r = reference(p);
     for (Isa isa : supported_isas()) {
       std::vector<float> C = p.C0;
-      gemm_f32_isa(isa, Trans::No, Trans::Yes, p.M, p.N, p.K, 1.f, p.A.data(), p.lda, p.B.data(), p.ldb, 0.f,
-                   C.data(), p.ldc);
+      gemm_f32_isa(isa, Trans::No, Trans::Yes, p.M, p.N, p.K, 1.f, p.A.data(), p.lda, p.B.data(), p.ldb, 0.f, C.data(),
+                   p.ldc);
       check_against(p, r, C, std::string("model shape, ") + isa_name(isa));
     }
   }
@@ -277,8 +278,8 @@ TEST_CASE("gemm: 1 vs 2 threads give the same bits, every ISA") {
   struct Shape3 {
     int64_t M, N, K;
   };
-  const Shape3 shapes[] = {{256, 512, 512}, {256, 1536, 512}, {256, 512, 1024}, {255, 1000, 17}, {1000, 33, 700},
-                           {64, 4100, 40},  {17, 3, 1000}};
+  const Shape3 shapes[] = {{256, 512, 512}, {256, 1536, 512}, {256, 512, 1024}, {255, 1000, 17},
+                           {1000, 33, 700}, {64, 4100, 40},   {17, 3, 1000}};
   const int saved = omp_get_max_threads();
   uint64_t seed = 11000;
   for (const Shape3& s : shapes)
@@ -307,8 +308,7 @@ TEST_CASE("gemm: calls from inside a parallel region (one thread each) agree wit
   std::vector<std::vector<float>> outs(4, p.C0);
 #pragma omp parallel for num_threads(2)
   for (int r = 0; r < 4; ++r)
-    gemm_f32(p.ta, p.tb, p.M, p.N, p.K, 1.f, p.A.data(), p.lda, p.B.data(), p.ldb, 0.f, outs[size_t(r)].data(),
-             p.ldc);
+    gemm_f32(p.ta, p.tb, p.M, p.N, p.K, 1.f, p.A.data(), p.lda, p.B.data(), p.ldb, 0.f, outs[size_t(r)].data(), p.ldc);
   for (const auto& o : outs) CHECK(std::memcmp(o.data(), serial.data(), o.size() * sizeof(float)) == 0);
 }
 
@@ -330,7 +330,8 @@ TEST_CASE("gemm: bad arguments are clear errors, not crashes") {
                       std::invalid_argument);
 }
 
-TEST_CASE("gemm: micro_strided_a (A read in place with its k steps a_step apart) = micro on the packed copy, bit for bit") {
+TEST_CASE(
+    "gemm: micro_strided_a (A read in place with its k steps a_step apart) = micro on the packed copy, bit for bit") {
   // The attention core's P·v reads its A panel straight out of a wider block (attention.cpp): every
   // tile shape, a_step of MR and wider, partial rows and columns, beta 0 and 1.
   uint64_t seed = 9100;
@@ -350,7 +351,9 @@ TEST_CASE("gemm: micro_strided_a (A read in place with its k steps a_step apart)
         for (int m : {MR, std::max(1, MR - 3)})
           for (int n : {NR, std::max(1, NR - 5)})
             for (float beta : {0.f, 1.f}) {
-              CAPTURE(beta); CAPTURE(m); CAPTURE(n);
+              CAPTURE(beta);
+              CAPTURE(m);
+              CAPTURE(n);
               const int64_t ldc = NR + 2;
               const Tensor c0 = test::random_tensor({MR * ldc}, ++seed);
               std::vector<float> want(c0.data(), c0.data() + c0.numel()), got = want;

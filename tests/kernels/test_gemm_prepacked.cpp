@@ -32,8 +32,8 @@ using stacom::test::GemmData;
 // Sizes: one k-block and several (K above 1.25·kc for every kernel: kc ≤ 512), panels cut at odd
 // column counts, rows below and above one micro-tile, tiny and network-like shapes.
 const GemmCase kCases[] = {
-    {1, 1, 1, Trans::Yes, 0},     {3, 17, 5, Trans::No, 2},    {17, 49, 33, Trans::Yes, 3},
-    {37, 100, 700, Trans::Yes, 1}, {64, 235, 512, Trans::Yes, 0}, {129, 97, 1100, Trans::No, 5},
+    {1, 1, 1, Trans::Yes, 0},        {3, 17, 5, Trans::No, 2},      {17, 49, 33, Trans::Yes, 3},
+    {37, 100, 700, Trans::Yes, 1},   {64, 235, 512, Trans::Yes, 0}, {129, 97, 1100, Trans::No, 5},
     {256, 1024, 512, Trans::Yes, 0}, {9, 4100, 40, Trans::Yes, 0},
 };
 
@@ -67,12 +67,14 @@ TEST_CASE("gemm_prepacked: every ISA vs gemm_ref<double> + bias, beta 0 and 1") 
               continue;
             }
             const double ref = C[e] + double(d.bias[size_t(j)]);
-            const double bound = gamma * (S[e] + std::fabs(double(beta) * d.C0[e]) + std::fabs(double(d.bias[size_t(j)]))) +
-                                 std::numeric_limits<float>::denorm_min();
+            const double bound =
+                gamma * (S[e] + std::fabs(double(beta) * d.C0[e]) + std::fabs(double(d.bias[size_t(j)]))) +
+                std::numeric_limits<float>::denorm_min();
             const double diff = std::fabs(double(out[e]) - ref);
             worst = std::max(worst, std::isnan(diff) ? INFINITY : diff / bound);
           }
-        INFO(isa_name(isa) << " " << pb.kernel_name() << " " << d.str() << " beta=" << beta << " worst diff/bound=" << worst);
+        INFO(isa_name(isa) << " " << pb.kernel_name() << " " << d.str() << " beta=" << beta
+                           << " worst diff/bound=" << worst);
         CHECK(worst <= 1.0);
         CHECK(padding_intact);
       }

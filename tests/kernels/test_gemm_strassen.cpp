@@ -41,8 +41,8 @@ using stacom::test::GemmData;
 // Rows below one register tile per half (all rows plain), odd M (a left-over row), several k-blocks per
 // half (K/2 above 1.25·kc = 640), partial panels, network shapes.
 const GemmCase kCases[] = {
-    {1, 2, 2, Trans::Yes, 0},      {5, 34, 18, Trans::No, 1},      {16, 64, 64, Trans::Yes, 0},
-    {17, 98, 130, Trans::Yes, 3},  {33, 100, 1400, Trans::No, 2},  {128, 512, 512, Trans::Yes, 0},
+    {1, 2, 2, Trans::Yes, 0},        {5, 34, 18, Trans::No, 1},       {16, 64, 64, Trans::Yes, 0},
+    {17, 98, 130, Trans::Yes, 3},    {33, 100, 1400, Trans::No, 2},   {128, 512, 512, Trans::Yes, 0},
     {129, 1536, 512, Trans::Yes, 0}, {128, 512, 1024, Trans::Yes, 1}, {64, 2050, 40, Trans::Yes, 0},
 };
 
@@ -67,8 +67,8 @@ Reference reference(const GemmData& d, float beta, int mr) {
   std::vector<double> Bs(size_t(kh * nh));
   for (int64_t k = 0; k < kh; ++k)
     for (int64_t j = 0; j < nh; ++j)
-      Bs[size_t(k * nh + j)] = std::fabs(d.b(k, j)) + std::fabs(d.b(k, j + nh)) + std::fabs(d.b(k + kh, j)) +
-                               std::fabs(d.b(k + kh, j + nh));
+      Bs[size_t(k * nh + j)] =
+          std::fabs(d.b(k, j)) + std::fabs(d.b(k, j + nh)) + std::fabs(d.b(k + kh, j)) + std::fabs(d.b(k + kh, j + nh));
   const double u = std::ldexp(1.0, -24), n = double(kh + 8), gamma = n * u / (1 - n * u);
   std::vector<double> As(static_cast<size_t>(kh));
   for (int64_t i = 0; i < cs.M; ++i) {
@@ -76,7 +76,8 @@ Reference reference(const GemmData& d, float beta, int mr) {
     const int64_t i0 = halved ? i % mh : i;
     for (int64_t k = 0; k < kh; ++k) {
       double s = std::fabs(d.A[size_t(i0 * d.lda + k)]) + std::fabs(d.A[size_t(i0 * d.lda + k + kh)]);
-      if (halved) s += std::fabs(d.A[size_t((i0 + mh) * d.lda + k)]) + std::fabs(d.A[size_t((i0 + mh) * d.lda + k + kh)]);
+      if (halved)
+        s += std::fabs(d.A[size_t((i0 + mh) * d.lda + k)]) + std::fabs(d.A[size_t((i0 + mh) * d.lda + k + kh)]);
       As[size_t(k)] = s;
     }
     for (int64_t j = 0; j < cs.N; ++j) {
@@ -138,7 +139,8 @@ TEST_CASE("gemm_strassen: the fused GELU = the product, then the activation, bit
   for_each_strassen_product(3300, [](const GemmData& d, Isa isa, const PrepackedB& pb) {
     const GemmCase& cs = d.c;
     std::vector<float> fused = d.C0, plain = d.C0;
-    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, fused.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, fused.data(), d.ldc, d.bias.data(),
+                       GemmActivation::GeluErf);
     gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 0.f, plain.data(), d.ldc, d.bias.data());
     for (int64_t i = 0; i < cs.M; ++i) {
       float* row = plain.data() + i * d.ldc;
@@ -179,16 +181,19 @@ TEST_CASE("gemm_strassen: 1 vs 2 threads give the same bits, every ISA") {
     const GemmCase& cs = d.c;
     std::vector<float> one = d.C0, two = d.C0;
     omp_set_num_threads(1);
-    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, one.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, one.data(), d.ldc, d.bias.data(),
+                       GemmActivation::GeluErf);
     omp_set_num_threads(2);
-    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, two.data(), d.ldc, d.bias.data(), GemmActivation::GeluErf);
+    gemm_f32_prepacked(cs.M, cs.K, d.A.data(), d.lda, pb, 1.f, two.data(), d.ldc, d.bias.data(),
+                       GemmActivation::GeluErf);
     INFO(isa_name(isa) << " " << d.str());
     CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(float)) == 0);
   });
   omp_set_num_threads(saved);
 }
 
-TEST_CASE("gemm_strassen: micro_dual writes micro's bits to C and the same product to C2; pack_a_sum = pack_a of the sum") {
+TEST_CASE(
+    "gemm_strassen: micro_dual writes micro's bits to C and the same product to C2; pack_a_sum = pack_a of the sum") {
   std::mt19937_64 rng(77);
   std::uniform_real_distribution<float> u(-1.f, 1.f);
   for (Isa isa : test::supported_gemm_isas())
@@ -239,8 +244,8 @@ TEST_CASE("gemm_strassen: micro_dual writes micro's bits to C and the same produ
               CHECK(std::memcmp(c2.data(), c2_ref.data(), c2.size() * sizeof(float)) == 0);
               // C2 null: C alone, as micro.
               std::vector<float> c_only = C0;
-              kern.micro_dual(kc, ap_ref.data(), bpa, nullptr, m, n, ldc, c_only.data(), 1.f, beta, bias1.data(), nullptr,
-                              0.f, 0.f, nullptr);
+              kern.micro_dual(kc, ap_ref.data(), bpa, nullptr, m, n, ldc, c_only.data(), 1.f, beta, bias1.data(),
+                              nullptr, 0.f, 0.f, nullptr);
               CHECK(std::memcmp(c_only.data(), c_ref.data(), c.size() * sizeof(float)) == 0);
             }
       }
@@ -262,7 +267,8 @@ TEST_CASE("gemm_strassen: choice, sizes and errors") {
                        doctest::Contains("even"), std::invalid_argument);
   // The operands are 32-wide panels where they tie with the default's 48 (768 = 16·48 = 24·32).
   if (isa_supported(Isa::Avx512)) {
-    CHECK(std::string(PrepackedB::kernel_name_for(Isa::Avx512, 1536, GemmAlgorithm::Strassen)) == "gemm_f32_avx512_8x32");
+    CHECK(std::string(PrepackedB::kernel_name_for(Isa::Avx512, 1536, GemmAlgorithm::Strassen)) ==
+          "gemm_f32_avx512_8x32");
     CHECK(std::string(PrepackedB::kernel_name_for(Isa::Avx512, 1536)) == "gemm_f32_avx512_8x48");
   }
   // K mismatch is still caught for a Strassen B.

@@ -72,7 +72,8 @@ TEST_CASE("layer_norm row kernels match the double reference (odd sizes, values 
             const float* bta = affine ? beta.data() : nullptr;
             // Reference in double on the same float inputs.
             std::vector<double> xd = to_double(x), gd = to_double(gamma), bd = to_double(beta), dyd = to_double(dy);
-            std::vector<double> yref(size_t(rows * d)), mref(static_cast<size_t>(rows)), rref(static_cast<size_t>(rows)), dxref(size_t(rows * d));
+            std::vector<double> yref(size_t(rows * d)), mref(static_cast<size_t>(rows)),
+                rref(static_cast<size_t>(rows)), dxref(size_t(rows * d));
             layer_norm_forward_ref<double>(xd.data(), rows, d, affine ? gd.data() : nullptr,
                                            affine ? bd.data() : nullptr, eps, yref.data(), mref.data(), rref.data());
             layer_norm_backward_ref<double>(xd.data(), mref.data(), rref.data(), dyd.data(), rows, d,
@@ -104,7 +105,8 @@ TEST_CASE("layer_norm reference backward matches central differences in double")
       CAPTURE(d);
       const int64_t rows = 2;
       std::vector<double> x = test::random_doubles(size_t(rows * d), 7 + uint64_t(d), -2, 2);
-      std::vector<double> gamma = test::random_doubles(size_t(d), 8, 0.5, 1.5), beta = test::random_doubles(size_t(d), 9);
+      std::vector<double> gamma = test::random_doubles(size_t(d), 8, 0.5, 1.5),
+                          beta = test::random_doubles(size_t(d), 9);
       std::vector<double> r = test::random_doubles(size_t(rows * d), 10);
       const double eps = 1e-5;
       const double* g = affine ? gamma.data() : nullptr;
@@ -116,10 +118,12 @@ TEST_CASE("layer_norm reference backward matches central differences in double")
         for (size_t i = 0; i < y.size(); ++i) l += y[i] * r[i];
         return l;
       };
-      std::vector<double> y(x.size()), mean(static_cast<size_t>(rows)), rstd(static_cast<size_t>(rows)), dx(x.size(), 0.0);
+      std::vector<double> y(x.size()), mean(static_cast<size_t>(rows)), rstd(static_cast<size_t>(rows)),
+          dx(x.size(), 0.0);
       layer_norm_forward_ref<double>(x.data(), rows, d, g, b, eps, y.data(), mean.data(), rstd.data());
       layer_norm_backward_ref<double>(x.data(), mean.data(), rstd.data(), r.data(), rows, d, g, dx.data());
-      const std::vector<double> numeric = test::numeric_gradient(x, [&] { return loss(x); }, 1e-6);
+      const std::vector<double> numeric = test::numeric_gradient(
+          x, [&] { return loss(x); }, 1e-6);
       const auto rep = test::compare(dx.data(), numeric.data(), int64_t(x.size()));
       // d = 1: the output is the constant β, the gradient is exactly 0.
       CHECK_MESSAGE(rep.max_abs_diff <= 1e-7 * rep.max_abs_ref + 1e-8, rep.str());
@@ -170,7 +174,8 @@ TEST_CASE("layer_norm tape op accumulates when its input is used twice, and skip
   Var ox = once.input(x, true);
   Var oy = layer_norm(once, ox, Tensor(), Tensor(), 1e-6f);
   once.backward(oy, &r);
-  for (int64_t i = 0; i < x.numel(); ++i) CHECK(tape.grad(vx).data()[i] == doctest::Approx(2 * once.grad(ox).data()[i]).epsilon(1e-6));
+  for (int64_t i = 0; i < x.numel(); ++i)
+    CHECK(tape.grad(vx).data()[i] == doctest::Approx(2 * once.grad(ox).data()[i]).epsilon(1e-6));
   Tape constant;
   Var cx = constant.input(x, false);
   Var cy = layer_norm(constant, cx, Tensor(), Tensor(), 1e-6f);
@@ -183,7 +188,8 @@ TEST_CASE("layer_norm gives the same bits with 1 and 2 OpenMP threads") {
   const Tensor x = test::random_tensor({rows, d}, 5, -3.f, 3.f), dy = test::random_tensor({rows, d}, 6);
   const Tensor gamma = test::random_tensor({d}, 7), beta = test::random_tensor({d}, 8);
   Tensor y[2] = {Tensor({rows, d}), Tensor({rows, d})}, dx[2] = {Tensor({rows, d}), Tensor({rows, d})};
-  std::vector<LayerNormRowStats> stats[2] = {std::vector<LayerNormRowStats>(rows), std::vector<LayerNormRowStats>(rows)};
+  std::vector<LayerNormRowStats> stats[2] = {std::vector<LayerNormRowStats>(rows),
+                                             std::vector<LayerNormRowStats>(rows)};
   const int saved = omp_get_max_threads();
   for (int t = 0; t < 2; ++t) {
     omp_set_num_threads(t + 1);
@@ -204,7 +210,7 @@ TEST_CASE("layer_norm_modulated: the release's AdaLN, LN(x)·(1 + scale_t) + shi
     const int64_t period = 5, rows = 3 * period, stride = 2 * d + 7;
     const Tensor x = test::random_tensor({rows, d}, 11, -4.f, 4.f);
     const Tensor table = test::random_tensor({period, stride}, 12, -0.5f, 0.5f);  // scale and shift
-    Tensor mod({period, stride});                                                // [1 + scale | shift]
+    Tensor mod({period, stride});                                                 // [1 + scale | shift]
     for (int64_t t = 0; t < period; ++t)
       for (int64_t e = 0; e < stride; ++e) mod.at(t, e) = table.at(t, e) + (e < d ? 1.f : 0.f);
     Tensor y({rows, d});

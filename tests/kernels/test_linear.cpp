@@ -52,8 +52,9 @@ TEST_CASE("linear: optimised vs reference on odd sizes and values to ±1e4") {
 
 TEST_CASE("linear: input gradient vs central differences in double") {
   const int64_t rows = 3, in = 7, out = 5;
-  const std::vector<double> x = test::random_doubles(size_t(rows * in), 1), w = test::random_doubles(size_t(out * in), 2),
-                            b = test::random_doubles(size_t(out), 3), r = test::random_doubles(size_t(rows * out), 4);
+  const std::vector<double> x = test::random_doubles(size_t(rows * in), 1),
+                            w = test::random_doubles(size_t(out * in), 2), b = test::random_doubles(size_t(out), 3),
+                            r = test::random_doubles(size_t(rows * out), 4);
   const auto f = [&](const std::vector<double>& xin) {
     std::vector<double> y(size_t(rows * out));
     ref::linear_forward_ref<double>(xin.data(), w.data(), b.data(), rows, in, out, y.data());
@@ -67,7 +68,8 @@ TEST_CASE("linear: input gradient vs central differences in double") {
 TEST_CASE("linear: tape op vs torch nn.Linear fixtures") {
   for (const char* name : {"linear_2d", "linear_3d", "linear_nobias"}) {
     const auto z = test::open_kernel_fixture(name);
-    const Tensor x = test::fixture_tensor(z, "x"), w = test::fixture_tensor(z, "weight"), r = test::fixture_tensor(z, "r");
+    const Tensor x = test::fixture_tensor(z, "x"), w = test::fixture_tensor(z, "weight"),
+                 r = test::fixture_tensor(z, "r");
     const Tensor b = z.has("bias") ? test::fixture_tensor(z, "bias") : Tensor();
     Tape tape;
     const Var vx = tape.input(x, true);
@@ -88,7 +90,8 @@ TEST_CASE("linear: bad shapes are clear errors") {
 
 TEST_CASE("linear: 1 vs 2 threads bit for bit") {
   const int64_t rows = 256, in = 96, out = 130;
-  const Tensor x = test::random_tensor({rows, in}, 5), w = test::random_tensor({out, in}, 6), b = test::random_tensor({out}, 7);
+  const Tensor x = test::random_tensor({rows, in}, 5), w = test::random_tensor({out, in}, 6),
+               b = test::random_tensor({out}, 7);
   const Tensor dy = test::random_tensor({rows, out}, 8);
   test::check_threads_bitwise(
       [&](std::vector<float>& o) {

@@ -15,7 +15,8 @@ TEST_CASE("loss: optimised vs reference, values to ±1e4") {
       for (Reduction red : {Reduction::Mean, Reduction::Sum}) {
         const Tensor a = test::wide_range_tensor({n}, 1), b = test::wide_range_tensor({n}, 2);
         const float got = loss_forward_f32(kind, red, a.data(), b.data(), n);
-        const double want = ref::loss_forward_ref<double>(kind, red, test::to_double(a).data(), test::to_double(b).data(), n);
+        const double want =
+            ref::loss_forward_ref<double>(kind, red, test::to_double(a).data(), test::to_double(b).data(), n);
         INFO("n " << n << " kind " << int(kind) << " red " << int(red));
         CHECK(double(got) == doctest::Approx(want).epsilon(1e-7));
         Tensor da({n}), db({n}), dar({n}), dbr({n});

@@ -37,7 +37,8 @@ TEST_CASE("reduce: optimised vs reference over last, middle and first dims, valu
 
 TEST_CASE("reduce: backward vs central differences in double") {
   const int64_t outer = 2, n = 5, inner = 3;
-  const std::vector<double> x = test::random_doubles(size_t(outer * n * inner), 1), r = test::random_doubles(size_t(outer * inner), 2);
+  const std::vector<double> x = test::random_doubles(size_t(outer * n * inner), 1),
+                            r = test::random_doubles(size_t(outer * inner), 2);
   for (bool is_mean : {false, true}) {
     const auto f = [&](const std::vector<double>& in) {
       std::vector<double> y(size_t(outer * inner));

@@ -6,8 +6,8 @@
 
 #include <cmath>
 #include <cstring>
-#include <string>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "kernels/autodiff/softmax.h"
@@ -120,7 +120,8 @@ TEST_CASE("softmax reference backward matches central differences in double") {
     std::vector<double> y(x.size()), dx(x.size(), 0.0);
     softmax_forward_ref<double>(x.data(), rows, n, y.data());
     softmax_backward_ref<double>(y.data(), r.data(), rows, n, dx.data());
-    const std::vector<double> numeric = test::numeric_gradient(x, [&] { return loss(x); }, 1e-6);
+    const std::vector<double> numeric = test::numeric_gradient(
+        x, [&] { return loss(x); }, 1e-6);
     const auto rep = test::compare(dx.data(), numeric.data(), int64_t(x.size()));
     CHECK_MESSAGE(rep.max_abs_diff <= 1e-7 * rep.max_abs_ref + 1e-9, rep.str());
   }
@@ -171,7 +172,7 @@ TEST_CASE("softmax_rows: several strided rows at once give each row's softmax_ro
   for (int64_t j = 0; j < n; ++j) x.at(6, j) = -inf;
   Tensor one = x.clone(), many = x.clone(), out({rows, ld});
   for (int64_t i = 0; i < rows; ++i) softmax_row_f32(&one.at(i, 0), n, &one.at(i, 0));
-  softmax_rows_f32(x.data(), ld, rows, n, out.data(), ld);  // out of place
+  softmax_rows_f32(x.data(), ld, rows, n, out.data(), ld);      // out of place
   softmax_rows_f32(many.data(), ld, rows, n, many.data(), ld);  // in place
   for (int64_t i = 0; i < rows; ++i) {
     CAPTURE(i);
@@ -244,8 +245,10 @@ TEST_CASE("softmax columns (attention's transposed logits): e·(1/Σ) = the doub
                 continue;
               }
               for (int64_t r = 0; r < rows; ++r) got[size_t(c * n + r)] = double(x.at(r, c)) * double(inv.at(c));
-              if (zero_logit) got[size_t(c * n + rows)] = double(ze.at(c)) * double(inv.at(c));
-              else CHECK(ze.at(c) == 0.f);
+              if (zero_logit)
+                got[size_t(c * n + rows)] = double(ze.at(c)) * double(inv.at(c));
+              else
+                CHECK(ze.at(c) == 0.f);
             }
             CHECK(dead_zero);
             const auto cmp = test::compare(got.data(), ref.data(), cols * n);
@@ -261,8 +264,8 @@ TEST_CASE("softmax columns: a column with a NaN, a +inf or only -inf logits is N
     CAPTURE(std::string(var.name));
     const int64_t rows = 9, ld = 16;
     Tensor x = test::random_tensor({rows, ld}, 31);
-    x.at(4, 0) = nan;                                  // column 0: one NaN
-    x.at(2, 1) = inf;                                  // column 1: +inf
+    x.at(4, 0) = nan;                                      // column 0: one NaN
+    x.at(2, 1) = inf;                                      // column 1: +inf
     for (int64_t r = 0; r < rows; ++r) x.at(r, 2) = -inf;  // column 2: every key masked
     Tensor inv({ld}), ze({ld});
     var.columns(x.data(), ld, rows, 4, false, inv.data(), ze.data());

@@ -17,11 +17,15 @@ namespace stacom::test {
 // The box [lo, hi]: corner i takes hi on axis a when bit a of i is set; two outward triangles per face.
 inline geometry::TriMesh box_mesh(const geometry::Vec3& lo, const geometry::Vec3& hi) {
   geometry::TriMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
+  for (int i = 0; i < 8; ++i)
+    m.vertices.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
   // Per face: the four corners counter-clockwise seen from outside, split along one diagonal.
-  const std::array<std::array<int32_t, 4>, 6> quads = {{{0, 4, 6, 2}, {1, 3, 7, 5},    // −x, +x
-                                                         {0, 1, 5, 4}, {2, 6, 7, 3},    // −y, +y
-                                                         {0, 2, 3, 1}, {4, 5, 7, 6}}};  // −z, +z
+  const std::array<std::array<int32_t, 4>, 6> quads = {{{0, 4, 6, 2},
+                                                        {1, 3, 7, 5},  // −x, +x
+                                                        {0, 1, 5, 4},
+                                                        {2, 6, 7, 3},  // −y, +y
+                                                        {0, 2, 3, 1},
+                                                        {4, 5, 7, 6}}};  // −z, +z
   for (const auto& q : quads) {
     m.faces.push_back({q[0], q[1], q[2]});
     m.faces.push_back({q[0], q[2], q[3]});

@@ -49,8 +49,10 @@ void check_same_metrics(const nlohmann::json& j, const metrics::EvalReport& r) {
   for (const metrics::MetricValue& v : r.values) {
     CAPTURE(v.key);
     REQUIRE(j["metrics"].contains(v.key));
-    if (std::isfinite(v.value)) CHECK(j["metrics"][v.key].get<double>() == doctest::Approx(v.value).epsilon(1e-12));
-    else CHECK(j["metrics"][v.key].is_null());
+    if (std::isfinite(v.value))
+      CHECK(j["metrics"][v.key].get<double>() == doctest::Approx(v.value).epsilon(1e-12));
+    else
+      CHECK(j["metrics"][v.key].is_null());
   }
   CHECK(j["skipped"].size() == r.skipped.size());
 }
@@ -117,8 +119,8 @@ TEST_CASE("stacom eval against the release's gt_contact.npz") {
     for (int64_t t = 0; t < labels.frames; ++t) g.transl[size_t((p * labels.frames + t) * 3)] += p ? -5.f : 5.f;
   test::fill_joints(g);
   output::write_motion_npz(dir + "/gen.npz", g);
-  const test::CliRun r = run_stacom(
-      "eval --json --generated " + dir + "/gen.npz --ground-truth " + *contacts + " --object " + *mesh, dir);
+  const test::CliRun r =
+      run_stacom("eval --json --generated " + dir + "/gen.npz --ground-truth " + *contacts + " --object " + *mesh, dir);
   REQUIRE(r.exit_code == 0);
   const nlohmann::json j = nlohmann::json::parse(r.out);
   const int64_t positives = std::count(labels.valid.begin(), labels.valid.end(), uint8_t(1));

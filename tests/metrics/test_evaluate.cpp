@@ -70,9 +70,11 @@ output::MotionFile padded(const output::MotionFile& m, int64_t extra) {
           std::copy_n(&m.body_pose[size_t(src * 63)], 63, &out.body_pose[size_t(dst * 63)]);
         }
         for (int k = 0; k < 3; ++k)
-          out.transl[size_t(dst * 3 + k)] = m.transl[size_t(src * 3 + k)] + (t >= T && k == 0 ? 0.5f * float(t - T + 1) : 0.f);
+          out.transl[size_t(dst * 3 + k)] =
+              m.transl[size_t(src * 3 + k)] + (t >= T && k == 0 ? 0.5f * float(t - T + 1) : 0.f);
         for (int k = 0; k < 55 * 3; ++k)
-          out.joints[size_t(dst * 165 + k)] = t < T ? m.joints[size_t(src * 165 + k)] : float(0.37 * double(t + k) - 2.0);
+          out.joints[size_t(dst * 165 + k)] =
+              t < T ? m.joints[size_t(src * 165 + k)] : float(0.37 * double(t + k) - 2.0);
       }
   for (int64_t s = 0; s < m.samples; ++s)
     for (int64_t t = 0; t < U; ++t)
@@ -80,7 +82,8 @@ output::MotionFile padded(const output::MotionFile& m, int64_t extra) {
         const int64_t e = (s * U + t) * 4 + k;
         out.contact_valid[size_t(e)] = t < T ? m.contact_valid[size_t((s * T + t) * 4 + k)] : 1.f;
         for (int c = 0; c < 3; ++c)
-          out.contact_points[size_t(e * 3 + c)] = t < T ? m.contact_points[size_t(((s * T + t) * 4 + k) * 3 + c)] : 50.f;
+          out.contact_points[size_t(e * 3 + c)] =
+              t < T ? m.contact_points[size_t(((s * T + t) * 4 + k) * 3 + c)] : 50.f;
       }
   for (int64_t t = 0; t < U; ++t) {
     out.valid[size_t(t)] = t < T ? m.valid[size_t(t)] : 0;
@@ -191,8 +194,10 @@ TEST_CASE("evaluate: padded (invalid) frames stay out of every metric") {
     CAPTURE(plain.values[i].key);
     const double a = plain.values[i].value, b = with_padding.values[i].value;
     CHECK(plain.values[i].key == with_padding.values[i].key);
-    if (std::isnan(a)) CHECK(std::isnan(b));
-    else CHECK(b == doctest::Approx(a).epsilon(1e-12));
+    if (std::isnan(a))
+      CHECK(std::isnan(b));
+    else
+      CHECK(b == doctest::Approx(a).epsilon(1e-12));
   }
   CHECK(with_padding.penetration.vertices_seen == plain.penetration.vertices_seen);
   // The padding really would have mattered: the same garbage frames marked valid move the metrics.

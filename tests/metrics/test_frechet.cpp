@@ -62,7 +62,8 @@ TEST_CASE("Frechet distance: non-commuting 2x2 covariances against Tr sqrt(M) = 
   const double s1[4] = {2.0, 0.7, 0.7, 1.0}, s2[4] = {0.5, -0.3, -0.3, 3.0};
   const double tr12 = s1[0] * s2[0] + s1[1] * s2[2] + s1[2] * s2[1] + s1[3] * s2[3];
   const double det = (s1[0] * s1[3] - s1[1] * s1[2]) * (s2[0] * s2[3] - s2[1] * s2[2]);
-  const double expected = 0.3 * 0.3 + 0.4 * 0.4 + (s1[0] + s1[3]) + (s2[0] + s2[3]) - 2 * std::sqrt(tr12 + 2 * std::sqrt(det));
+  const double expected =
+      0.3 * 0.3 + 0.4 * 0.4 + (s1[0] + s1[3]) + (s2[0] + s2[3]) - 2 * std::sqrt(tr12 + 2 * std::sqrt(det));
   const GaussianStats a = stats({0, 0}, {s1[0], s1[1], s1[2], s1[3]});
   const GaussianStats b = stats({0.3, -0.4}, {s2[0], s2[1], s2[2], s2[3]});
   CHECK(frechet_distance(a, b) == doctest::Approx(expected).epsilon(1e-10));

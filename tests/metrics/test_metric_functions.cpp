@@ -31,7 +31,9 @@ std::vector<float> repeat_pose(const std::array<float, 16>& pose, int64_t frames
   return out;
 }
 
-void push(std::vector<float>& points, const Vec3& p) { points.insert(points.end(), {float(p.x), float(p.y), float(p.z)}); }
+void push(std::vector<float>& points, const Vec3& p) {
+  points.insert(points.end(), {float(p.x), float(p.y), float(p.z)});
+}
 
 }  // namespace
 
@@ -45,7 +47,8 @@ TEST_CASE("body regions: the synthetic body's hands and feet are where their joi
     REQUIRE(foot.size() > 20);
     // Left is +X (synthetic_body.h): every left hand vertex is beyond the left shoulder, every right one mirrored.
     const float shoulder_x = m.j_template[size_t(16 + side) * 3];
-    for (int32_t v : hand) CHECK((side == 0 ? m.v_template[size_t(v) * 3] > shoulder_x : m.v_template[size_t(v) * 3] < shoulder_x));
+    for (int32_t v : hand)
+      CHECK((side == 0 ? m.v_template[size_t(v) * 3] > shoulder_x : m.v_template[size_t(v) * 3] < shoulder_x));
     // Feet are below the knees.
     const float knee_y = m.j_template[size_t(4 + side) * 3 + 1];
     for (int32_t v : foot) CHECK(m.v_template[size_t(v) * 3 + 1] < knee_y);
@@ -117,10 +120,9 @@ TEST_CASE("penetration: vertices at known depths inside a box") {
   // Frames of 2 vertices: frame 0 one vertex 2 cm behind the +X face and one outside; frame 1 one 5 cm behind
   // +X (its nearest face: the others are ≥ 10 cm away) and one outside; frame 2 invalid, both 9 cm deep;
   // frame 3 both outside (one 1 mm off the +Z face).
-  const std::vector<Vec3> local = {{kHx - 0.02, 0.01, 0.0},  {kHx + 0.2, 0, 0},
-                                   {kHx - 0.05, 0.0, 0.0},   {0, kHy + 0.01, 0},
-                                   {kHx - 0.09, 0.0, 0.0},   {kHx - 0.09, 0.0, 0.0},
-                                   {0, 0, kHz + 0.001},      {-kHx - 0.5, 0, 0}};
+  const std::vector<Vec3> local = {{kHx - 0.02, 0.01, 0.0}, {kHx + 0.2, 0, 0},      {kHx - 0.05, 0.0, 0.0},
+                                   {0, kHy + 0.01, 0},      {kHx - 0.09, 0.0, 0.0}, {kHx - 0.09, 0.0, 0.0},
+                                   {0, 0, kHz + 0.001},     {-kHx - 0.5, 0, 0}};
   std::vector<float> world;
   for (const Vec3& p : local) push(world, object_to_world(pose.data(), p));
   const std::vector<float> poses = repeat_pose(pose, 4);
@@ -173,8 +175,10 @@ TEST_CASE("IDF: object keypoints of a box, and the field error of limb points at
     return pts;
   };
   const std::vector<uint8_t> valid = {1, 0, 1};
-  const std::vector<float> gen = interaction_distance_field(limbs_at(0.5, 3.0).data(), at_origin, poses.data(), 3, valid.data());
-  const std::vector<float> ref = interaction_distance_field(limbs_at(0.2, 0.2).data(), at_origin, poses.data(), 3, valid.data());
+  const std::vector<float> gen =
+      interaction_distance_field(limbs_at(0.5, 3.0).data(), at_origin, poses.data(), 3, valid.data());
+  const std::vector<float> ref =
+      interaction_distance_field(limbs_at(0.2, 0.2).data(), at_origin, poses.data(), 3, valid.data());
   CHECK(gen[5] == doctest::Approx(0.5).epsilon(1e-6));
   MeanAccumulator err;
   add_field_error(gen.data(), ref.data(), 3, valid.data(), err);
@@ -228,7 +232,7 @@ TEST_CASE("foot sliding: a planted foot moving at a known speed, a lifted foot, 
   // Heel lift: the toe vertex stays put on the floor while the heel rises and moves: no sliding.
   std::vector<float> roll;
   for (int64_t t = 0; t < 3; ++t) {
-    push(roll, {0.0, 0.005, 0.0});                        // toe, planted
+    push(roll, {0.0, 0.005, 0.0});                                         // toe, planted
     push(roll, {-0.2 + 0.02 * double(t), 0.005 + 0.03 * double(t), 0.0});  // heel
   }
   const std::vector<uint8_t> all(3, 1);

@@ -83,7 +83,9 @@ void parity(const ContactConfig& cfg, const char* fixture) {
 
 }  // namespace
 
-TEST_CASE("contact regressor: reduced size vs PyTorch") { parity(ContactConfig::reduced(), "release/contact_reduced.npz"); }
+TEST_CASE("contact regressor: reduced size vs PyTorch") {
+  parity(ContactConfig::reduced(), "release/contact_reduced.npz");
+}
 
 TEST_CASE("contact regressor: full size vs PyTorch") { parity(ContactConfig::full(), "release/contact_full.npz"); }
 
@@ -108,7 +110,7 @@ TEST_CASE("contact regressor: loading validates architecture, names and shapes, 
   const ContactRegressor net = make_test_contact(cfg, kContactSeed);
   wf::Manifest m;
   m.architecture = kContactArchitecture;
-  m.config = {{"hidden_dim", cfg.hidden_dim}, {"num_heads", cfg.num_heads},         {"num_layers", cfg.num_layers},
+  m.config = {{"hidden_dim", cfg.hidden_dim}, {"num_heads", cfg.num_heads},           {"num_layers", cfg.num_layers},
               {"ff_size", cfg.ff_size},       {"point_feat_dim", cfg.point_feat_dim}, {"bps_dim", cfg.bps_dim}};
   wf::NamedArrays arrays;
   for (const auto& s : contact_tensor_specs(cfg))

@@ -23,8 +23,8 @@ using namespace stacom::models;
 
 namespace {
 
-constexpr uint64_t kBodySeed = 3;         // fixtures_release.py BODY_DISC_SEED
-constexpr uint64_t kInteractionSeed = 4;  // fixtures_release.py INTERACTION_DISC_SEED
+constexpr uint64_t kBodySeed = 3;                            // fixtures_release.py BODY_DISC_SEED
+constexpr uint64_t kInteractionSeed = 4;                     // fixtures_release.py INTERACTION_DISC_SEED
 constexpr int kRotDim = kBodyDiscJoints * kRotationEntries;  // 189
 
 void check_close(const Tensor& got, const Tensor& ref, double tol, const std::string& what) {
@@ -222,11 +222,13 @@ TEST_CASE("discriminators: loading validates architecture, names and shapes, nam
   const InteractionAMPDiscriminator inter = make_test_interaction_disc(icfg, kInteractionSeed);
   wf::Manifest bm, im;
   bm.architecture = kBodyDiscArchitecture;
-  bm.config = {{"num_joints", 21}, {"channels", bcfg.channels}, {"hidden_dim", bcfg.hidden_dim},
+  bm.config = {{"num_joints", 21},
+               {"channels", bcfg.channels},
+               {"hidden_dim", bcfg.hidden_dim},
                {"joint_weights", bcfg.joint_weights}};
   im.architecture = kInteractionDiscArchitecture;
-  im.config = {{"input_dim", icfg.input_dim}, {"hidden1", icfg.hidden1}, {"hidden2", icfg.hidden2},
-               {"negative_slope", 0.2}};
+  im.config = {
+      {"input_dim", icfg.input_dim}, {"hidden1", icfg.hidden1}, {"hidden2", icfg.hidden2}, {"negative_slope", 0.2}};
   const wf::NamedArrays barrays = arrays_of(body, body_disc_tensor_specs(bcfg));
   const wf::NamedArrays iarrays = arrays_of(inter, interaction_disc_tensor_specs(icfg));
   const std::string dir = test::temp_dir("models_disc_load");
@@ -289,7 +291,8 @@ TEST_CASE("discriminators: loading validates architecture, names and shapes, nam
     wf::Manifest slope = im;
     slope.config["negative_slope"] = -0.2;
     wf::write_weights(dir + "/slope.npz", slope, iarrays, true);
-    CHECK(format_error_of([&] { (void)InteractionAMPDiscriminator::load(dir + "/slope.npz"); })
-              .find("config.negative_slope") != std::string::npos);
+    CHECK(format_error_of([&] {
+            (void)InteractionAMPDiscriminator::load(dir + "/slope.npz");
+          }).find("config.negative_slope") != std::string::npos);
   }
 }

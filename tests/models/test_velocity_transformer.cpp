@@ -9,8 +9,8 @@
 
 #include <cstring>
 #include <fstream>
-#include <vector>
 #include <string>
+#include <vector>
 
 #include "engine/models/test_models.h"
 #include "engine/models/velocity_transformer.h"
@@ -45,11 +45,11 @@ struct WindowInputs {
 WindowInputs window_inputs() {
   const wf::NpzReader z(test::fixture_path("release/window_inputs.npz"));
   WindowInputs w;
-  w.obj_pose = read(z, "obj_pose").select(0, 0);              // (T, 4, 4)
-  w.obj_bps = read(z, "obj_bps").select(0, 0);                // (1024)
-  w.contact_points = read(z, "contact_points");               // (T, 2, 2, 3)
-  w.contact_valid = read(z, "contact_valid").select(0, 0);    // (T, 2, 2)
-  w.contact_normals = read(z, "contact_normals");             // (T, 2, 2, 3)
+  w.obj_pose = read(z, "obj_pose").select(0, 0);            // (T, 4, 4)
+  w.obj_bps = read(z, "obj_bps").select(0, 0);              // (1024)
+  w.contact_points = read(z, "contact_points");             // (T, 2, 2, 3)
+  w.contact_valid = read(z, "contact_valid").select(0, 0);  // (T, 2, 2)
+  w.contact_normals = read(z, "contact_normals");           // (T, 2, 2, 3)
   w.mean = read(z, "global_mean");
   w.std = read(z, "global_std");
   w.x = read(z, "x");  // (1, T, 2, 235)
@@ -101,7 +101,9 @@ TEST_CASE("velocity transformer: tensor list matches the release's key count and
     for (size_t i = 0; i < specs.size(); ++i) {
       std::string shape = "(";
       for (size_t k = 0; k < specs[i].shape.size(); ++k)
-        shape += std::to_string(specs[i].shape[k]) + (specs[i].shape.size() == 1 ? "," : k + 1 < specs[i].shape.size() ? ", " : "");
+        shape += std::to_string(specs[i].shape[k]) + (specs[i].shape.size() == 1      ? ","
+                                                      : k + 1 < specs[i].shape.size() ? ", "
+                                                                                      : "");
       shape += ")";
       CHECK_MESSAGE(specs[i].name == release[i].first, i);
       CHECK_MESSAGE(shape == release[i].second, specs[i].name);
@@ -164,7 +166,8 @@ TEST_CASE("velocity transformer: several samples equal single-sample calls; 1 vs
   const Tensor noise = test::random_tensor({3, T, 2, kFeatureDim}, 5, -0.5f, 0.5f);
   for (int64_t s = 0; s < 3; ++s)
     for (int64_t i = 0; i < T * 2 * kFeatureDim; ++i)
-      x3.data()[s * T * 2 * kFeatureDim + i] = in.x.data()[i] + (s == 0 ? 0.f : noise.data()[s * T * 2 * kFeatureDim + i]);
+      x3.data()[s * T * 2 * kFeatureDim + i] =
+          in.x.data()[i] + (s == 0 ? 0.f : noise.data()[s * T * 2 * kFeatureDim + i]);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(1);
   const Tensor v1 = net.velocity(w, x3, 0.3f);
@@ -187,12 +190,12 @@ TEST_CASE("velocity transformer: loading validates names and shapes, naming the 
   const VelocityTransformer net = make_test_velocity(cfg, kVelocitySeed);
   wf::Manifest m;
   m.architecture = kVelocityArchitecture;
-  m.config = {{"d_model", cfg.d_model},   {"num_heads", cfg.num_heads},
-              {"num_layers", cfg.num_layers}, {"ff_size", cfg.ff_size},
-              {"cond_dim", cfg.cond_dim}, {"time_fourier_dim", cfg.time_fourier_dim},
-              {"bps_dim", cfg.bps_dim},   {"max_len", cfg.max_len}};
+  m.config = {{"d_model", cfg.d_model}, {"num_heads", cfg.num_heads}, {"num_layers", cfg.num_layers},
+              {"ff_size", cfg.ff_size}, {"cond_dim", cfg.cond_dim},   {"time_fourier_dim", cfg.time_fourier_dim},
+              {"bps_dim", cfg.bps_dim}, {"max_len", cfg.max_len}};
   wf::NamedArrays arrays;
-  for (const auto& s : velocity_tensor_specs(cfg)) arrays.push_back({s.name, wf::NpyArray::from_tensor(net.param(s.name))});
+  for (const auto& s : velocity_tensor_specs(cfg))
+    arrays.push_back({s.name, wf::NpyArray::from_tensor(net.param(s.name))});
   const std::string dir = test::temp_dir("models_velocity_load");
   const std::string good = dir + "/good.npz";
   wf::write_weights(good, m, arrays, true);

@@ -38,7 +38,8 @@ inline Glb parse_glb(const std::vector<uint8_t>& bytes) {
   const uint32_t bin_length = read_u32(bytes, bin_at);
   if (read_u32(bytes, bin_at + 4) != 0x004E4942u) throw std::runtime_error("glb: second chunk is not BIN");
   if (bin_length % 4 != 0) throw std::runtime_error("glb: BIN chunk not padded to 4 bytes");
-  if (bin_at + 8 + size_t(bin_length) != bytes.size()) throw std::runtime_error("glb: BIN chunk length does not end the file");
+  if (bin_at + 8 + size_t(bin_length) != bytes.size())
+    throw std::runtime_error("glb: BIN chunk length does not end the file");
   out.bin.assign(bytes.begin() + bin_at + 8, bytes.end());
   return out;
 }

@@ -10,7 +10,7 @@
 namespace stacom::test {
 
 struct ValidatorRun {
-  bool ran = false;     // false (and a SKIP line printed) when node or the package is missing
+  bool ran = false;  // false (and a SKIP line printed) when node or the package is missing
   nlohmann::json report;
 };
 ValidatorRun run_gltf_validator(const std::string& file);

@@ -162,8 +162,7 @@ SyntheticScene make_synthetic_scene(int64_t frames) {
   for (int64_t t = 0; t < frames; ++t) {
     const double s = frames > 1 ? double(t) / double(frames - 1) : 0.0;
     const double yaw = 0.6 * s, c = std::cos(yaw), sn = std::sin(yaw);
-    const double pose[16] = {c, 0, sn, 1.5 * s,  0, 1, 0, 1.15 + 0.15 * std::sin(kPi * s),
-                             -sn, 0, c, 0.0,     0, 0, 0, 1};
+    const double pose[16] = {c, 0, sn, 1.5 * s, 0, 1, 0, 1.15 + 0.15 * std::sin(kPi * s), -sn, 0, c, 0.0, 0, 0, 0, 1};
     for (int i = 0; i < 16; ++i) object.poses[size_t(t) * 16 + i] = float(pose[i]);
   }
   return out;
@@ -248,7 +247,8 @@ std::vector<float> object_world_vertices(const output::AnimatedObject& object, i
   for (size_t v = 0; v < object.vertices.size() / 3; ++v) {
     const float* p = &object.vertices[v * 3];
     for (int r = 0; r < 3; ++r)
-      out[v * 3 + r] = float(double(m[r * 4]) * p[0] + double(m[r * 4 + 1]) * p[1] + double(m[r * 4 + 2]) * p[2] + m[r * 4 + 3]);
+      out[v * 3 + r] =
+          float(double(m[r * 4]) * p[0] + double(m[r * 4 + 1]) * p[1] + double(m[r * 4 + 2]) * p[2] + m[r * 4 + 3]);
   }
   return out;
 }

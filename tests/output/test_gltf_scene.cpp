@@ -118,8 +118,8 @@ Evaluated evaluate_nodes(const test::Glb& glb, int64_t k) {
 
 TEST_CASE("top4_influences keeps the four largest weights, renormalised, ties to the lower joint") {
   // dense: (3, 6)
-  const float dense[3 * 6] = {0.05f, 0.4f, 0.1f, 0.3f, 0.15f, 0.0f,   // five non-zero: joint 0 (0.05) dropped
-                              0.0f, 0.0f, 2.0f, 0.0f, 0.0f, 0.0f,     // one joint, unnormalised
+  const float dense[3 * 6] = {0.05f, 0.4f, 0.1f,  0.3f,  0.15f, 0.0f,    // five non-zero: joint 0 (0.05) dropped
+                              0.0f,  0.0f, 2.0f,  0.0f,  0.0f,  0.0f,    // one joint, unnormalised
                               0.25f, 0.0f, 0.25f, 0.25f, 0.25f, 0.25f};  // ties: joints 0, 2, 3, 4 kept
   const auto inf = output::top4_influences(dense, 3, 6);
   const double kept = 0.4 + 0.3 + 0.15 + 0.1;
@@ -352,7 +352,8 @@ TEST_CASE("scene.glb evaluated with glTF semantics reproduces FK/LBS and the obj
           const Mat4& m = joint_matrix[size_t(joints[v * 4 + k])];
           const double w = weights[v * 4 + k];
           for (int r = 0; r < 3; ++r)
-            out[r] += w * (m[r] * positions[v * 3] + m[4 + r] * positions[v * 3 + 1] + m[8 + r] * positions[v * 3 + 2] + m[12 + r]);
+            out[r] += w * (m[r] * positions[v * 3] + m[4 + r] * positions[v * 3 + 1] + m[8 + r] * positions[v * 3 + 2] +
+                           m[12 + r]);
         }
         for (int r = 0; r < 3; ++r) worst = std::max(worst, std::fabs(out[r] - expected[v * 3 + r]));
       }
@@ -397,7 +398,8 @@ TEST_CASE("Khronos glTF validator: zero errors on the synthetic scene and on edg
     object.triangles.clear();
     const int n = 300;  // a (n × n) grid sheet: 90000 vertices
     for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) object.vertices.insert(object.vertices.end(), {0.4f * i / (n - 1) - 0.2f, 0.f, 0.4f * j / (n - 1) - 0.2f});
+      for (int j = 0; j < n; ++j)
+        object.vertices.insert(object.vertices.end(), {0.4f * i / (n - 1) - 0.2f, 0.f, 0.4f * j / (n - 1) - 0.2f});
     for (int i = 0; i + 1 < n; ++i)
       for (int j = 0; j + 1 < n; ++j) {
         const uint32_t a = uint32_t(i * n + j), b = a + 1, c = a + uint32_t(n), d = c + 1;
@@ -476,7 +478,10 @@ TEST_CASE("the validator harness does report errors: a POSITION max that does no
   put(0x004E4942u);
   bytes.insert(bytes.end(), glb.bin.begin(), glb.bin.end());
   const std::string path = test::temp_dir("gltf_validator_negative") + "/broken.glb";
-  { std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size())); }
+  {
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  }
   const auto run = test::run_gltf_validator(path);
   if (!run.ran) return;
   CHECK(run.report["issues"]["numErrors"].get<int>() >= 1);
@@ -493,9 +498,10 @@ TEST_CASE("padding frames of the trajectory hold the neighbouring pose") {
   const auto& channels = anim["channels"];
   const auto& translation_channel = channels[channels.size() - 2];
   REQUIRE(translation_channel["target"]["path"] == "translation");
-  const auto values = test::read_accessor(glb, anim["samplers"][translation_channel["sampler"].get<int>()]["output"].get<int>());
+  const auto values =
+      test::read_accessor(glb, anim["samplers"][translation_channel["sampler"].get<int>()]["output"].get<int>());
   for (int c = 0; c < 3; ++c) {
-    CHECK(values[0 * 3 + c] == double(scene.object.poses[2 * 16 + c * 4 + 3]));   // before the first valid frame
+    CHECK(values[0 * 3 + c] == double(scene.object.poses[2 * 16 + c * 4 + 3]));  // before the first valid frame
     CHECK(values[1 * 3 + c] == double(scene.object.poses[2 * 16 + c * 4 + 3]));
     CHECK(values[10 * 3 + c] == double(scene.object.poses[9 * 16 + c * 4 + 3]));  // after the last one
     CHECK(values[11 * 3 + c] == double(scene.object.poses[9 * 16 + c * 4 + 3]));
@@ -508,7 +514,8 @@ TEST_CASE("bad scene input: a clear error and no file") {
   const auto base = test::make_synthetic_scene(5).scene;
   auto expect_rejected = [&](output::SceneInput scene, const std::string& fragment) {
     INFO("expected an error containing: " << fragment);
-    CHECK_THROWS_WITH_AS(output::write_scene_glb(path, scene), doctest::Contains(fragment.c_str()), std::invalid_argument);
+    CHECK_THROWS_WITH_AS(output::write_scene_glb(path, scene), doctest::Contains(fragment.c_str()),
+                         std::invalid_argument);
     CHECK(std::filesystem::is_empty(dir));
   };
   {

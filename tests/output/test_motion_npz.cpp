@@ -134,16 +134,21 @@ TEST_CASE("malformed motion.npz files: each gives a clear error naming the key")
   };
   const std::vector<float> zeros(2 * 2 * 5 * 55 * 3 + 100, 0.f);
   // Shapes.
-  expect(with("global_orient", wf::NpyArray::from_float32(zeros.data(), {2, 3, 5, 3})), "global_orient", "expected (S, 2, T, 3)");
+  expect(with("global_orient", wf::NpyArray::from_float32(zeros.data(), {2, 3, 5, 3})), "global_orient",
+         "expected (S, 2, T, 3)");
   expect(with("global_orient", wf::NpyArray::from_float32(zeros.data(), {2, 2, 5})), "global_orient", "got (2, 2, 5)");
   expect(with("global_orient", wf::NpyArray::from_float32(zeros.data(), {0, 2, 5, 3})), "global_orient", "S ≥ 1");
-  expect(with("body_pose", wf::NpyArray::from_float32(zeros.data(), {2, 2, 5, 22, 3})), "body_pose", "expected (2, 2, 5, 21, 3)");
+  expect(with("body_pose", wf::NpyArray::from_float32(zeros.data(), {2, 2, 5, 22, 3})), "body_pose",
+         "expected (2, 2, 5, 21, 3)");
   expect(with("betas", wf::NpyArray::from_float32(zeros.data(), {2, 2, 16})), "betas", "expected (2, 2, 10)");
   expect(with("transl", wf::NpyArray::from_float32(zeros.data(), {1, 2, 5, 3})), "transl", "for S = 2, T = 5");
   expect(with("joints", wf::NpyArray::from_float32(zeros.data(), {2, 2, 5, 24, 3})), "joints", "got (2, 2, 5, 24, 3)");
-  expect(with("object_poses", wf::NpyArray::from_float32(zeros.data(), {6, 4, 4})), "object_poses", "expected (5, 4, 4)");
-  expect(with("contact_points", wf::NpyArray::from_float32(zeros.data(), {2, 5, 2, 3})), "contact_points", "expected (2, 5, 2, 2, 3)");
-  expect(with("contact_valid", wf::NpyArray::from_float32(zeros.data(), {2, 2, 5, 2})), "contact_valid", "expected (2, 5, 2, 2)");
+  expect(with("object_poses", wf::NpyArray::from_float32(zeros.data(), {6, 4, 4})), "object_poses",
+         "expected (5, 4, 4)");
+  expect(with("contact_points", wf::NpyArray::from_float32(zeros.data(), {2, 5, 2, 3})), "contact_points",
+         "expected (2, 5, 2, 2, 3)");
+  expect(with("contact_valid", wf::NpyArray::from_float32(zeros.data(), {2, 2, 5, 2})), "contact_valid",
+         "expected (2, 5, 2, 2)");
   const std::vector<uint8_t> ones(8, 1);
   expect(with("valid", wf::NpyArray::from_uint8(ones.data(), {4})), "valid", "expected (5,)");
   // Dtypes.
@@ -179,13 +184,16 @@ TEST_CASE("malformed motion.npz files: each gives a clear error naming the key")
   }
   {
     const std::string text = "{\"seed\": 1,";  // truncated JSON
-    expect(with("meta", wf::NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(text.data()), {int64_t(text.size())})),
-           "meta", "not valid UTF-8 JSON");
+    expect(
+        with("meta", wf::NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(text.data()), {int64_t(text.size())})),
+        "meta", "not valid UTF-8 JSON");
     const std::string array = "[1, 2]";
-    expect(with("meta", wf::NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(array.data()), {int64_t(array.size())})),
-           "meta", "expected a JSON object, got array");
+    expect(
+        with("meta", wf::NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(array.data()), {int64_t(array.size())})),
+        "meta", "expected a JSON object, got array");
     const std::string bad_utf8 = "{\"mode\": \"\xff\xfe\"}";
-    expect(with("meta", wf::NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(bad_utf8.data()), {int64_t(bad_utf8.size())})),
+    expect(with("meta", wf::NpyArray::from_uint8(reinterpret_cast<const uint8_t*>(bad_utf8.data()),
+                                                 {int64_t(bad_utf8.size())})),
            "meta", "not valid UTF-8 JSON");
   }
   // Extra keys are ignored (forward compatibility), float64 is widened.

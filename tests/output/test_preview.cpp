@@ -170,7 +170,8 @@ TEST_CASE("extreme but finite coordinates neither crash nor hide the rest of the
   huge.triangles = {0, 1, 2};
   huge.colour = {0.1f, 0.1f, 0.9f};
   output::Image image(160, 120);
-  output::render_view({huge, quad(-0.5, 0.5, 0.5, 1.5, 1.0, {0.9f, 0.1f, 0.1f})}, front_camera(), {}, image, 0, 0, 160, 120);
+  output::render_view({huge, quad(-0.5, 0.5, 0.5, 1.5, 1.0, {0.9f, 0.1f, 0.1f})}, front_camera(), {}, image, 0, 0, 160,
+                      120);
   CHECK(classify(image.pixel(80, 60)) == Hue::red);
 }
 
@@ -182,7 +183,8 @@ TEST_CASE("the ground shows grid lines and hides geometry below y = 0") {
   // A quad entirely below the ground must be hidden by it.
   output::render_view({quad(-1, 1, -2, -0.5, 0, {0.9f, 0.1f, 0.1f})}, camera, style, image, 0, 0, 200, 150);
   int grid = 0, ground = 0, red = 0;
-  const uint8_t line = uint8_t(std::lround(style.grid_line[0] * 255)), floor = uint8_t(std::lround(style.ground[0] * 255));
+  const uint8_t line = uint8_t(std::lround(style.grid_line[0] * 255)),
+                floor = uint8_t(std::lround(style.ground[0] * 255));
   for (int y = 0; y < 150; ++y)
     for (int x = 0; x < 200; ++x) {
       const uint8_t* p = image.pixel(x, y);
@@ -260,8 +262,8 @@ TEST_CASE("bad preview input: a clear error and no file") {
                        std::invalid_argument);
   auto bad_index = panels;
   bad_index[2].meshes[0].triangles[4] = 1u << 30;
-  CHECK_THROWS_WITH_AS(output::write_preview_png(dir + "/preview.png", bad_index), doctest::Contains("panel 2: render_view: mesh 0: triangles"),
-                       std::invalid_argument);
+  CHECK_THROWS_WITH_AS(output::write_preview_png(dir + "/preview.png", bad_index),
+                       doctest::Contains("panel 2: render_view: mesh 0: triangles"), std::invalid_argument);
   output::PreviewOptions tiny;
   tiny.panel_width = 4;
   CHECK_THROWS_AS(output::write_preview_png(dir + "/preview.png", panels, tiny), std::invalid_argument);

@@ -84,8 +84,10 @@ TEST_CASE("real demo object and trajectory: preview.png shows the object in each
     output::PreviewPanel panel;
     panel.frame = t;
     for (size_t p = 0; p < scene.people.size(); ++p)
-      panel.meshes.push_back({test::skin_body(scene.people[p], t), scene.people[p].triangles, output::person_colour(int(p))});
-    panel.meshes.push_back({test::object_world_vertices(scene.object, t), scene.object.triangles, output::kObjectColour});
+      panel.meshes.push_back(
+          {test::skin_body(scene.people[p], t), scene.people[p].triangles, output::person_colour(int(p))});
+    panel.meshes.push_back(
+        {test::object_world_vertices(scene.object, t), scene.object.triangles, output::kObjectColour});
     panels.push_back(std::move(panel));
   }
   const auto sheet = output::render_contact_sheet(panels);

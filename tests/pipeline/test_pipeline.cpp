@@ -15,8 +15,8 @@
 #include "engine/body/synthetic_body.h"
 #include "engine/features/affordance_heuristic.h"
 #include "engine/geometry/trajectory.h"
-#include "engine/output/motion_npz.h"
 #include "engine/models/test_model_files.h"
+#include "engine/output/motion_npz.h"
 #include "engine/pipeline/default_scene.h"
 #include "engine/stacom.h"
 #include "tests/output/gltf_validator.h"
@@ -58,7 +58,8 @@ ObjectInput box_with_contacts() {
       for (int h = 0; h < 2; ++h) {
         const double* q = local[p][h];
         for (int r = 0; r < 3; ++r)
-          o.contact_points.at(t, p, h, r) = float(m[r * 4] * q[0] + m[r * 4 + 1] * q[1] + m[r * 4 + 2] * q[2] + m[r * 4 + 3]);
+          o.contact_points.at(t, p, h, r) =
+              float(m[r * 4] * q[0] + m[r * 4 + 1] * q[1] + m[r * 4 + 2] * q[2] + m[r * 4 + 3]);
         o.contact_valid.at(t, p, h) = t >= 30 && t < 110 ? 1.f : 0.f;
       }
   }
@@ -85,9 +86,8 @@ double mean_wrist_distance(const output::MotionFile& m) {
 }
 
 bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](float x, float y) {
-           return std::memcmp(&x, &y, sizeof x) == 0;
-         });
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [](float x, float y) { return std::memcmp(&x, &y, sizeof x) == 0; });
 }
 
 std::vector<std::string> folder_entries(const std::string& dir) {
@@ -211,7 +211,8 @@ bool same_rows(const Tensor& a, const Tensor& b, int64_t t0, int64_t t1) {
   return std::memcmp(a.data() + t0 * w, b.data() + t0 * w, sizeof(float) * size_t((t1 - t0) * w)) == 0;
 }
 
-TEST_CASE("pipeline: the networks read the trajectory's matrices as given (the release), the outputs the repaired ones") {
+TEST_CASE(
+    "pipeline: the networks read the trajectory's matrices as given (the release), the outputs the repaired ones") {
   const Engine& engine = reduced_engine();
   const ObjectInput box = default_object();
   Tensor raw = box.poses.clone();
@@ -222,8 +223,8 @@ TEST_CASE("pipeline: the networks read the trajectory's matrices as given (the r
   ObjectInput as_loaded = box, unrepaired = box, repaired = box;
   as_loaded.poses = loaded.poses;  // what load_object fills in
   as_loaded.given_poses = loaded.given_poses;
-  unrepaired.poses = raw;          // every stage reads the raw matrices
-  repaired.poses = loaded.poses;   // every stage reads the repaired ones
+  unrepaired.poses = raw;         // every stage reads the raw matrices
+  repaired.poses = loaded.poses;  // every stage reads the repaired ones
   Generation g;
   const Conditioning a = conditioning_of(engine, as_loaded, few_steps(), "given_a", &g);
   const Conditioning u = conditioning_of(engine, unrepaired, few_steps(), "given_u");
@@ -257,7 +258,8 @@ TEST_CASE("pipeline: padded frames are conditioned and guided like real ones (th
   // Through attention (and the guidance) the real frames' motion differs too.
   CHECK_FALSE(same_bits(g_release.motion.transl, g_masked.motion.transl));
   const auto said = [](const Generation& g, const std::string& part) {
-    return std::any_of(g.log.begin(), g.log.end(), [&](const std::string& l) { return l.find(part) != std::string::npos; });
+    return std::any_of(g.log.begin(), g.log.end(),
+                       [&](const std::string& l) { return l.find(part) != std::string::npos; });
   };
   CHECK(said(g_release, "conditioned and guided like real frames, as the release"));
   CHECK(said(g_masked, "padded frames masked out"));

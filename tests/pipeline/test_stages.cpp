@@ -146,8 +146,10 @@ TEST_CASE("stages: the stage hook gets the seed, the sample rows, the object and
     r.warnings.push_back("shifted every value");
     return r;
   };
-  const sampling::SampleResult plain = sampling::guided_sample(velocity, setup.x0, context, setup.options, {}, identity);
-  const sampling::SampleResult shifted = sampling::guided_sample(velocity, setup.x0, context, setup.options, shift, identity);
+  const sampling::SampleResult plain =
+      sampling::guided_sample(velocity, setup.x0, context, setup.options, {}, identity);
+  const sampling::SampleResult shifted =
+      sampling::guided_sample(velocity, setup.x0, context, setup.options, shift, identity);
   CHECK(seen.step == 2);
   CHECK(seen.steps == 4);
   CHECK(seen.seed == 77);
@@ -173,8 +175,8 @@ TEST_CASE("stages: run in order they give Engine::generate's arrays and record, 
   const pipeline::ObjectFeatures f = pipeline::object_features(m, object, {}, false, keep_lines);
   const pipeline::Contacts c = pipeline::hand_contacts(m, object, f, {}, false, keep_lines);
   const pipeline::SamplingSetup setup = pipeline::setup_sampling(m, f, c, {}, request, options);
-  const sampling::SampleResult result =
-      pipeline::run_sampler(m, object, f, c, setup, options, [](const char*, int, int) {}, keep_lines);
+  const sampling::SampleResult result = pipeline::run_sampler(
+      m, object, f, c, setup, options, [](const char*, int, int) {}, keep_lines);
   Generation by_stages;
   pipeline::decode_generation(m, f, c, result, by_stages);
   const output::MotionMeta meta = pipeline::generation_record(m, request, setup, f, options);

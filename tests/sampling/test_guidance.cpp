@@ -88,12 +88,13 @@ TEST_CASE("guidance: wrist contact gradient equals central differences (double),
 
 TEST_CASE("guidance: smoothness gradient at x_1 matches torch (sampler_smooth_reduced.npz)") {
   const wf::NpzReader z(test::fixture_path("release/sampler_smooth_reduced.npz"));
-  const Tensor x1 = z.read("x_step1").to_tensor();           // (1, 32, 2, 235)
-  const Tensor ref = z.read("smooth_grad_step1").to_tensor(); // (1, 32, 2, 235)
+  const Tensor x1 = z.read("x_step1").to_tensor();             // (1, 32, 2, 235)
+  const Tensor ref = z.read("smooth_grad_step1").to_tensor();  // (1, 32, 2, 235)
   Tensor g(x1.shape());
   smooth_loss_grad<float>(x1.data(), 1, 32, {}, g.data());
   const test::DiffReport d = test::compare(g, ref);
-  CHECK_MESSAGE(d.max_abs_diff <= 1e-5 * d.max_abs_ref, d.str());  // the sampler's tolerance is 1e-3·max|ref|; float sums agree far better
+  CHECK_MESSAGE(d.max_abs_diff <= 1e-5 * d.max_abs_ref,
+                d.str());  // the sampler's tolerance is 1e-3·max|ref|; float sums agree far better
 }
 
 TEST_CASE("guidance: masked contact gradient at x0 matches torch on the synthetic body (sampler_reduced.npz)") {
@@ -135,11 +136,13 @@ TEST_CASE("guidance: contact gradient is per sample and identical with 1 and 2 t
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
   Tensor g1, alone;
-  const float l1 = contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), batch, mean, std, target, g1);
+  const float l1 =
+      contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), batch, mean, std, target, g1);
   contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), x0, mean, std, target, alone);
   omp_set_num_threads(2);
   Tensor g2;
-  const float l2 = contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), batch, mean, std, target, g2);
+  const float l2 =
+      contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), batch, mean, std, target, g2);
   omp_set_num_threads(threads);
   CHECK(l1 == l2);
   CHECK(test::compare(g1, g2).max_abs_diff == 0.0);

@@ -42,19 +42,24 @@ struct ReducedSetup {
   VelocityFn velocity;
   GuidanceContext ctx;
 
-  explicit ReducedSetup(bool with_contact)
-      : net(make_net()) {
+  explicit ReducedSetup(bool with_contact) : net(make_net()) {
     const wf::NpzReader in(test::fixture_path("release/sampler_inputs.npz"));
     x0 = in.read("x0").to_tensor();  // (1, 32, 2, 235)
     points = test::read_as(in, "contact_points", {kFrames, 2, 2, 3});
     valid = test::read_as(in, "contact_valid", {kFrames, 2, 2});
-    window = net.condition(test::read_as(in, "obj_pose", {kFrames, 4, 4}), in.read("obj_bps").to_tensor().reshape({1024}),
-                           points, valid, test::read_as(in, "contact_normals", {kFrames, 2, 2, 3}));
+    window =
+        net.condition(test::read_as(in, "obj_pose", {kFrames, 4, 4}), in.read("obj_bps").to_tensor().reshape({1024}),
+                      points, valid, test::read_as(in, "contact_normals", {kFrames, 2, 2, 3}));
     velocity = [this](const Tensor& x, float t, Tensor& v) { net.velocity(window, x, t, v, scratch); };
     ctx = GuidanceContext{with_contact ? &body::default_body_model() : nullptr,
-                          with_contact ? &body::default_halpe_plan() : nullptr, &mean, &std, &points, &valid, {}};
-    ctx.velocity_vjp = tape_velocity_vjp(
-        [this](Tape& tape, Var x, float t) { return net.velocity_tape(tape, window, x, t); });
+                          with_contact ? &body::default_halpe_plan() : nullptr,
+                          &mean,
+                          &std,
+                          &points,
+                          &valid,
+                          {}};
+    ctx.velocity_vjp =
+        tape_velocity_vjp([this](Tape& tape, Var x, float t) { return net.velocity_tape(tape, window, x, t); });
   }
 
  private:
@@ -96,8 +101,14 @@ TEST_CASE("x1_hat guidance vs torch: smoothness on x + (1 - t) f(x), gradient th
   check_close(v, z.read("v_guided_x1hat").to_tensor(), 1e-3, "v_guided_x1hat");
   // The gradient through the network is not the gradient at the state: guidance on x_k gives another one.
   Tensor g_state;
-  guided_velocity(s.velocity, s.x0, kStep, s.ctx, [] { SamplerOptions o; o.contact_weight = 0.f; return o; }(),
-                  nullptr, nullptr, &g_state);
+  guided_velocity(
+      s.velocity, s.x0, kStep, s.ctx,
+      [] {
+        SamplerOptions o;
+        o.contact_weight = 0.f;
+        return o;
+      }(),
+      nullptr, nullptr, &g_state);
   const test::DiffReport d = test::compare(g_state, g_s);
   CHECK(d.max_abs_diff > 0.05 * d.max_abs_ref);
 }
@@ -118,8 +129,8 @@ TEST_CASE("x1_hat guidance: the contact term agrees with a central difference of
     const Tensor v = s.net.velocity(s.window, x, t);
     for (int64_t i = 0; i < x.numel(); ++i) x.data()[i] += (1.f - t) * v.data()[i];  // x̂₁
     Tensor unused;
-    return double(contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), x, s.mean, s.std, target,
-                                    unused));
+    return double(
+        contact_loss_grad(body::default_body_model(), body::default_halpe_plan(), x, s.mean, s.std, target, unused));
   };
   const float eps = 2e-3f;
   const double numeric = test::central_difference([&](double step) { return loss_at(float(step)); }, eps);
@@ -179,9 +190,9 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
     arrays.push_back({spec.name, wf::NpyArray::from_tensor(net.param(spec.name))});
   wf::Manifest m;
   m.architecture = models::kVelocityArchitecture;
-  m.config = {{"d_model", cfg.d_model},       {"num_heads", cfg.num_heads}, {"num_layers", cfg.num_layers},
-              {"ff_size", cfg.ff_size},       {"cond_dim", cfg.cond_dim},   {"time_fourier_dim", cfg.time_fourier_dim},
-              {"bps_dim", cfg.bps_dim},       {"max_len", cfg.max_len}};
+  m.config = {{"d_model", cfg.d_model}, {"num_heads", cfg.num_heads}, {"num_layers", cfg.num_layers},
+              {"ff_size", cfg.ff_size}, {"cond_dim", cfg.cond_dim},   {"time_fourier_dim", cfg.time_fourier_dim},
+              {"bps_dim", cfg.bps_dim}, {"max_len", cfg.max_len}};
   const std::string dir = test::temp_dir("sampler_defaults");
   auto load_with = [&](const nlohmann::json& sampler, const std::string& name) {
     wf::Manifest with = m;
@@ -192,10 +203,13 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
   };
 
   // The paper's K = 10, as convert_checkpoint.py's SAMPLER_CONFIG would carry it, with x1_hat guidance.
-  const models::VelocityTransformer paper = load_with(
-      {{"steps", 10}, {"integration_strength", 1.0}, {"contact_guidance", 150.0}, {"smooth_guidance", 0.0},
-       {"guidance_wrt", "x1_hat"}, {"prior_guidance", 0.5}},
-      "paper");
+  const models::VelocityTransformer paper = load_with({{"steps", 10},
+                                                       {"integration_strength", 1.0},
+                                                       {"contact_guidance", 150.0},
+                                                       {"smooth_guidance", 0.0},
+                                                       {"guidance_wrt", "x1_hat"},
+                                                       {"prior_guidance", 0.5}},
+                                                      "paper");
   const SamplerOptions o = defaults_for(paper.config());
   CHECK(o.steps == 10);
   CHECK(o.contact_weight == 150.f);
@@ -209,12 +223,12 @@ TEST_CASE("sampler defaults from the manifest: config.sampler.steps = 10 gives K
   run.guidance_target = GuidanceTarget::State;  // no contact here; the loop length is what is tested
   run.record_steps = true;
   int hook_step = -1;
-  const SampleResult r = guided_sample(
-      [](const Tensor& x, float, Tensor& v) { v = Tensor::full(x.shape(), 0.5f); }, make_noise(3, 1, 8), ctx, run,
-      [&](const StageInput& s, Tensor&) {
-        hook_step = s.step;
-        return StageResult{};
-      });
+  const SampleResult r = guided_sample([](const Tensor& x, float, Tensor& v) { v = Tensor::full(x.shape(), 0.5f); },
+                                       make_noise(3, 1, 8), ctx, run,
+                                       [&](const StageInput& s, Tensor&) {
+                                         hook_step = s.step;
+                                         return StageResult{};
+                                       });
   CHECK(r.x_steps.size() == 11);
   CHECK(hook_step == 8);
 

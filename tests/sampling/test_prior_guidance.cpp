@@ -25,7 +25,7 @@ using features::kFeatureDim;
 namespace {
 
 constexpr uint64_t kBodySeed = 3, kInteractionSeed = 4, kVelocitySeed = 1;  // fixtures_release.py seeds
-constexpr int kFixtureStep = 10;                                              // guidance_step_case: k = 10 of 30
+constexpr int kFixtureStep = 10;                                            // guidance_step_case: k = 10 of 30
 
 struct Setup {
   Tensor x0, mean, std;  // x0 (1, 32, 2, 235) normalised
@@ -164,7 +164,8 @@ TEST_CASE("prior guidance: each sample's gradient is its own; one discriminator 
                   std::invalid_argument);
 }
 
-TEST_CASE("sampler: prior guidance in guided_velocity (v = v_network + eta * grad, eta = 0 bit for bit, raises log D)") {
+TEST_CASE(
+    "sampler: prior guidance in guided_velocity (v = v_network + eta * grad, eta = 0 bit for bit, raises log D)") {
   const Setup s = setup();
   const wf::NpzReader in(test::fixture_path("release/sampler_inputs.npz"));
   const wf::NpzReader z(test::fixture_path("release/guidance_step_reduced.npz"));

@@ -88,8 +88,8 @@ TEST_CASE("sampler: the loop without guidance is the Euler integration of the ve
   double x = in.x0.data()[i];
   for (int k = 0; k < 30; ++k) x += (-0.5 * x + 0.1 * (k / 30.0)) / 30.0;
   CHECK(r.final_normalised.data()[i] == doctest::Approx(x).epsilon(1e-5));
-  CHECK(r.out.data()[i] == doctest::Approx(x * in.std.data()[i % kFeatureDim] + in.mean.data()[i % kFeatureDim])
-                                .epsilon(1e-5));
+  CHECK(r.out.data()[i] ==
+        doctest::Approx(x * in.std.data()[i % kFeatureDim] + in.mean.data()[i % kFeatureDim]).epsilon(1e-5));
   // The default hook is the identity and says so.
   const SampleResult d = guided_sample(linear_velocity(), in.x0, ctx, o);
   REQUIRE(d.log.size() == 1);
@@ -99,8 +99,8 @@ TEST_CASE("sampler: the loop without guidance is the Euler integration of the ve
 
 TEST_CASE("sampler: smoothness is applied for 0 < k < K-2 only and contact guidance at every step") {
   const Inputs in = load_inputs();
-  GuidanceContext ctx{&body::default_body_model(), &body::default_halpe_plan(), &in.mean, &in.std, &in.points,
-                      &in.valid, {}};
+  GuidanceContext ctx{
+      &body::default_body_model(), &body::default_halpe_plan(), &in.mean, &in.std, &in.points, &in.valid, {}};
   SamplerOptions o;
   o.steps = 6;
   o.record_steps = true;
@@ -122,8 +122,8 @@ TEST_CASE("sampler: smoothness is applied for 0 < k < K-2 only and contact guida
 TEST_CASE("sampler: contact guidance brings the wrists closer to their contact points") {
   const Inputs in = load_inputs();
   const VelocityFn zero = [](const Tensor& x, float, Tensor& v) { v = Tensor(x.shape()); };
-  GuidanceContext ctx{&body::default_body_model(), &body::default_halpe_plan(), &in.mean, &in.std, &in.points,
-                      &in.valid, {}};
+  GuidanceContext ctx{
+      &body::default_body_model(), &body::default_halpe_plan(), &in.mean, &in.std, &in.points, &in.valid, {}};
   SamplerOptions on;
   on.steps = 10;
   SamplerOptions off = on;
@@ -131,7 +131,8 @@ TEST_CASE("sampler: contact guidance brings the wrists closer to their contact p
   const SampleResult a = guided_sample(zero, in.x0, ctx, on);
   const SampleResult b = guided_sample(zero, in.x0, ctx, off);
   const double d_on = mean_wrist_distance(a.final_normalised, in), d_off = mean_wrist_distance(b.final_normalised, in);
-  const std::string report = "weighted squared wrist distance: guidance on " + std::to_string(d_on) + ", off " + std::to_string(d_off);
+  const std::string report =
+      "weighted squared wrist distance: guidance on " + std::to_string(d_on) + ", off " + std::to_string(d_off);
   MESSAGE(report);
   CHECK(d_on < 0.5 * d_off);
 }
@@ -142,8 +143,8 @@ TEST_CASE("sampler: seeded noise per sample and identical bits with 1 and 2 thre
   CHECK(test::compare(batch.data(), alone.data(), per).max_abs_diff == 0.0);
   CHECK(batch.data()[per] != batch.data()[0]);
   const Inputs in = load_inputs();
-  GuidanceContext ctx{&body::default_body_model(), &body::default_halpe_plan(), &in.mean, &in.std, &in.points,
-                      &in.valid, {}};
+  GuidanceContext ctx{
+      &body::default_body_model(), &body::default_halpe_plan(), &in.mean, &in.std, &in.points, &in.valid, {}};
   SamplerOptions o;
   o.steps = 4;
   const int threads = omp_get_max_threads();
@@ -174,11 +175,12 @@ TEST_CASE("sampler: smoothness covers every frame pair (the release), invalid fr
   // max |g| over the frames [t0, t1) of the step-1 smoothness gradient (S = 1, layout (T, 2, 235))
   const auto peak = [](const Tensor& g, int64_t t0, int64_t t1) {
     double m = 0;
-    for (int64_t i = t0 * 2 * kFeatureDim; i < t1 * 2 * kFeatureDim; ++i) m = std::max(m, double(std::fabs(g.data()[i])));
+    for (int64_t i = t0 * 2 * kFeatureDim; i < t1 * 2 * kFeatureDim; ++i)
+      m = std::max(m, double(std::fabs(g.data()[i])));
     return m;
   };
-  CHECK(peak(release.smooth_grads[1], 25, 32) > 0.0);   // the padding is smoothed, as the release does
-  CHECK(peak(masked.smooth_grads[1], 24, 32) == 0.0);   // pairs touching frames ≥ 24 are left out
+  CHECK(peak(release.smooth_grads[1], 25, 32) > 0.0);  // the padding is smoothed, as the release does
+  CHECK(peak(masked.smooth_grads[1], 24, 32) == 0.0);  // pairs touching frames ≥ 24 are left out
   CHECK(peak(masked.smooth_grads[1], 0, 23) > 0.0);
   // Masking changes the denominator too (31 pairs against 23), so the real frames' gradient differs.
   CHECK(release.smooth_grads[1].data()[10 * 2 * kFeatureDim] != masked.smooth_grads[1].data()[10 * 2 * kFeatureDim]);

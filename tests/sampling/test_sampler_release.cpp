@@ -37,7 +37,12 @@ ReleaseRun run_reduced(bool with_contact) {
   Arena scratch;
   const VelocityFn velocity = [&](const Tensor& x, float t, Tensor& v) { net.velocity(window, x, t, v, scratch); };
   GuidanceContext ctx{with_contact ? &body::default_body_model() : nullptr,
-                      with_contact ? &body::default_halpe_plan() : nullptr, &mean, &std, &points, &valid, {}};
+                      with_contact ? &body::default_halpe_plan() : nullptr,
+                      &mean,
+                      &std,
+                      &points,
+                      &valid,
+                      {}};
   SamplerOptions o;
   o.contact_weight = with_contact ? 200.f : 0.f;
   o.record_steps = true;

@@ -39,7 +39,8 @@ TEST_CASE("synth IK: forward kinematics matches the body model's posed joints") 
   const Skeleton& s = stand_in();
   std::vector<Mat3> local(size_t(s.joints()));
   Rng rng(5);
-  for (int j = 0; j < 22; ++j) local[size_t(j)] = Mat3::axis_angle({rng.normal(), rng.normal(), rng.normal()}, rng.uniform(-0.8, 0.8));
+  for (int j = 0; j < 22; ++j)
+    local[size_t(j)] = Mat3::axis_angle({rng.normal(), rng.normal(), rng.normal()}, rng.uniform(-0.8, 0.8));
   const Vec3 transl{0.3, -0.2, 0.5};
   const WorldPose w = forward_kinematics(s, local, transl);
   Tensor rot({1, 22, 9}), betas = Tensor::zeros({1, 10}), tr({1, 3});
@@ -70,7 +71,8 @@ TEST_CASE("synth IK: a reachable palm target is met within 1 mm, facing the surf
   }
   // Feet: the ankles where asked, the soles flat.
   for (int side = 0; side < 2; ++side)
-    CHECK(geometry::norm(w.joints[size_t(side == 0 ? joint::kLeftAnkle : joint::kRightAnkle)] - t.ankle[size_t(side)]) < 1e-3);
+    CHECK(geometry::norm(w.joints[size_t(side == 0 ? joint::kLeftAnkle : joint::kRightAnkle)] - t.ankle[size_t(side)]) <
+          1e-3);
   // 2 m in front: out of reach, reported with the gap.
   t.palm_point = {Vec3{0.2, 0.95, 2.0}, Vec3{-0.2, 0.95, 2.0}};
   const BodySolve far = solve_body(s, t);

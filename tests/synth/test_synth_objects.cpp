@@ -21,7 +21,8 @@ namespace {
 double lowest_world_y(const SynthObject& o, const Tensor& poses, int64_t f) {
   const float* m = poses.data() + f * 16;
   double lowest = 1e300;
-  for (const geometry::Vec3& v : o.mesh.vertices) lowest = std::min(lowest, m[4] * v.x + m[5] * v.y + m[6] * v.z + m[7]);
+  for (const geometry::Vec3& v : o.mesh.vertices)
+    lowest = std::min(lowest, m[4] * v.x + m[5] * v.y + m[6] * v.z + m[7]);
   return lowest;
 }
 
@@ -107,7 +108,8 @@ TEST_CASE("carry plans: at rest on the floor at both ends, above it throughout, 
           max_accel = std::max(max_accel, std::fabs(d2) / (dt * dt));
         }
         if (f > 2) {
-          const double d3 = poses.at(f, c, 3) - 3 * poses.at(f - 1, c, 3) + 3 * poses.at(f - 2, c, 3) - poses.at(f - 3, c, 3);
+          const double d3 =
+              poses.at(f, c, 3) - 3 * poses.at(f - 1, c, 3) + 3 * poses.at(f - 2, c, 3) - poses.at(f - 3, c, 3);
           max_jerk = std::max(max_jerk, std::fabs(d3) / (dt * dt * dt));
         }
       }
@@ -119,7 +121,8 @@ TEST_CASE("carry plans: at rest on the floor at both ends, above it throughout, 
     CHECK(max_accel < 12.0);
     CHECK(max_jerk < 200.0);
     if (type == MotionType::CarryStraight || type == MotionType::CarryTurn) {
-      const double moved = std::hypot(poses.at(frames - 1, 0, 3) - poses.at(0, 0, 3), poses.at(frames - 1, 2, 3) - poses.at(0, 2, 3));
+      const double moved =
+          std::hypot(poses.at(frames - 1, 0, 3) - poses.at(0, 0, 3), poses.at(frames - 1, 2, 3) - poses.at(0, 2, 3));
       CHECK(moved > 0.2);
     }
     // The contact schedule: no contact while approaching or stepping back, contact while lifted.

@@ -21,9 +21,10 @@ TEST_CASE("synth sequences: accepted sequences meet every quality bound; the lab
   for (int64_t i = 0; i < 50; ++i) {
     const Sequence s = make_sequence(body, catalogue_object(1, i), MotionType(i % kMotionTypes), 1, i, options);
     const Quality& q = s.quality;
-    std::printf("%-16s %-15s drift %.4f/%.4f pen %.4f floor %.4f slide %.4f gap %.3f jl %.3f | %s\n", s.object.id.c_str(),
-                motion_type_name(s.plan.type), q.hand_drift_max, q.hand_drift_mean, q.hand_penetration_max,
-                q.floor_penetration_max, q.foot_sliding, q.body_gap_min, q.joint_limit_worst, s.rejected.c_str());
+    std::printf("%-16s %-15s drift %.4f/%.4f pen %.4f floor %.4f slide %.4f gap %.3f jl %.3f | %s\n",
+                s.object.id.c_str(), motion_type_name(s.plan.type), q.hand_drift_max, q.hand_drift_mean,
+                q.hand_penetration_max, q.floor_penetration_max, q.foot_sliding, q.body_gap_min, q.joint_limit_worst,
+                s.rejected.c_str());
     if (!s.rejected.empty()) {
       ++reasons[s.rejected.substr(0, s.rejected.find_first_of("0123456789"))];
       continue;

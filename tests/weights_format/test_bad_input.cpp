@@ -79,9 +79,9 @@ constexpr uint32_t kCentralSig = 0x02014b50, kLocalSig = 0x04034b50, kEndSig = 0
 
 TEST_CASE("npy: truncated anywhere") {
   const std::vector<uint8_t> good = good_npy();
-  npy_error(std::vector<uint8_t>(good.begin(), good.begin() + 5), "magic");     // inside the magic
+  npy_error(std::vector<uint8_t>(good.begin(), good.begin() + 5), "magic");           // inside the magic
   npy_error(std::vector<uint8_t>(good.begin(), good.begin() + 40), "header length");  // inside the header
-  npy_error(std::vector<uint8_t>(good.begin(), good.end() - 1), "data");        // one byte of data short
+  npy_error(std::vector<uint8_t>(good.begin(), good.end() - 1), "data");              // one byte of data short
   npy_error({}, "magic");
 }
 
@@ -114,21 +114,21 @@ TEST_CASE("npy: oversized header length (beyond the limit, or beyond the file)")
 
 TEST_CASE("npy: malformed header dicts") {
   const char* bad[] = {
-      "['descr', '<f4']",                                                     // not a dict
-      "{'descr': '<f4', 'fortran_order': False, 'shape': (2,)",               // unclosed
-      "{'descr': '<f4', 'fortran_order': False}",                             // missing shape
-      "{'fortran_order': False, 'shape': (2,), }",                            // missing descr
-      "{'descr': '<f4', 'shape': (2,), }",                                    // missing fortran_order
-      "{'descr': '<f4', 'fortran_order': Maybe, 'shape': (2,), }",            // not a bool
-      "{'descr': '<f4', 'fortran_order': False, 'shape': [2], }",             // list, not tuple
-      "{'descr': '<f4', 'fortran_order': False, 'shape': (-2,), }",           // negative
-      "{'descr': '<f4', 'fortran_order': False, 'shape': (2.5,), }",          // not an integer
-      "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), 'x': 1}",      // unknown key
+      "['descr', '<f4']",                                                         // not a dict
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (2,)",                   // unclosed
+      "{'descr': '<f4', 'fortran_order': False}",                                 // missing shape
+      "{'fortran_order': False, 'shape': (2,), }",                                // missing descr
+      "{'descr': '<f4', 'shape': (2,), }",                                        // missing fortran_order
+      "{'descr': '<f4', 'fortran_order': Maybe, 'shape': (2,), }",                // not a bool
+      "{'descr': '<f4', 'fortran_order': False, 'shape': [2], }",                 // list, not tuple
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (-2,), }",               // negative
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (2.5,), }",              // not an integer
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), 'x': 1}",          // unknown key
       "{'descr': '<f4', 'descr': '<f4', 'fortran_order': False, 'shape': (2,)}",  // duplicate
-      "{'descr': '<f4' 'fortran_order': False, 'shape': (2,)}",               // missing comma
-      "{'descr': '<f4\\n', 'fortran_order': False, 'shape': (2,)}",           // escape
-      "{'descr': '<f4', 'fortran_order': False, 'shape': (2,)} trailing",     // text after '}'
-      "{'descr: '<f4', 'fortran_order': False, 'shape': (2,)}",               // broken quotes
+      "{'descr': '<f4' 'fortran_order': False, 'shape': (2,)}",                   // missing comma
+      "{'descr': '<f4\\n', 'fortran_order': False, 'shape': (2,)}",               // escape
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (2,)} trailing",         // text after '}'
+      "{'descr: '<f4', 'fortran_order': False, 'shape': (2,)}",                   // broken quotes
   };
   for (const char* d : bad) {
     CAPTURE(d);
@@ -151,7 +151,8 @@ TEST_CASE("npy: unknown and unsupported dtypes") {
 
 TEST_CASE("npy: shape product overflow and absurd sizes never allocate") {
   // 2^62 · 2^62 overflows int64; (2^31, 2^31) float32 is 16 EiB: both fail before any allocation.
-  npy_error(npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4611686018427387904, 4611686018427387904), }", 8),
+  npy_error(npy_with_header(
+                "{'descr': '<f4', 'fortran_order': False, 'shape': (4611686018427387904, 4611686018427387904), }", 8),
             "header.shape");
   npy_error(npy_with_header("{'descr': '<f8', 'fortran_order': False, 'shape': (2147483648, 2147483648), }", 8),
             "header.shape");
@@ -187,7 +188,7 @@ TEST_CASE("npz: corrupt zip structure") {
   const std::vector<uint8_t> good = good_npz(false);
   npz_error(std::vector<uint8_t>(good.begin(), good.begin() + 10), "zip end record");  // truncated to nothing
   npz_error(std::vector<uint8_t>(good.begin(), good.end() - 30), "zip end record");    // end record cut off
-  npz_error(good_npy(), "zip end record");                                              // not a zip at all
+  npz_error(good_npy(), "zip end record");                                             // not a zip at all
   std::vector<uint8_t> b = good;
   b[find_sig(b, kCentralSig)] ^= 0xFF;  // central directory signature
   npz_error(b, "zip central directory");
@@ -221,14 +222,15 @@ TEST_CASE("npz: corrupt zip structure") {
 TEST_CASE("npz: bad deflate streams") {
   const std::vector<uint8_t> good = good_npz(true);
   const size_t local = find_sig(good, kLocalSig);
-  const size_t data = local + 30 + (good[local + 26] | good[local + 27] << 8) + (good[local + 28] | good[local + 29] << 8);
+  const size_t data =
+      local + 30 + (good[local + 26] | good[local + 27] << 8) + (good[local + 28] | good[local + 29] << 8);
   std::vector<uint8_t> b = good;
   b[data] = 0xFF;  // first block header: invalid block type 3
   npz_error(b, "deflate");
   b = good;
   for (size_t i = data + 10; i < data + 40; ++i) b[i] ^= 0x5A;  // garbage in the middle of the stream
-  require_format_error(
-      [&] { (void)open_npz_memory(b, "bad.npz").read("a"); }, "bad.npz", "");  // deflate error or CRC mismatch
+  require_format_error([&] { (void)open_npz_memory(b, "bad.npz").read("a"); }, "bad.npz",
+                       "");  // deflate error or CRC mismatch
   // Stream cut short: declare a smaller compressed size in the central directory.
   b = good;
   const size_t cd = find_sig(b, kCentralSig);
@@ -308,19 +310,28 @@ TEST_CASE("manifest: malformed JSON and schema violations") {
   manifest_error(std::string(100, '[') + std::string(100, ']'), "manifest.json");
   manifest_error("{\"format_version\": 1, \"architecture\": \"a\", \"tensors\": []}", "format");
   manifest_error("{\"format\": \"other\", \"format_version\": 1, \"architecture\": \"a\", \"tensors\": []}", "format");
-  manifest_error("{\"format\": \"stacom-weights\", \"format_version\": 2, \"architecture\": \"a\", \"tensors\": []}", "format_version");
-  manifest_error("{\"format\": \"stacom-weights\", \"format_version\": 1, \"architecture\": \"\", \"tensors\": []}", "architecture");
+  manifest_error("{\"format\": \"stacom-weights\", \"format_version\": 2, \"architecture\": \"a\", \"tensors\": []}",
+                 "format_version");
+  manifest_error("{\"format\": \"stacom-weights\", \"format_version\": 1, \"architecture\": \"\", \"tensors\": []}",
+                 "architecture");
   manifest_error(minimal_manifest("{}"), "tensors");
   manifest_error(minimal_manifest("[]", ", \"normalization\": {}"), "normalization");  // typo: unknown key
   manifest_error(minimal_manifest("[]", ", \"config\": [1]"), "config");
-  manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [2], \"dtype\": \"float32\", \"x\": 1}]"), "tensors[0].x");
+  manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [2], \"dtype\": \"float32\", \"x\": 1}]"),
+                 "tensors[0].x");
   manifest_error(minimal_manifest("[{\"shape\": [2], \"dtype\": \"float32\"}]"), "tensors[0].name");
-  manifest_error(minimal_manifest("[{\"name\": \"a/b\", \"shape\": [2], \"dtype\": \"float32\"}]"), "tensors[a/b].name");
+  manifest_error(minimal_manifest("[{\"name\": \"a/b\", \"shape\": [2], \"dtype\": \"float32\"}]"),
+                 "tensors[a/b].name");
   manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [-1], \"dtype\": \"float32\"}]"), "tensors[w].shape");
   manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [2.5], \"dtype\": \"float32\"}]"), "tensors[w].shape");
-  manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [4611686018427387904, 4611686018427387904], \"dtype\": \"float32\"}]"), "tensors[w].shape");
+  manifest_error(
+      minimal_manifest(
+          "[{\"name\": \"w\", \"shape\": [4611686018427387904, 4611686018427387904], \"dtype\": \"float32\"}]"),
+      "tensors[w].shape");
   manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [2], \"dtype\": \"float8\"}]"), "tensors[w].dtype");
-  manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [2], \"dtype\": \"float32\"}, {\"name\": \"w\", \"shape\": [2], \"dtype\": \"float32\"}]"), "tensors[w].name");
+  manifest_error(minimal_manifest("[{\"name\": \"w\", \"shape\": [2], \"dtype\": \"float32\"}, {\"name\": \"w\", "
+                                  "\"shape\": [2], \"dtype\": \"float32\"}]"),
+                 "tensors[w].name");
   manifest_error(minimal_manifest("[]", ", \"normalisation\": {\"mean\": \"absent\"}"), "normalisation.mean");
   manifest_error(minimal_manifest("[]", ", \"bps\": {\"basis\": 3}"), "bps.basis");
 }
@@ -336,9 +347,12 @@ TEST_CASE("weights: missing tensor, wrong shape, wrong dtype, storage that disag
   write_weights(path, m, tensors, false);
   const WeightsFile w = WeightsFile::open(path);
   // The FIRST mismatch is named: fc.weight is fine, the second expected tensor is missing.
-  require_format_error([&] { w.validate({{"fc.weight", {3, 4}, DType::f32}, {"fc2.weight", {3, 4}, DType::f32},
-                                         {"fc.bias", {9}, DType::f32}}); },
-                       path, "fc2.weight");
+  require_format_error(
+      [&] {
+        w.validate(
+            {{"fc.weight", {3, 4}, DType::f32}, {"fc2.weight", {3, 4}, DType::f32}, {"fc.bias", {9}, DType::f32}});
+      },
+      path, "fc2.weight");
   require_format_error([&] { w.validate({{"fc.weight", {4, 3}, DType::f32}}); }, path, "fc.weight");
   require_format_error([&] { w.validate({{"fc.bias", {3}, DType::i64}}); }, path, "fc.bias");
   try {
@@ -356,7 +370,8 @@ TEST_CASE("weights: missing tensor, wrong shape, wrong dtype, storage that disag
   require_format_error([&] { w.validate({{"fc.bias", {3}, DType::f32}}); }, path, "fc.bias");
   require_format_error([&] { w.verify_storage(); }, path, "fc.bias");
   // A manifest with an unknown dtype name, in a folder.
-  std::ofstream(path + "/manifest.json") << minimal_manifest("[{\"name\": \"fc.weight\", \"shape\": [3, 4], \"dtype\": \"half\"}]");
+  std::ofstream(path + "/manifest.json") << minimal_manifest(
+      "[{\"name\": \"fc.weight\", \"shape\": [3, 4], \"dtype\": \"half\"}]");
   require_format_error([&] { WeightsFile::open(path); }, path + "/manifest.json", "tensors[fc.weight].dtype");
   // Folder without a manifest; path that does not exist; .npz without the manifest entry.
   fs::remove(path + "/manifest.json");

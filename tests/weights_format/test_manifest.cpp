@@ -21,9 +21,14 @@ namespace fs = std::filesystem;
 namespace {
 
 std::vector<TensorSpec> tiny_expected() {
-  return {{"proj.weight", {3, 4}, DType::f32}, {"proj.bias", {3}, DType::f32}, {"norm.weight", {4}, DType::f32},
-          {"proj_half.weight", {3, 4}, DType::f32}, {"proj_bf16.weight", {3, 4}, DType::f32},
-          {"mean", {4}, DType::f32}, {"std", {4}, DType::f32}, {"steps", {1}, DType::i64}};
+  return {{"proj.weight", {3, 4}, DType::f32},
+          {"proj.bias", {3}, DType::f32},
+          {"norm.weight", {4}, DType::f32},
+          {"proj_half.weight", {3, 4}, DType::f32},
+          {"proj_bf16.weight", {3, 4}, DType::f32},
+          {"mean", {4}, DType::f32},
+          {"std", {4}, DType::f32},
+          {"steps", {1}, DType::i64}};
 }
 
 std::string read_text(const std::string& path) {
@@ -115,10 +120,12 @@ TEST_CASE("our writer: folder and .npz round trip through WeightsFile, replacing
   const std::string text = read_text(dir + "/bf/manifest.json");
   CHECK(text.find("\"bfloat16\"") != std::string::npos);
   CHECK(read_npy(dir + "/bf/b.weight.npy").dtype == DType::u16);
-  CHECK(WeightsFile::open(dir + "/bf").load("b.weight").data()[0] == bfloat16_to_float32(float32_to_bfloat16(bits.as<float>()[0])));
+  CHECK(WeightsFile::open(dir + "/bf").load("b.weight").data()[0] ==
+        bfloat16_to_float32(float32_to_bfloat16(bits.as<float>()[0])));
   // Refuses to replace something that is not a weights folder.
   fs::create_directories(dir + "/not_weights");
-  testutil::require_format_error([&] { write_weights(dir + "/not_weights", m, tensors, false); }, "not_weights", "write");
+  testutil::require_format_error([&] { write_weights(dir + "/not_weights", m, tensors, false); }, "not_weights",
+                                 "write");
 }
 
 TEST_CASE("manifest_to_json and parse_manifest round trip") {

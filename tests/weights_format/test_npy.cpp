@@ -28,16 +28,50 @@ NpyArray make_formula_array(DType dtype, std::vector<int64_t> shape) {
     const double v = testutil::fixture_value(dtype, i);
     uint8_t* p = a.bytes.data() + size_t(i) * dtype_size(dtype);
     switch (dtype) {
-      case DType::f32: { float f = float(v); std::memcpy(p, &f, 4); break; }
-      case DType::f64: std::memcpy(p, &v, 8); break;
-      case DType::f16: { uint16_t h = float32_to_float16(float(v)); std::memcpy(p, &h, 2); break; }
-      case DType::bf16: { uint16_t h = float32_to_bfloat16(float(v)); std::memcpy(p, &h, 2); break; }
-      case DType::i32: { int32_t x = int32_t(v); std::memcpy(p, &x, 4); break; }
-      case DType::i64: { int64_t x = int64_t(v); std::memcpy(p, &x, 8); break; }
-      case DType::u8: *p = uint8_t(v); break;
-      case DType::u16: { uint16_t x = uint16_t(v); std::memcpy(p, &x, 2); break; }
-      case DType::b1: *p = uint8_t(v); break;
-      case DType::u32: { uint32_t x = uint32_t(v); std::memcpy(p, &x, 4); break; }
+      case DType::f32: {
+        float f = float(v);
+        std::memcpy(p, &f, 4);
+        break;
+      }
+      case DType::f64:
+        std::memcpy(p, &v, 8);
+        break;
+      case DType::f16: {
+        uint16_t h = float32_to_float16(float(v));
+        std::memcpy(p, &h, 2);
+        break;
+      }
+      case DType::bf16: {
+        uint16_t h = float32_to_bfloat16(float(v));
+        std::memcpy(p, &h, 2);
+        break;
+      }
+      case DType::i32: {
+        int32_t x = int32_t(v);
+        std::memcpy(p, &x, 4);
+        break;
+      }
+      case DType::i64: {
+        int64_t x = int64_t(v);
+        std::memcpy(p, &x, 8);
+        break;
+      }
+      case DType::u8:
+        *p = uint8_t(v);
+        break;
+      case DType::u16: {
+        uint16_t x = uint16_t(v);
+        std::memcpy(p, &x, 2);
+        break;
+      }
+      case DType::b1:
+        *p = uint8_t(v);
+        break;
+      case DType::u32: {
+        uint32_t x = uint32_t(v);
+        std::memcpy(p, &x, 4);
+        break;
+      }
     }
   }
   return a;
@@ -62,7 +96,7 @@ TEST_CASE("float16 conversions: exact values, rounding to nearest even, specials
   CHECK(float16_to_float32(0x3C00) == 1.0f);
   CHECK(float16_to_float32(0xC000) == -2.0f);
   CHECK(float16_to_float32(0x7BFF) == 65504.0f);
-  CHECK(float16_to_float32(0x0001) == std::ldexp(1.0f, -24));  // smallest subnormal
+  CHECK(float16_to_float32(0x0001) == std::ldexp(1.0f, -24));     // smallest subnormal
   CHECK(float16_to_float32(0x03FF) == std::ldexp(1023.0f, -24));  // largest subnormal
   CHECK(std::isinf(float16_to_float32(0x7C00)));
   CHECK(std::isnan(float16_to_float32(0x7E00)));
@@ -135,7 +169,8 @@ TEST_CASE("npy writer switches to version 2.0 when the header needs more than 65
   const std::vector<uint8_t> bytes = serialize_npy(a);
   CHECK(bytes[6] == 2);
   CHECK((bytes.size() - 1) % 64 == 0);
-  testutil::require_format_error([&] { parse_npy(bytes.data(), bytes.size(), "long.npy"); }, "long.npy", "header.shape");
+  testutil::require_format_error([&] { parse_npy(bytes.data(), bytes.size(), "long.npy"); }, "long.npy",
+                                 "header.shape");
 }
 
 TEST_CASE("npy version 3.0 preambles parse; a non-ASCII byte in a 1.0 header is rejected") {
@@ -183,14 +218,14 @@ TEST_CASE("files written by NumPy: every dtype, versions 2.0/3.0, Fortran order,
     std::vector<int64_t> shape;
   };
   const Case cases[] = {
-      {"dtype_f4.npy", DType::f32, {3, 5}},        {"dtype_f8.npy", DType::f64, {3, 5}},
-      {"dtype_f2.npy", DType::f16, {3, 5}},        {"dtype_i4.npy", DType::i32, {3, 5}},
-      {"dtype_i8.npy", DType::i64, {3, 5}},        {"dtype_u1.npy", DType::u8, {3, 5}},
-      {"dtype_b1.npy", DType::b1, {3, 5}},         {"dtype_u2.npy", DType::u16, {3, 5}},
-      {"version2_f4.npy", DType::f32, {2, 3, 4}},  {"version3_f4.npy", DType::f32, {2, 3, 4}},
-      {"fortran_f4.npy", DType::f32, {3, 4, 5}},   {"bigendian_f8.npy", DType::f64, {4, 3}},
-      {"bigendian_i4.npy", DType::i32, {7}},       {"scalar_f4.npy", DType::f32, {}},
-      {"empty_f4.npy", DType::f32, {0, 3}},        {"rank5_f4.npy", DType::f32, {2, 1, 3, 1, 2}},
+      {"dtype_f4.npy", DType::f32, {3, 5}},       {"dtype_f8.npy", DType::f64, {3, 5}},
+      {"dtype_f2.npy", DType::f16, {3, 5}},       {"dtype_i4.npy", DType::i32, {3, 5}},
+      {"dtype_i8.npy", DType::i64, {3, 5}},       {"dtype_u1.npy", DType::u8, {3, 5}},
+      {"dtype_b1.npy", DType::b1, {3, 5}},        {"dtype_u2.npy", DType::u16, {3, 5}},
+      {"version2_f4.npy", DType::f32, {2, 3, 4}}, {"version3_f4.npy", DType::f32, {2, 3, 4}},
+      {"fortran_f4.npy", DType::f32, {3, 4, 5}},  {"bigendian_f8.npy", DType::f64, {4, 3}},
+      {"bigendian_i4.npy", DType::i32, {7}},      {"scalar_f4.npy", DType::f32, {}},
+      {"empty_f4.npy", DType::f32, {0, 3}},       {"rank5_f4.npy", DType::f32, {2, 1, 3, 1, 2}},
   };
   for (const Case& c : cases) {
     CAPTURE(c.file);

@@ -20,13 +20,19 @@ inline double fixture_value(DType dtype, int64_t i) {
     case DType::f32:
     case DType::f64:
     case DType::f16:
-    case DType::bf16: return double(i % 17) * 0.5 - 4.0;
+    case DType::bf16:
+      return double(i % 17) * 0.5 - 4.0;
     case DType::i32:
-    case DType::i64: return double(i * 7 - 20);
-    case DType::u8: return double((i * 7) % 256);
-    case DType::u16: return double((i * 1000) % 65536);
-    case DType::b1: return i % 3 == 0 ? 1.0 : 0.0;
-    case DType::u32: return double((i * 100003) % 4294967296LL);  // no NumPy fixture yet
+    case DType::i64:
+      return double(i * 7 - 20);
+    case DType::u8:
+      return double((i * 7) % 256);
+    case DType::u16:
+      return double((i * 1000) % 65536);
+    case DType::b1:
+      return i % 3 == 0 ? 1.0 : 0.0;
+    case DType::u32:
+      return double((i * 100003) % 4294967296LL);  // no NumPy fixture yet
   }
   return 0.0;
 }

@@ -9,8 +9,8 @@ namespace stacom::cli {
 void add_info_command(CLI::App& app);
 void add_inspect_command(CLI::App& app);            // inspect (inspect.cpp)
 void add_make_test_weights_command(CLI::App& app);  // make-test-weights (make_test_weights.cpp)
-void add_generate_command(CLI::App& app);  // generate (generate.cpp)
-void add_eval_command(CLI::App& app);      // eval (eval.cpp)
-void add_synth_command(CLI::App& app);     // synth (synth.cpp)
+void add_generate_command(CLI::App& app);           // generate (generate.cpp)
+void add_eval_command(CLI::App& app);               // eval (eval.cpp)
+void add_synth_command(CLI::App& app);              // synth (synth.cpp)
 
 }  // namespace stacom::cli

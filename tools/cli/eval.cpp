@@ -85,14 +85,18 @@ void print_table(const EvalArgs& a, const std::string& truth_kind, const std::st
                 static_cast<long long>(r.compared_frames));
   else
     std::printf("ground truth: none\n");
-  if (a.object.empty()) std::printf("object:       none\n");
-  else std::printf("object:       %s (scale %g)\n", a.object.c_str(), a.obj_scale);
+  if (a.object.empty())
+    std::printf("object:       none\n");
+  else
+    std::printf("object:       %s (scale %g)\n", a.object.c_str(), a.obj_scale);
   std::printf("body model:   %s\n\n", body_name.c_str());
   std::printf("%-26s %12s  %-5s  %s\n", "metric", "value", "unit", "detail");
   for (const metrics::MetricValue& v : r.values) {
     char value[32];
-    if (std::isfinite(v.value)) std::snprintf(value, sizeof value, "%.6g", v.value);
-    else std::snprintf(value, sizeof value, "n/a");
+    if (std::isfinite(v.value))
+      std::snprintf(value, sizeof value, "%.6g", v.value);
+    else
+      std::snprintf(value, sizeof value, "n/a");
     std::printf("%-26s %12s  %-5s  %s\n", v.label.c_str(), value, v.unit.c_str(), v.detail.c_str());
   }
   if (!r.skipped.empty()) {
@@ -149,16 +153,19 @@ void run_eval(const EvalArgs& a) {
   if (object)
     for (const std::string& w : object->warnings) report.notes.push_back(w);
 
-  if (a.json) print_json(a, truth_kind, body_name, report);
-  else print_table(a, truth_kind, body_name, report);
+  if (a.json)
+    print_json(a, truth_kind, body_name, report);
+  else
+    print_table(a, truth_kind, body_name, report);
 }
 
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
-      "eval", "Metrics of a generated motion.npz against a ground truth: contact accuracy/precision/recall/F1, "
-              "penetration, IDF, hand drift, foot sliding, diversity (docs/ARCHITECTURE.md §5b)");
+      "eval",
+      "Metrics of a generated motion.npz against a ground truth: contact accuracy/precision/recall/F1, "
+      "penetration, IDF, hand drift, foot sliding, diversity (docs/ARCHITECTURE.md §5b)");
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("--generated", a->generated, "the generated motion.npz")->required();
   cmd->add_option("--ground-truth", a->ground_truth,

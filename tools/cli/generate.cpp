@@ -58,8 +58,9 @@ void check_input(const std::string& path, const char* flag, std::initializer_lis
     if (ext == e) return;
     expected += std::string(expected.empty() ? "" : ", ") + e;
   }
-  throw wf::FormatError(path, flag, "unsupported extension \"" + ext + "\" (expected " + expected +
-                                        (folder_ok ? ", or a weights folder" : "") + ")");
+  throw wf::FormatError(
+      path, flag,
+      "unsupported extension \"" + ext + "\" (expected " + expected + (folder_ok ? ", or a weights folder" : "") + ")");
 }
 
 // Creates the output folder and proves it writable before the slow part.
@@ -98,7 +99,8 @@ void run_generate(GenerateArgs& a) {
   check_input(a.engine.interaction_disc_weights, "--interaction-disc-weights", {".npz"}, true);
   check_input(a.engine.halpe_regressor, "--halpe-regressor", {".npy"});
   check_input(a.gen.inject, "--inject", {".npz"});
-  if (!a.gen.dump.empty() && lower_extension(a.gen.dump) != ".npz") throw InputError("--dump: the file must end in .npz");
+  if (!a.gen.dump.empty() && lower_extension(a.gen.dump) != ".npz")
+    throw InputError("--dump: the file must end in .npz");
   if (a.threads < 0) throw InputError("--threads: expected >= 0 (0 = all cores)");
   check_output_dir(a.output_dir);
   if (a.threads > 0) omp_set_num_threads(a.threads);
@@ -110,7 +112,8 @@ void run_generate(GenerateArgs& a) {
   } else {
     object = default_object();
     if (!a.files.affordance.empty() || !a.files.contacts.empty())
-      throw InputError("--affordance / --contacts-file need --obj-mesh and --obj-traj (the embedded default has its own)");
+      throw InputError(
+          "--affordance / --contacts-file need --obj-mesh and --obj-traj (the embedded default has its own)");
   }
   for (const std::string& n : object.notes) reporter.log(n);
   reporter.log("loading models");
@@ -146,8 +149,7 @@ void run_generate(GenerateArgs& a) {
 
 void add_generate_command(CLI::App& app) {
   CLI::App* c = app.add_subcommand(
-      "generate",
-      "Generate two people carrying an object along its trajectory (no arguments: the embedded default)");
+      "generate", "Generate two people carrying an object along its trajectory (no arguments: the embedded default)");
   auto a = std::make_shared<GenerateArgs>();
   c->add_option("--obj-mesh", a->files.mesh, "object mesh (.obj, .gltf, .glb), metres after --obj-scale");
   c->add_option("--obj-scale", a->files.mesh_scale, "multiplies the mesh's coordinates (0.01 for centimetres)")
@@ -177,8 +179,10 @@ void add_generate_command(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--batch", a->gen.samples, "N samples of the same input (sample i = the same seed alone)")
       ->capture_default_str();
-  c->add_option("--contact-guidance", a->gen.contact_guidance, "contact guidance weight (default: manifest, release 200; 0 = off)");
-  c->add_option("--smooth-guidance", a->gen.smooth_guidance, "smoothness guidance weight (default: manifest, release 400; 0 = off)");
+  c->add_option("--contact-guidance", a->gen.contact_guidance,
+                "contact guidance weight (default: manifest, release 200; 0 = off)");
+  c->add_option("--smooth-guidance", a->gen.smooth_guidance,
+                "smoothness guidance weight (default: manifest, release 400; 0 = off)");
   c->add_option("--prior-guidance", a->gen.prior_guidance,
                 "discriminator guidance weight eta (default: manifest, 0 = off for release weights; > 0 needs "
                 "discriminator weights)");
@@ -187,7 +191,8 @@ void add_generate_command(CLI::App& app) {
   c->add_flag("--mask-padded-frames", a->gen.mask_padded_frames,
               "a trajectory shorter than 128 frames: its padded frames get no contacts and no smoothing (default: "
               "conditioned and guided like real frames, as the release)");
-  c->add_option("--inject", a->gen.inject, ".npz of inputs to use instead of sampling them (x0, surface points, bps, contacts)");
+  c->add_option("--inject", a->gen.inject,
+                ".npz of inputs to use instead of sampling them (x0, surface points, bps, contacts)");
   c->add_option("--dump", a->gen.dump, ".npz to write intermediates to (contacts, cond, every Euler state, out)");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
   c->add_flag("--json", a->json, "print a machine-readable summary on stdout");

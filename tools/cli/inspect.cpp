@@ -60,9 +60,12 @@ ArrayStats float_stats(const wf::NpyArray& a) {
 
 std::string human_bytes(uint64_t n) {
   char buf[32];
-  if (n < 10000) std::snprintf(buf, sizeof buf, "%llu B", static_cast<unsigned long long>(n));
-  else if (n < 10000000) std::snprintf(buf, sizeof buf, "%.1f kB", double(n) / 1e3);
-  else std::snprintf(buf, sizeof buf, "%.1f MB", double(n) / 1e6);
+  if (n < 10000)
+    std::snprintf(buf, sizeof buf, "%llu B", static_cast<unsigned long long>(n));
+  else if (n < 10000000)
+    std::snprintf(buf, sizeof buf, "%.1f kB", double(n) / 1e3);
+  else
+    std::snprintf(buf, sizeof buf, "%.1f MB", double(n) / 1e6);
   return buf;
 }
 
@@ -85,7 +88,8 @@ std::string compact(const nlohmann::json& j, size_t max_chars = 240) {
 void inspect_weights(const std::string& path) {
   const wf::WeightsFile w = wf::WeightsFile::open(path);
   const wf::Manifest& m = w.manifest();
-  std::printf("%s: weights %s (%s v%d)\n", path.c_str(), w.is_npz() ? ".npz" : "folder", m.format.c_str(), m.format_version);
+  std::printf("%s: weights %s (%s v%d)\n", path.c_str(), w.is_npz() ? ".npz" : "folder", m.format.c_str(),
+              m.format_version);
   std::printf("architecture:  %s\n", m.architecture.c_str());
   std::printf("config:        %s\n", compact(m.config).c_str());
   std::printf("normalisation: %s\n", compact(m.normalisation).c_str());
@@ -128,9 +132,7 @@ void inspect_npy(const std::string& path) {
   print_array_line("data", a, 4);
 }
 
-bool has_extension(const std::string& path, const char* ext) {
-  return fs::path(path).extension().string() == ext;
-}
+bool has_extension(const std::string& path, const char* ext) { return fs::path(path).extension().string() == ext; }
 
 bool is_weights_npz(const std::string& path) {
   return has_extension(path, ".npz") && wf::NpzReader(path).has(wf::kManifestEntry);
@@ -165,15 +167,17 @@ void inspect_path(const std::string& path) {
   if (!fs::exists(path, ec)) throw wf::FormatError(path, "file", "does not exist");
   for (const Inspector& i : inspectors())
     if (i.matches(path)) return i.run(path);
-  throw wf::FormatError(path, "file", "unsupported kind (expected a weights folder, .npz, .npy, or a mesh .obj/.gltf/.glb)");
+  throw wf::FormatError(path, "file",
+                        "unsupported kind (expected a weights folder, .npz, .npy, or a mesh .obj/.gltf/.glb)");
 }
 
 }  // namespace
 
 void add_inspect_command(CLI::App& app) {
   CLI::App* inspect = app.add_subcommand(
-      "inspect", "Print and validate what a file holds: weights (folder/.npz/.npy), mesh (.obj/.gltf/.glb), trajectory "
-                 "((T,4,4) .npy/.npz), motion.npz, gt_contact.npz, affordance .npz");
+      "inspect",
+      "Print and validate what a file holds: weights (folder/.npz/.npy), mesh (.obj/.gltf/.glb), trajectory "
+      "((T,4,4) .npy/.npz), motion.npz, gt_contact.npz, affordance .npz");
   auto path = std::make_shared<std::string>();
   inspect->add_option("FILE", *path, "weights folder, .npz, .npy, or mesh")->required();
   inspect->callback([path] { inspect_path(*path); });

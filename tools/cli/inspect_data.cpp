@@ -46,9 +46,11 @@ std::string vec3_str(const geometry::Vec3& v) {
 std::string scale_hint(double largest) {
   char buf[160];
   if (largest > 2000)
-    std::snprintf(buf, sizeof buf, "largest extent %.4g: millimetres? use --obj-scale 0.001 (%.3g m)", largest, largest * 1e-3);
+    std::snprintf(buf, sizeof buf, "largest extent %.4g: millimetres? use --obj-scale 0.001 (%.3g m)", largest,
+                  largest * 1e-3);
   else if (largest > 20)
-    std::snprintf(buf, sizeof buf, "largest extent %.4g: centimetres? use --obj-scale 0.01 (%.3g m)", largest, largest * 1e-2);
+    std::snprintf(buf, sizeof buf, "largest extent %.4g: centimetres? use --obj-scale 0.01 (%.3g m)", largest,
+                  largest * 1e-2);
   else if (largest < 0.05)
     std::snprintf(buf, sizeof buf, "largest extent %.3g m: very small for a carried object; check the units", largest);
   else
@@ -117,10 +119,11 @@ void inspect_mesh(const std::string& path) {
   if (edges.watertight())
     std::printf("closed:   yes (watertight: every edge has two consistently oriented faces)\n");
   else
-    std::printf("closed:   no (%lld boundary edges, %lld non-manifold, %lld inconsistently oriented): signed distance "
-                "uses winding numbers, mass the convex hull\n",
-                static_cast<long long>(edges.boundary_edges), static_cast<long long>(edges.non_manifold_edges),
-                static_cast<long long>(edges.inconsistently_oriented_edges));
+    std::printf(
+        "closed:   no (%lld boundary edges, %lld non-manifold, %lld inconsistently oriented): signed distance "
+        "uses winding numbers, mass the convex hull\n",
+        static_cast<long long>(edges.boundary_edges), static_cast<long long>(edges.non_manifold_edges),
+        static_cast<long long>(edges.inconsistently_oriented_edges));
   try {
     const geometry::MassProperties mp = geometry::object_mass_properties(m, 1.0, warnings, path);
     std::printf("volume:   %.4g%s; centre of mass %s\n", mp.volume, mp.from_convex_hull ? " (convex hull)" : "",
@@ -128,7 +131,8 @@ void inspect_mesh(const std::string& path) {
   } catch (const std::exception& ex) {
     std::printf("volume:   none (%s)\n", ex.what());  // a flat mesh: still usable for distances
   }
-  std::printf("normals:  %s\n", m.vertex_normals.empty() ? "none in the file (face normals are used)" : "per vertex, from the file");
+  std::printf("normals:  %s\n",
+              m.vertex_normals.empty() ? "none in the file (face normals are used)" : "per vertex, from the file");
   for (const std::string& w : warnings) std::printf("warning:  %s\n", w.c_str());
   std::printf("valid: a triangle mesh the engine can load\n");
 }
@@ -143,8 +147,8 @@ void inspect_trajectory(const std::string& path) {
   const int64_t T = tr.frames();
   const int64_t valid = std::count(tr.valid.begin(), tr.valid.end(), uint8_t(1));
   std::printf("%s: object trajectory, %lld frames (%lld valid, %lld all-zero padding), %.2f s at 30 fps\n",
-              path.c_str(), static_cast<long long>(T), static_cast<long long>(valid),
-              static_cast<long long>(T - valid), double(T) / kFps);
+              path.c_str(), static_cast<long long>(T), static_cast<long long>(valid), static_cast<long long>(T - valid),
+              double(T) / kFps);
   double worst = 0, sum = 0;
   int64_t worst_frame = -1, repaired = 0;
   double length = 0, top_speed = 0, turned = 0;
@@ -173,10 +177,11 @@ void inspect_trajectory(const std::string& path) {
     }
     previous = t;
   }
-  std::printf("rotation: orthonormality error max %.3g (frame %lld), mean %.3g; %lld frames above %.0e are "
-              "re-orthonormalised on load for the outputs, the networks read them as given (rejected above %.1g)\n",
-              worst, static_cast<long long>(worst_frame), sum / double(valid), static_cast<long long>(repaired),
-              defaults.warn_above, defaults.reject_above);
+  std::printf(
+      "rotation: orthonormality error max %.3g (frame %lld), mean %.3g; %lld frames above %.0e are "
+      "re-orthonormalised on load for the outputs, the networks read them as given (rejected above %.1g)\n",
+      worst, static_cast<long long>(worst_frame), sum / double(valid), static_cast<long long>(repaired),
+      defaults.warn_above, defaults.reject_above);
   std::printf("path:     length %.4g m over %lld steps; turned %.4g degrees in total\n", length,
               static_cast<long long>(steps), turned);
   if (steps)
@@ -186,7 +191,8 @@ void inspect_trajectory(const std::string& path) {
     std::printf("speed:    none (no two consecutive valid frames)\n");
   std::printf("position: min %s  max %s (world, Y up)\n", vec3_str(lo).c_str(), vec3_str(hi).c_str());
   if (T > 128)
-    std::printf("note:     longer than one 128-frame window: the release trims it, stacom.cpp covers it with windows\n");
+    std::printf(
+        "note:     longer than one 128-frame window: the release trims it, stacom.cpp covers it with windows\n");
   for (const std::string& w : tr.warnings) std::printf("warning:  %s\n", w.c_str());
   std::printf("valid: a trajectory the engine can load\n");
 }
@@ -202,10 +208,11 @@ void inspect_motion(const std::string& path) {
   for (int64_t t = 0; t < T; ++t)
     if (m.valid[size_t(t)] && !traj.valid[size_t(t)])
       throw wf::FormatError(path, "object_poses", "frame " + std::to_string(t) + " is all zeros but marked valid");
-  std::printf("%s: motion.npz (docs/ARCHITECTURE.md §5b; every key, dtype and shape checked), %lld samples x %lld persons "
-              "x %lld frames (%lld valid)\n",
-              path.c_str(), static_cast<long long>(S), static_cast<long long>(P), static_cast<long long>(T),
-              static_cast<long long>(valid));
+  std::printf(
+      "%s: motion.npz (docs/ARCHITECTURE.md §5b; every key, dtype and shape checked), %lld samples x %lld persons "
+      "x %lld frames (%lld valid)\n",
+      path.c_str(), static_cast<long long>(S), static_cast<long long>(P), static_cast<long long>(T),
+      static_cast<long long>(valid));
   std::printf("meta:     %s\n", m.meta_json.c_str());
   double root_lo = 1e300, root_hi = -1e300, joint_lo = 1e300;
   for (int64_t s = 0; s < S; ++s)
@@ -219,7 +226,8 @@ void inspect_motion(const std::string& path) {
           joint_lo = std::min(joint_lo, double(m.joints[size_t((spt * output::kMotionJoints + j) * 3 + 1)]));
       }
   if (valid > 0)
-    std::printf("heights:  translation y %.4g..%.4g m, lowest joint y %.4g m (valid frames)\n", root_lo, root_hi, joint_lo);
+    std::printf("heights:  translation y %.4g..%.4g m, lowest joint y %.4g m (valid frames)\n", root_lo, root_hi,
+                joint_lo);
   for (int64_t s = 0; s < S && s < 8; ++s) {
     std::printf("contacts: sample %lld planned frames [left, right]:", static_cast<long long>(s));
     for (int64_t p = 0; p < P; ++p) {
@@ -267,7 +275,9 @@ void inspect_gt_contact(const std::string& path) {
         std::printf("  person %lld %-5s    0 contact frames\n", static_cast<long long>(p), h == 0 ? "left" : "right");
     }
   if (lo.x <= hi.x) std::printf("points:   min %s  max %s (world)\n", vec3_str(lo).c_str(), vec3_str(hi).c_str());
-  if (stray) std::printf("warning:  %lld entries with valid = 0 hold non-zero points (ignored)\n", static_cast<long long>(stray));
+  if (stray)
+    std::printf("warning:  %lld entries with valid = 0 hold non-zero points (ignored)\n",
+                static_cast<long long>(stray));
   std::printf("valid: the gt_contact.npz layout (points (T, 2, 2, 3), valid (T, 2, 2) in {0, 1})\n");
 }
 
@@ -276,7 +286,8 @@ void inspect_affordance(const std::string& path) {
   const wf::NpzReader npz(path);
   const wf::NpyArray a = npz.read("sampled_scores");
   if (a.dtype != wf::DType::f32 && a.dtype != wf::DType::f64)
-    throw wf::FormatError(path, "sampled_scores", std::string("expected float32 (or float64), got ") + wf::dtype_name(a.dtype));
+    throw wf::FormatError(path, "sampled_scores",
+                          std::string("expected float32 (or float64), got ") + wf::dtype_name(a.dtype));
   if (a.shape.size() != 1 || a.shape[0] < 1)
     throw wf::FormatError(path, "sampled_scores", "expected (N,) one score per surface sample, got " + a.shape_str());
   const std::vector<double> v = a.to_float64();

@@ -63,8 +63,9 @@ void add_make_test_weights_command(CLI::App& app) {
   make->add_option("--out", *out, "output: a folder, or a file ending in .npz")->required();
   make->add_option("--seed", *seed, "generator seed (default 1)");
   make->add_flag("--compress", *compress, "deflate the .npz members");
-  make->add_option("--arch", *arch, "test-mlp (default), or a release architecture: velocity, contact, body-disc, "
-                                    "interaction-disc (engine/models/test_model_files.h)")
+  make->add_option("--arch", *arch,
+                   "test-mlp (default), or a release architecture: velocity, contact, body-disc, "
+                   "interaction-disc (engine/models/test_model_files.h)")
       ->check(CLI::IsMember({"test-mlp", "velocity", "contact", "body-disc", "interaction-disc"}));
   make->add_option("--size", *size, "release architectures: full (the release's sizes) or reduced (default)")
       ->check(CLI::IsMember({"full", "reduced"}));

@@ -12,8 +12,10 @@ constexpr int kBarWidth = 24;
 std::string format_duration(double seconds) {
   char buf[32];
   if (!std::isfinite(seconds) || seconds < 0) return "?";
-  if (seconds < 60) std::snprintf(buf, sizeof buf, "%.1fs", seconds);
-  else std::snprintf(buf, sizeof buf, "%dm%02ds", int(seconds / 60), int(std::fmod(seconds, 60.0)));
+  if (seconds < 60)
+    std::snprintf(buf, sizeof buf, "%.1fs", seconds);
+  else
+    std::snprintf(buf, sizeof buf, "%dm%02ds", int(seconds / 60), int(std::fmod(seconds, 60.0)));
   return buf;
 }
 
@@ -56,8 +58,8 @@ void ProgressReporter::update(const Progress& p) {
       bar = " [" + std::string(size_t(filled), '#') + std::string(size_t(kBarWidth - filled), '.') + "] " +
             std::to_string(p.step) + "/" + std::to_string(p.steps);
     }
-    std::fprintf(out_, "\r\033[K%-9s%s  elapsed %s  ETA %s", p.stage.c_str(), bar.c_str(), format_duration(elapsed).c_str(),
-                 p.steps > 0 ? format_duration(eta).c_str() : "-");
+    std::fprintf(out_, "\r\033[K%-9s%s  elapsed %s  ETA %s", p.stage.c_str(), bar.c_str(),
+                 format_duration(elapsed).c_str(), p.steps > 0 ? format_duration(eta).c_str() : "-");
     std::fflush(out_);
     bar_drawn_ = true;
     return;

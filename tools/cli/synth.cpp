@@ -77,7 +77,8 @@ void run_synth(SynthArgs& a) {
     try {
       const synth::Sequence s = synth::make_sequence(body, synth::catalogue_object(a.job.seed, c.object_index), c.type,
                                                      a.job.seed, c.number, options);
-      entries[size_t(k)] = s.rejected.empty() ? synth::write_sequence(a.out, s, a.job, c) : synth::rejected_entry(s, a.job, c);
+      entries[size_t(k)] =
+          s.rejected.empty() ? synth::write_sequence(a.out, s, a.job, c) : synth::rejected_entry(s, a.job, c);
     } catch (const std::exception& e) {
 #pragma omp critical(synth_failure)
       if (failure.empty()) failure = e.what();
@@ -91,9 +92,11 @@ void run_synth(SynthArgs& a) {
   nlohmann::json index = {{"source", "stacom synth"}, {"seed", a.job.seed}, {"split", a.split},
                           {"count", a.job.count},     {"shard", a.shard},   {"frames", a.job.frames},
                           {"sequences", entries}};
-  const std::string index_name = a.job.shards > 1 ? "index_shard" + std::to_string(a.job.shard) + ".json" : "index.json";
+  const std::string index_name =
+      a.job.shards > 1 ? "index_shard" + std::to_string(a.job.shard) + ".json" : "index.json";
   const std::string text = index.dump(1);
-  output::write_file_atomically((fs::path(a.out) / index_name).string(), std::vector<uint8_t>(text.begin(), text.end()));
+  output::write_file_atomically((fs::path(a.out) / index_name).string(),
+                                std::vector<uint8_t>(text.begin(), text.end()));
 
   int64_t written = 0;
   std::map<std::string, int64_t> reasons;
@@ -109,7 +112,8 @@ void run_synth(SynthArgs& a) {
     }
   }
   char line[200];
-  std::snprintf(line, sizeof line, "wrote %lld of %lld candidates to %s in %s (max hand drift %.3f m, max foot sliding %.3f m/s)",
+  std::snprintf(line, sizeof line,
+                "wrote %lld of %lld candidates to %s in %s (max hand drift %.3f m, max foot sliding %.3f m/s)",
                 static_cast<long long>(written), static_cast<long long>(n), a.out.c_str(),
                 format_duration(reporter.elapsed_seconds()).c_str(), drift, sliding);
   reporter.log(line);
@@ -122,7 +126,8 @@ void run_synth(SynthArgs& a) {
 void add_synth_command(CLI::App& app) {
   CLI::App* c = app.add_subcommand("synth", "Make a procedural data set of two people carrying objects (engine/synth)");
   auto a = std::make_shared<SynthArgs>();
-  c->add_option("--count", a->job.count, "candidate sequences to make (those that break a quality bound are not written)")
+  c->add_option("--count", a->job.count,
+                "candidate sequences to make (those that break a quality bound are not written)")
       ->capture_default_str();
   c->add_option("--seed", a->job.seed, "data set seed (objects, plans, shapes)")->capture_default_str();
   c->add_option("--split", a->split, "train or test: the split is by object, one in five held out")
@@ -130,7 +135,8 @@ void add_synth_command(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--out", a->out, "output folder")->required();
   c->add_option("--frames", a->job.frames, "frames per sequence (30 fps, >= 128)")->capture_default_str();
-  c->add_option("--shard", a->shard, "i/n: make every n-th candidate from i (index_shard<i>.json)")->capture_default_str();
+  c->add_option("--shard", a->shard, "i/n: make every n-th candidate from i (index_shard<i>.json)")
+      ->capture_default_str();
   c->add_option("--body-model", a->body_model, "SMPL-X .npz (default: the synthetic stand-in body)");
   c->add_option("--threads", a->threads, "worker threads (0 = all cores; the files do not depend on it)")
       ->capture_default_str();

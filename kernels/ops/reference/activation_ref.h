@@ -22,17 +22,24 @@ T activation_ref(Activation act, T x, T slope) {
   constexpr double kSqrt1_2 = 0.70710678118654752440;
   constexpr double kSqrt2OverPi = 0.79788456080286535588;
   switch (act) {
-    case Activation::GeluErf: return x * T(0.5) * (T(1) + std::erf(x * T(kSqrt1_2)));
+    case Activation::GeluErf:
+      return x * T(0.5) * (T(1) + std::erf(x * T(kSqrt1_2)));
     case Activation::GeluTanh: {
       const T u = T(kSqrt2OverPi) * (x + T(0.044715) * x * x * x);
       return T(0.5) * x * (T(1) + std::tanh(u));
     }
-    case Activation::Silu: return x * sigmoid_ref(x);
-    case Activation::Relu: return x > T(0) ? x : T(0);
-    case Activation::LeakyRelu: return x > T(0) ? x : slope * x;
-    case Activation::Sigmoid: return sigmoid_ref(x);
-    case Activation::Tanh: return std::tanh(x);
-    case Activation::LogSigmoid: return std::fmin(x, T(0)) - std::log1p(std::exp(-std::fabs(x)));
+    case Activation::Silu:
+      return x * sigmoid_ref(x);
+    case Activation::Relu:
+      return x > T(0) ? x : T(0);
+    case Activation::LeakyRelu:
+      return x > T(0) ? x : slope * x;
+    case Activation::Sigmoid:
+      return sigmoid_ref(x);
+    case Activation::Tanh:
+      return std::tanh(x);
+    case Activation::LogSigmoid:
+      return std::fmin(x, T(0)) - std::log1p(std::exp(-std::fabs(x)));
   }
   return T(0);
 }
@@ -59,8 +66,10 @@ T activation_derivative_ref(Activation act, T x, T slope) {
       const T s = sigmoid_ref(x);
       return s * (T(1) + x * (T(1) - s));
     }
-    case Activation::Relu: return x > T(0) ? T(1) : T(0);
-    case Activation::LeakyRelu: return x > T(0) ? T(1) : slope;
+    case Activation::Relu:
+      return x > T(0) ? T(1) : T(0);
+    case Activation::LeakyRelu:
+      return x > T(0) ? T(1) : slope;
     case Activation::Sigmoid: {
       const T s = sigmoid_ref(x);
       return s * (T(1) - s);
@@ -69,7 +78,8 @@ T activation_derivative_ref(Activation act, T x, T slope) {
       const T t = std::tanh(x);
       return T(1) - t * t;
     }
-    case Activation::LogSigmoid: return sigmoid_ref(-x);  // d/dx log σ(x) = 1 − σ(x) = σ(−x)
+    case Activation::LogSigmoid:
+      return sigmoid_ref(-x);  // d/dx log σ(x) = 1 − σ(x) = σ(−x)
   }
   return T(0);
 }

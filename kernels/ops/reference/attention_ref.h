@@ -128,8 +128,8 @@ void mha_backward_ref(const MhaShape& s, const MhaWeightsT<T>& w, const T* query
       for (int64_t o = 0; o < E; ++o) acc += dy[r * E + o] * w.out_proj_weight[o * E + i];
       dctx[size_t(r * E + i)] = acc;
     }
-  std::vector<T> dq(size_t(s.q_rows() * E), T(0)), dk(size_t(s.kv_rows() * E), T(0)),
-      dv(size_t(s.kv_rows() * E), T(0)), dp(static_cast<size_t>(Sz));
+  std::vector<T> dq(size_t(s.q_rows() * E), T(0)), dk(size_t(s.kv_rows() * E), T(0)), dv(size_t(s.kv_rows() * E), T(0)),
+      dp(static_cast<size_t>(Sz));
   for (int64_t b = 0; b < s.batch; ++b)
     for (int64_t h = 0; h < H; ++h)
       for (int64_t i = 0; i < L; ++i) {

@@ -14,10 +14,14 @@ namespace stacom::ref {
 template <class T>
 T binary_apply(BinaryOp op, T a, T b) {
   switch (op) {
-    case BinaryOp::Add: return a + b;
-    case BinaryOp::Sub: return a - b;
-    case BinaryOp::Mul: return a * b;
-    case BinaryOp::Div: return a / b;
+    case BinaryOp::Add:
+      return a + b;
+    case BinaryOp::Sub:
+      return a - b;
+    case BinaryOp::Mul:
+      return a * b;
+    case BinaryOp::Div:
+      return a / b;
   }
   return T(0);
 }
@@ -58,10 +62,19 @@ void binary_backward_ref(BinaryOp op, const T* a, const T* b, const T* dy, const
     const double g = double(dy[i]);
     double ga = 0, gb = 0;
     switch (op) {
-      case BinaryOp::Add: ga = g; gb = g; break;                 // y = a + b
-      case BinaryOp::Sub: ga = g; gb = -g; break;                // y = a − b
-      case BinaryOp::Mul: ga = g * double(b[ob]); gb = g * double(a[oa]); break;  // y = a·b
-      case BinaryOp::Div: {                                      // y = a / b
+      case BinaryOp::Add:
+        ga = g;
+        gb = g;
+        break;  // y = a + b
+      case BinaryOp::Sub:
+        ga = g;
+        gb = -g;
+        break;  // y = a − b
+      case BinaryOp::Mul:
+        ga = g * double(b[ob]);
+        gb = g * double(a[oa]);
+        break;               // y = a·b
+      case BinaryOp::Div: {  // y = a / b
         const double bv = double(b[ob]);
         ga = g / bv;
         gb = -g * double(a[oa]) / (bv * bv);
@@ -78,16 +91,26 @@ void binary_backward_ref(BinaryOp op, const T* a, const T* b, const T* dy, const
 template <class T>
 T unary_apply(UnaryOp op, T p, T x) {
   switch (op) {
-    case UnaryOp::Neg: return -x;
-    case UnaryOp::Scale: return p * x;
-    case UnaryOp::AddScalar: return x + p;
-    case UnaryOp::Square: return x * x;
-    case UnaryOp::Sqrt: return std::sqrt(x);
-    case UnaryOp::Exp: return std::exp(x);
-    case UnaryOp::Log: return std::log(x);
-    case UnaryOp::Reciprocal: return T(1) / x;
-    case UnaryOp::ClampMin: return x < p ? p : x;
-    case UnaryOp::Abs: return std::fabs(x);
+    case UnaryOp::Neg:
+      return -x;
+    case UnaryOp::Scale:
+      return p * x;
+    case UnaryOp::AddScalar:
+      return x + p;
+    case UnaryOp::Square:
+      return x * x;
+    case UnaryOp::Sqrt:
+      return std::sqrt(x);
+    case UnaryOp::Exp:
+      return std::exp(x);
+    case UnaryOp::Log:
+      return std::log(x);
+    case UnaryOp::Reciprocal:
+      return T(1) / x;
+    case UnaryOp::ClampMin:
+      return x < p ? p : x;
+    case UnaryOp::Abs:
+      return std::fabs(x);
   }
   return T(0);
 }
@@ -96,16 +119,26 @@ T unary_apply(UnaryOp op, T p, T x) {
 template <class T>
 T unary_derivative(UnaryOp op, T p, T x) {
   switch (op) {
-    case UnaryOp::Neg: return T(-1);
-    case UnaryOp::Scale: return p;
-    case UnaryOp::AddScalar: return T(1);
-    case UnaryOp::Square: return T(2) * x;
-    case UnaryOp::Sqrt: return T(0.5) / std::sqrt(x);
-    case UnaryOp::Exp: return std::exp(x);
-    case UnaryOp::Log: return T(1) / x;
-    case UnaryOp::Reciprocal: return T(-1) / (x * x);
-    case UnaryOp::ClampMin: return x >= p ? T(1) : T(0);
-    case UnaryOp::Abs: return x > T(0) ? T(1) : (x < T(0) ? T(-1) : T(0));
+    case UnaryOp::Neg:
+      return T(-1);
+    case UnaryOp::Scale:
+      return p;
+    case UnaryOp::AddScalar:
+      return T(1);
+    case UnaryOp::Square:
+      return T(2) * x;
+    case UnaryOp::Sqrt:
+      return T(0.5) / std::sqrt(x);
+    case UnaryOp::Exp:
+      return std::exp(x);
+    case UnaryOp::Log:
+      return T(1) / x;
+    case UnaryOp::Reciprocal:
+      return T(-1) / (x * x);
+    case UnaryOp::ClampMin:
+      return x >= p ? T(1) : T(0);
+    case UnaryOp::Abs:
+      return x > T(0) ? T(1) : (x < T(0) ? T(-1) : T(0));
   }
   return T(0);
 }

@@ -50,8 +50,8 @@ void index_select_forward_ref(const T* x, int64_t outer, int64_t n, int64_t inne
 }
 
 template <class T>
-void index_select_backward_ref(const T* dy, int64_t outer, int64_t n, int64_t inner, const int64_t* index,
-                               int64_t m, T* dx) {
+void index_select_backward_ref(const T* dy, int64_t outer, int64_t n, int64_t inner, const int64_t* index, int64_t m,
+                               T* dx) {
   for (int64_t o = 0; o < outer; ++o)
     for (int64_t j = 0; j < m; ++j)
       for (int64_t i = 0; i < inner; ++i) dx[(o * n + index[j]) * inner + i] += dy[(o * m + j) * inner + i];
