@@ -1,9 +1,12 @@
-// tests/fuzz/fuzz_replay.cpp — deterministic replay of the fuzz entry point (a ctest, with gcc or
-// clang, under ASan+UBSan in CI): every file of the seed corpus, then N mutations of each made by a
-// seeded generator — bit flips, truncations, inserted and deleted bytes, "interesting" integers
-// written over bytes, and format-aware edits (.npy header digits and descr; zip size/offset fields).
+// tests/fuzz/fuzz_replay.cpp — deterministic replay of a fuzz entry point (one ctest per target, with gcc or
+// clang, under ASan+UBSan in CI): every file of the target's seed corpus, then N mutations of each made by a
+// seeded generator — bit flips, truncations, inserted and deleted bytes, "interesting" integers written over
+// bytes, and the edits of fuzz_mutate.h that know the format.
 //
-//   fuzz_replay CORPUS_DIR [MUTATIONS_PER_FILE] [SEED]
+//   fuzz_replay TARGET CORPUS_DIR [MUTATIONS_PER_FILE] [SEED]
+//   TARGET: weights obj gltf glb trajectory contacts affordance body
+// With STACOM_FUZZ_REPLAY_LAST=PATH each input is written to PATH before it runs, so that after a crash PATH
+// holds the input that caused it (to reproduce it with the libFuzzer binary, or to add it to the corpus).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,126 +18,94 @@
 #include <string>
 #include <vector>
 
+#include "tests/fuzz/fuzz_mutate.h"
+#include "tests/fuzz/fuzz_targets.h"
 #include "tests/fuzz/fuzz_weights.h"
 
 namespace {
 
-// splitmix64 as a tiny deterministic generator (the same mixer as the test-weight generator).
-struct Rng {
-  uint64_t state;
-  uint64_t next() {
-    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  size_t below(size_t n) { return n ? size_t(next() % n) : 0; }
+using stacom::fuzz::Bytes;
+using stacom::fuzz::Format;
+
+int run_weights(const uint8_t* data, size_t size) {
+  const stacom::fuzz::Outcome o = stacom::fuzz::run_weights_input(data, size);
+  return o.npy_ok || o.npz_ok || o.manifest_ok;
+}
+
+struct Target {
+  const char* name;
+  Format format;
+  int (*run)(const uint8_t*, size_t);
 };
 
-const uint32_t kInteresting[] = {0, 1, 0x7F, 0x80, 0xFF, 0x7FFF, 0x8000, 0xFFFF, 0x7FFFFFFF, 0x80000000u, 0xFFFFFFFFu, 64, 1000};
-
-void write_le(std::vector<uint8_t>& b, size_t at, uint32_t v, int bytes) {
-  for (int k = 0; k < bytes && at + k < b.size(); ++k) b[at + k] = uint8_t(v >> (8 * k));
-}
-
-std::vector<uint8_t> mutate(const std::vector<uint8_t>& seed, Rng& rng) {
-  std::vector<uint8_t> b = seed;
-  const int rounds = 1 + int(rng.below(3));
-  for (int r = 0; r < rounds; ++r) {
-    switch (rng.below(8)) {
-      case 0:  // flip 1-4 bits
-        for (int k = 1 + int(rng.below(4)); k > 0 && !b.empty(); --k) b[rng.below(b.size())] ^= uint8_t(1u << rng.below(8));
-        break;
-      case 1:  // truncate
-        b.resize(rng.below(b.size() + 1));
-        break;
-      case 2: {  // insert random bytes
-        const size_t at = rng.below(b.size() + 1);
-        std::vector<uint8_t> ins(1 + rng.below(16));
-        for (uint8_t& x : ins) x = uint8_t(rng.next());
-        b.insert(b.begin() + ptrdiff_t(at), ins.begin(), ins.end());
-        break;
-      }
-      case 3: {  // delete a range
-        if (b.empty()) break;
-        const size_t at = rng.below(b.size());
-        const size_t n = std::min(b.size() - at, 1 + rng.below(32));
-        b.erase(b.begin() + ptrdiff_t(at), b.begin() + ptrdiff_t(at + n));
-        break;
-      }
-      case 4:  // an interesting integer over 1, 2 or 4 bytes
-        if (!b.empty()) write_le(b, rng.below(b.size()), kInteresting[rng.below(std::size(kInteresting))], 1 << rng.below(3));
-        break;
-      case 5: {  // .npy header edit: change a digit, a descr letter or a quote inside the first 128 bytes
-        const size_t limit = std::min<size_t>(b.size(), 128);
-        std::vector<size_t> spots;
-        for (size_t i = 8; i < limit; ++i)
-          if ((b[i] >= '0' && b[i] <= '9') || b[i] == '<' || b[i] == '\'' || b[i] == ',' || b[i] == 'f' || b[i] == '(') spots.push_back(i);
-        if (spots.empty()) break;
-        const char repl[] = "0123456789>|=<'\",()fiubOT ";
-        b[spots[rng.below(spots.size())]] = uint8_t(repl[rng.below(sizeof(repl) - 1)]);
-        break;
-      }
-      case 6: {  // zip field edit: a size/offset/count field right after a "PK" signature
-        std::vector<size_t> sigs;
-        for (size_t i = 0; i + 4 <= b.size(); ++i)
-          if (b[i] == 'P' && b[i + 1] == 'K' && b[i + 2] <= 8) sigs.push_back(i);
-        if (sigs.empty()) break;
-        const size_t at = sigs[rng.below(sigs.size())] + 4 + 2 * rng.below(22);
-        write_le(b, at, kInteresting[rng.below(std::size(kInteresting))], rng.below(2) ? 4 : 2);
-        break;
-      }
-      default: {  // duplicate a chunk (repeated records, overlapping data)
-        if (b.size() < 2) break;
-        const size_t from = rng.below(b.size());
-        const size_t n = std::min(b.size() - from, 1 + rng.below(64));
-        const std::vector<uint8_t> chunk(b.begin() + ptrdiff_t(from), b.begin() + ptrdiff_t(from + n));
-        b.insert(b.begin() + ptrdiff_t(rng.below(b.size() + 1)), chunk.begin(), chunk.end());
-        break;
-      }
-    }
-  }
-  return b;
-}
+const Target kTargets[] = {
+    {"weights", Format::weights, run_weights},
+    {"obj", Format::obj, stacom::fuzz::run_obj_input},
+    {"gltf", Format::gltf, stacom::fuzz::run_gltf_input},
+    {"glb", Format::glb, stacom::fuzz::run_glb_input},
+    {"trajectory", Format::npz, stacom::fuzz::run_trajectory_input},
+    {"contacts", Format::npz, stacom::fuzz::run_contacts_input},
+    {"affordance", Format::npz, stacom::fuzz::run_affordance_input},
+    {"body", Format::npz, stacom::fuzz::run_body_input},
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: fuzz_replay CORPUS_DIR [MUTATIONS_PER_FILE] [SEED]\n");
+  const Target* target = nullptr;
+  if (argc >= 3)
+    for (const Target& t : kTargets)
+      if (std::strcmp(argv[1], t.name) == 0) target = &t;
+  if (!target) {
+    std::fprintf(stderr, "usage: fuzz_replay TARGET CORPUS_DIR [MUTATIONS_PER_FILE] [SEED]\n  TARGET:");
+    for (const Target& t : kTargets) std::fprintf(stderr, " %s", t.name);
+    std::fprintf(stderr, "\n");
     return 2;
   }
-  const int per_file = argc > 2 ? std::atoi(argv[2]) : 500;
-  const uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1;
+  const int per_file = argc > 3 ? std::atoi(argv[3]) : 500;
+  const uint64_t seed = argc > 4 ? std::strtoull(argv[4], nullptr, 10) : 1;
   std::vector<std::filesystem::path> files;
   std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(argv[1], ec))
+  for (const auto& e : std::filesystem::directory_iterator(argv[2], ec))
     if (e.is_regular_file()) files.push_back(e.path());
   if (ec || files.empty()) {
-    std::fprintf(stderr, "fuzz_replay: no corpus files in %s\n", argv[1]);
+    std::fprintf(stderr, "fuzz_replay: no corpus files in %s\n", argv[2]);
     return 2;
   }
   std::sort(files.begin(), files.end());  // a fixed order: the same mutations on every run
   const auto start = std::chrono::steady_clock::now();
-  long runs = 0, npy_ok = 0, npz_ok = 0, entries = 0, manifests = 0;
-  auto run = [&](const std::vector<uint8_t>& bytes) {
-    const stacom::fuzz::Outcome o = stacom::fuzz::run_weights_input(bytes.data(), bytes.size());
+  long runs = 0, accepted = 0, seeds_accepted = 0;
+  double slowest = 0;  // seconds, of one input
+  std::string slowest_input;
+  const char* last_path = std::getenv("STACOM_FUZZ_REPLAY_LAST");
+  // Runs one input, keeping the slowest (a reader that takes long on a small input is a finding too).
+  auto run = [&](const Bytes& bytes, const std::string& label) {
+    if (last_path) {  // a new file each time: ext4 flushes a truncated and rewritten one when it is closed
+      std::remove(last_path);
+      std::ofstream(last_path, std::ios::binary)
+          .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const int ok = target->run(bytes.data(), bytes.size());
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (t > slowest) slowest = t, slowest_input = label;
     ++runs;
-    npy_ok += o.npy_ok;
-    npz_ok += o.npz_ok;
-    entries += o.npz_entries_read;
-    manifests += o.manifest_ok;
+    accepted += ok;
+    return ok;
   };
   for (size_t f = 0; f < files.size(); ++f) {
     std::ifstream in(files[f], std::ios::binary);
-    const std::vector<uint8_t> original((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    run(original);
-    Rng rng{seed * 0x9E3779B97F4A7C15ull + f};
-    for (int m = 0; m < per_file; ++m) run(mutate(original, rng));
+    const Bytes original((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    seeds_accepted += run(original, files[f].filename().string());
+    stacom::fuzz::Rng rng{seed * 0x9E3779B97F4A7C15ull + f};
+    for (int m = 0; m < per_file; ++m)
+      run(stacom::fuzz::mutate(original, rng, target->format),
+          files[f].filename().string() + " mutation " + std::to_string(m));
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("fuzz_replay: %zu corpus files, %ld inputs in %.2f s: %ld parsed as .npy, %ld as .npz (%ld members read), "
-              "%ld manifests; no crash\n",
-              files.size(), runs, secs, npy_ok, npz_ok, entries, manifests);
+  std::printf(
+      "fuzz_replay %s: %zu corpus files (%ld accepted), %ld inputs in %.2f s, %ld accepted, slowest %.1f ms (%s); "
+      "no crash\n",
+      target->name, files.size(), seeds_accepted, runs, secs, accepted, slowest * 1e3, slowest_input.c_str());
   return 0;
 }

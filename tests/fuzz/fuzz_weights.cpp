@@ -1,6 +1,6 @@
 // tests/fuzz/fuzz_weights.cpp — fuzz entry point for the weights readers (.npy, .npz, manifest.json).
-// Built as a libFuzzer target with -DSTACOM_BUILD_FUZZERS=ON (clang) and, always, linked into the
-// fuzz_replay ctest (fuzz_replay.cpp) that replays the seed corpus and deterministic mutations of it.
+// The libFuzzer target fuzz_weights calls it from fuzz_main.cpp (-DSTACOM_BUILD_FUZZERS=ON, clang); the
+// fuzz_replay_weights ctest (fuzz_replay.cpp) replays the seed corpus and deterministic mutations of it.
 #include "tests/fuzz/fuzz_weights.h"
 
 #include <string>
@@ -38,8 +38,7 @@ Outcome run_weights_input(const uint8_t* data, size_t size) {
   try {
     consume(wf::parse_npy(data, size, "fuzz.npy", limits));
     out.npy_ok = true;
-  } catch (const wf::FormatError&) {
-  }
+  } catch (const wf::FormatError&) {}
   try {
     const wf::NpzReader r = wf::open_npz_memory(std::vector<uint8_t>(data, data + size), "fuzz.npz", limits);
     out.npz_ok = true;
@@ -52,24 +51,14 @@ Outcome run_weights_input(const uint8_t* data, size_t size) {
           (void)wf::parse_manifest(std::string(a.bytes.begin(), a.bytes.end()), "fuzz.npz:manifest.json");
           out.manifest_ok = true;
         }
-      } catch (const wf::FormatError&) {
-      }
+      } catch (const wf::FormatError&) {}
     }
-  } catch (const wf::FormatError&) {
-  }
+  } catch (const wf::FormatError&) {}
   try {
     (void)wf::parse_manifest(std::string(reinterpret_cast<const char*>(data), size), "fuzz.json");
     out.manifest_ok = true;
-  } catch (const wf::FormatError&) {
-  }
+  } catch (const wf::FormatError&) {}
   return out;
 }
 
 }  // namespace stacom::fuzz
-
-#ifdef STACOM_LIBFUZZER
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  (void)stacom::fuzz::run_weights_input(data, size);
-  return 0;
-}
-#endif
