@@ -20,10 +20,11 @@ set(STACOM_FUZZ_ENTRY_SOURCES fuzz_support.cpp fuzz_mesh.cpp fuzz_trajectory.cpp
 add_executable(fuzz_replay fuzz_replay.cpp fuzz_mutate.cpp fuzz_weights.cpp ${STACOM_FUZZ_ENTRY_SOURCES})
 target_include_directories(fuzz_replay PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(fuzz_replay PRIVATE stacom_engine)
-# 1000 mutations of each seed (500 of the weights seeds): a few seconds per target, also under ASan.
+# 1000 mutations of each seed (500 of the weights and body seeds, which cost more): a few seconds per target,
+# also under ASan.
 foreach(target ${STACOM_FUZZ_TARGETS})
   set(mutations 1000)
-  if(target STREQUAL "weights")
+  if(target MATCHES "^(weights|body)$")
     set(mutations 500)
   endif()
   add_test(NAME fuzz_replay_${target} COMMAND fuzz_replay ${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} ${mutations})
