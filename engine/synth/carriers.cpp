@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/geometry/easing.h"
+
 namespace stacom::synth {
 
 namespace {
@@ -13,12 +15,6 @@ constexpr double kStepTrigger = 0.09;  // a planted foot steps when it lags its 
 constexpr double kTurnTrigger = 0.3;   // ... or its yaw by this (rad)
 constexpr double kStepHeight = 0.07;   // the swing's peak above the floor, m
 constexpr double kLowestPelvis = 0.5;  // m above the floor: a deep squat
-
-double smoother(double e0, double e1, double x) {
-  if (e1 <= e0) return x < e0 ? 0.0 : 1.0;
-  const double u = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
-  return u * u * u * (u * (6 * u - 15) + 10);
-}
 
 Vec3 horizontal(const Vec3& v) { return {v.x, 0, v.z}; }
 
@@ -127,8 +123,8 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
       mid = mid + 0.5 * t.palm_point[size_t(h)];
       out.contact[size_t(f)][size_t(h)] = in_contact(plan, f) ? 1 : 0;
     }
-    const double r = smoother(double(plan.grasp - 10), double(plan.grasp), double(f)) *
-                     (1 - smoother(double(plan.release), double(plan.release + 8), double(f)));
+    const double r = geometry::smootherstep(double(plan.grasp - 10), double(plan.grasp), double(f)) *
+                     (1 - geometry::smootherstep(double(plan.release), double(plan.release + 8), double(f)));
     reach[size_t(f)] = r;
     // Hands below a comfortable reach (picking the object up from the floor): bend the knees (up to a squat),
     // and the spine for what the knees leave and a little more, as people do.
@@ -137,8 +133,8 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
     const double knees = std::min(0.32, 0.55 * excess);
     const double rest_drop = std::clamp((excess - knees) / torso, 0.0, 1.0);
     lean[size_t(f)] = c.faces_object ? std::clamp(std::acos(1 - rest_drop) + 0.4 * excess, 0.0, 1.3) : 0.0;
-    const double away = c.approach * (1 - smoother(0, double(plan.grasp - 3), double(f))) +
-                        c.approach * smoother(double(plan.release + 2), double(T - 1), double(f));
+    const double away = c.approach * (1 - geometry::smootherstep(0, double(plan.grasp - 3), double(f))) +
+                        c.approach * geometry::smootherstep(double(plan.release + 2), double(T - 1), double(f));
     // Reaching low, the shoulders come over the hands; the lean carries them forward of the pelvis.
     const double shoulders_ahead = c.standoff - 0.15 * std::min(1.0, excess / 0.5);
     const double standoff = shoulders_ahead + 0.85 * torso * std::sin(lean[size_t(f)]) + away;
@@ -197,7 +193,7 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
       double up = 0;
       if (swinging(ft)) {
         const double u = double(f - ft.swing_begin + 1) / kSwingFrames;
-        const double w = smoother(0, 1, u);
+        const double w = geometry::smootherstep(0, 1, u);
         ft.at = (1 - w) * ft.from + w * ft.to;
         ft.yaw = (1 - w) * ft.from_yaw + w * ft.to_yaw;
         up = u < 1 ? kStepHeight * std::sin(3.14159265358979323846 * u) : 0.0;

@@ -6,18 +6,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "engine/geometry/easing.h"
+
 namespace stacom::synth {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// 0 below e0, 1 above e1, the quintic 6u⁵ − 15u⁴ + 10u³ between: zero first and second derivatives at both ends.
-double smootherstep(double e0, double e1, double x) {
-  if (e1 <= e0) return x < e0 ? 0.0 : 1.0;
-  const double u = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
-  return u * u * u * (u * (6 * u - 15) + 10);
-}
 
 // sin⁴(πu) on [0, 1], 0 outside: a bump whose value and first two derivatives vanish at both ends.
 double bump(double u) {
@@ -31,10 +26,10 @@ double bump(double u) {
 double carry_speed(const CarryPlan& p, double t, double D) {
   if (p.peak_speed <= 0 || D <= 0) return 0;
   const double ramp = std::min(0.8, D / 3);
-  double v = p.peak_speed * smootherstep(0, ramp, t) * smootherstep(0, ramp, D - t);
+  double v = p.peak_speed * geometry::smootherstep(0, ramp, t) * geometry::smootherstep(0, ramp, D - t);
   if (p.stop_midway) {
     const double w = std::min(0.9, D / 4), x = std::fabs(t - D / 2);
-    v *= smootherstep(w / 3, w, x);  // 0 within w/3 of the middle
+    v *= geometry::smootherstep(w / 3, w, x);  // 0 within w/3 of the middle
   }
   return v;
 }
@@ -58,7 +53,7 @@ std::vector<PathSample> integrate_path(const CarryPlan& p) {
     double heading = p.heading;
     if (p.type == MotionType::CarryTurn && total > 0) heading += p.turn * dist[size_t(f)] / total;
     if (p.type == MotionType::Rotate)
-      heading += p.turn * smootherstep(double(p.lift_end), double(p.lower_begin), double(f));
+      heading += p.turn * geometry::smootherstep(double(p.lift_end), double(p.lower_begin), double(f));
     if (f > 0) {  // advance along the mean heading of the step
       const double step = dist[size_t(f)] - dist[size_t(f - 1)], h = 0.5 * (heading + prev_heading);
       x += step * std::cos(h);
@@ -189,8 +184,8 @@ Tensor plan_trajectory(const CarryPlan& p, const SynthObject& object) {
   const double rest = object.extent.y / 2;
   Tensor poses({p.frames, 4, 4});  // poses: (T, 4, 4) world-from-object
   for (int64_t f = 0; f < p.frames; ++f) {
-    const double up = smootherstep(double(p.lift_begin), double(p.lift_end), double(f)) *
-                      (1 - smootherstep(double(p.lower_begin), double(p.lower_end), double(f)));
+    const double up = geometry::smootherstep(double(p.lift_begin), double(p.lift_end), double(f)) *
+                      (1 - geometry::smootherstep(double(p.lower_begin), double(p.lower_end), double(f)));
     const double u = p.lower_begin > p.lift_end ? double(f - p.lift_end) / double(p.lower_begin - p.lift_end) : 0.0;
     const double held = bump(u);  // carry-phase variations, zero with two derivatives at its ends
     const double height = rest + up * (p.carry_height - rest) + p.bob * held * std::cos(3 * kPi * u);
