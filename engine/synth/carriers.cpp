@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "engine/geometry/easing.h"
 
@@ -94,9 +95,45 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
   return a;
 }
 
-CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPlan& plan, const Tensor& poses) {
-  const int64_t T = plan.frames;
+ContactSchedule plan_schedule(const CarryPlan& plan) {
+  ContactSchedule s(static_cast<size_t>(plan.frames));
+  for (int64_t f = 0; f < plan.frames; ++f) s[size_t(f)] = {uint8_t(in_contact(plan, f)), uint8_t(in_contact(plan, f))};
+  return s;
+}
+
+namespace {
+
+// Per frame and hand, how far the hand has reached out to its grasp point: 1 while holding, rising over the 10
+// frames before a hold and falling over the 8 after it.
+std::vector<std::array<double, 2>> reach_weights(const ContactSchedule& schedule) {
+  const int64_t T = int64_t(schedule.size());
+  std::vector<std::array<double, 2>> r(static_cast<size_t>(T), {0.0, 0.0});
+  for (int h = 0; h < 2; ++h) {
+    int64_t last = -1000;  // the last holding frame so far
+    for (int64_t f = 0; f < T; ++f) {
+      if (schedule[size_t(f)][size_t(h)]) last = f;
+      r[size_t(f)][size_t(h)] = 1 - geometry::smootherstep(1, 9, double(f - last));
+    }
+    int64_t next = T + 1000;  // the next holding frame
+    for (int64_t f = T - 1; f >= 0; --f) {
+      if (schedule[size_t(f)][size_t(h)]) next = f;
+      r[size_t(f)][size_t(h)] = std::max(r[size_t(f)][size_t(h)], 1 - geometry::smootherstep(0, 10, double(next - f)));
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactSchedule& schedule,
+                             const Tensor& poses) {
+  const int64_t T = int64_t(schedule.size());
+  if (poses.dim(0) != T) throw std::invalid_argument("carrier_motion: the schedule and the poses differ in frames");
   CarrierMotion out;
+  const std::vector<std::array<double, 2>> hand_reach = reach_weights(schedule);
+  int64_t first_hold = T, last_hold = -1;
+  for (int64_t f = 0; f < T; ++f)
+    if (schedule[size_t(f)][0] || schedule[size_t(f)][1]) first_hold = std::min(first_hold, f), last_hold = f;
   const double pelvis_standing = s.rest[joint::kPelvis].y - s.sole_y;
   const double shoulder_standing = 0.5 * (s.rest[joint::kLeftShoulder].y + s.rest[joint::kRightShoulder].y) - s.sole_y;
   const double torso =
@@ -121,10 +158,9 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
       t.palm_normal[size_t(h)] = rotate(poses, f, c.hands[size_t(h)].normal);
       out.grasp_world[size_t(f)][size_t(h)] = t.palm_point[size_t(h)];
       mid = mid + 0.5 * t.palm_point[size_t(h)];
-      out.contact[size_t(f)][size_t(h)] = in_contact(plan, f) ? 1 : 0;
+      out.contact[size_t(f)][size_t(h)] = schedule[size_t(f)][size_t(h)] ? 1 : 0;
     }
-    const double r = geometry::smootherstep(double(plan.grasp - 10), double(plan.grasp), double(f)) *
-                     (1 - geometry::smootherstep(double(plan.release), double(plan.release + 8), double(f)));
+    const double r = std::max(hand_reach[size_t(f)][0], hand_reach[size_t(f)][1]);
     reach[size_t(f)] = r;
     // Hands below a comfortable reach (picking the object up from the floor): bend the knees (up to a squat),
     // and the spine for what the knees leave and a little more, as people do.
@@ -133,8 +169,10 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
     const double knees = std::min(0.32, 0.55 * excess);
     const double rest_drop = std::clamp((excess - knees) / torso, 0.0, 1.0);
     lean[size_t(f)] = c.faces_object ? std::clamp(std::acos(1 - rest_drop) + 0.4 * excess, 0.0, 1.3) : 0.0;
-    const double away = c.approach * (1 - geometry::smootherstep(0, double(plan.grasp - 3), double(f))) +
-                        c.approach * geometry::smootherstep(double(plan.release + 2), double(T - 1), double(f));
+    const double away =
+        last_hold < 0 ? c.approach
+                      : c.approach * (1 - geometry::smootherstep(0, double(first_hold - 3), double(f))) +
+                            c.approach * geometry::smootherstep(double(last_hold + 3), double(T - 1), double(f));
     // Reaching low, the shoulders come over the hands; the lean carries them forward of the pelvis.
     const double shoulders_ahead = c.standoff - 0.15 * std::min(1.0, excess / 0.5);
     const double standoff = shoulders_ahead + 0.85 * torso * std::sin(lean[size_t(f)]) + away;
@@ -230,8 +268,8 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
     t.yaw = yaw[size_t(f)];
     t.lean = lean[size_t(f)];
     for (int h = 0; h < 2; ++h) {
-      t.grasp[size_t(h)] = reach[size_t(f)] > 0;
-      t.reach[size_t(h)] = reach[size_t(f)];
+      t.grasp[size_t(h)] = hand_reach[size_t(f)][size_t(h)] > 0;
+      t.reach[size_t(h)] = hand_reach[size_t(f)][size_t(h)];
       t.ankle[size_t(h)] = foot_pos[size_t(f)][size_t(h)] + Vec3{0, ankle_height + lift[size_t(f)][size_t(h)], 0};
       t.foot_yaw[size_t(h)] = foot_yaw[size_t(f)][size_t(h)];
     }
@@ -244,8 +282,8 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const CarryPla
       t.pelvis.y = std::max(t.pelvis.y, kLowestPelvis);  // a squat, not lower
       b = solve_body(s, t);
     }
-    if (in_contact(plan, f))
-      for (int h = 0; h < 2; ++h) out.worst_hand_gap = std::max(out.worst_hand_gap, b.hand_gap[size_t(h)]);
+    for (int h = 0; h < 2; ++h)
+      if (schedule[size_t(f)][size_t(h)]) out.worst_hand_gap = std::max(out.worst_hand_gap, b.hand_gap[size_t(h)]);
     out.local[size_t(f)] = std::move(b.local);
     out.transl[size_t(f)] = b.transl;
   }

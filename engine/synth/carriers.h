@@ -54,8 +54,14 @@ struct CarrierMotion {
   std::vector<std::array<uint8_t, 2>> planted;   // (T) 1 while the foot is planted
   double worst_hand_gap = 0;                     // metres the arms fell short of a grasp point (0: reached)
 };
-// poses: the object's (T, 4, 4) trajectory from plan_trajectory.
-CarrierMotion carrier_motion(const Skeleton& skeleton, const Carrier& carrier, const CarryPlan& plan,
+// When each of one person's hands holds the object: (T) × [left, right], 1 while holding. The hands reach out
+// over the 10 frames before a hold begins and let go over the 8 after it ends; the person walks in from
+// Carrier::approach before their first hold and steps back after their last.
+using ContactSchedule = std::vector<std::array<uint8_t, 2>>;
+ContactSchedule plan_schedule(const CarryPlan& plan);  // both hands on [grasp, release)
+
+// poses: the object's (T, 4, 4) trajectory (plan_trajectory, or a given one); schedule: (T) frames.
+CarrierMotion carrier_motion(const Skeleton& skeleton, const Carrier& carrier, const ContactSchedule& schedule,
                              const Tensor& poses);
 
 }  // namespace stacom::synth

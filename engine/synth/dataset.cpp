@@ -98,7 +98,7 @@ nlohmann::json write_sequence(const std::string& dir, const Sequence& q, const D
     motion.meta_json = meta.dump();
     output::write_motion_npz((fs::path(dir) / (id + ".npz")).string(), motion);
 
-    const int64_t T = q.plan.frames;
+    const int64_t T = q.poses.dim(0);
     wf::write_npz((fs::path(dir) / (id + "_contact.npz")).string(),
                   {{"points", wf::NpyArray::from_float32(q.contact_points.data(), {T, 2, 2, 3})},
                    {"valid", wf::NpyArray::from_float32(q.contact_valid.data(), {T, 2, 2})}});

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -150,7 +151,13 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
     q.rejected = q.arrangement.rejected;
     return q;
   }
-  const int64_t T = options.frames, P = 2, J = kBodyJoints;
+  solve_sequence(body, q, surface, {plan_schedule(q.plan), plan_schedule(q.plan)}, rng, options);
+  return q;
+}
+
+void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::MeshDistance& surface,
+                    const std::array<ContactSchedule, 2>& schedules, Rng& rng, const SequenceOptions& options) {
+  const int64_t T = q.poses.dim(0), P = 2, J = kBodyJoints;
   q.motion = output::MotionFile::zeros(1, T);
   q.rotations.assign(size_t(P * T * J * 9), 0.f);
   q.contact_points = Tensor({T, 2, 2, 3});
@@ -161,11 +168,13 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
   for (int64_t p = 0; p < P; ++p) {
     for (float& b : q.betas[size_t(p)]) b = float(std::clamp(0.7 * rng.normal(), -2.0, 2.0));
     const Skeleton skeleton = make_skeleton(body, q.betas[size_t(p)].data(), 10);
-    const CarrierMotion m = carrier_motion(skeleton, q.arrangement.people[size_t(p)], q.plan, q.poses);
+    const CarrierMotion m = carrier_motion(skeleton, q.arrangement.people[size_t(p)], schedules[size_t(p)], q.poses);
     if (m.worst_hand_gap > options.bounds.hand_drift) {
-      q.rejected = "unreachable grasp: person " + std::to_string(p) + "'s arms end " +
-                   std::to_string(m.worst_hand_gap) + " m short of a grasp point";
-      return q;
+      char line[160];
+      std::snprintf(line, sizeof line, "unreachable grasp: person %d's arms end %.3f m short of a grasp point",
+                    int(p), m.worst_hand_gap);
+      q.rejected = line;
+      return;
     }
     Tensor rot({T, J, 9}), betas({T, 10}), transl({T, 3});
     for (int64_t t = 0; t < T; ++t) {
@@ -288,7 +297,6 @@ Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, M
         Q.rejected = line;
   q.rejected = Q.rejected;
   q.motion.meta_json = "{}";
-  return q;
 }
 
 }  // namespace stacom::synth

@@ -60,6 +60,12 @@ struct SequenceOptions {
 Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, MotionType type, uint64_t seed,
                        int64_t index, const SequenceOptions& options = {});
 
+// The people, labels and quality of a sequence whose object, poses and arrangement are set: draws each person's
+// betas from `rng`, solves their motion over their contact schedule and fills motion, rotations, contacts,
+// quality and `rejected` (an unreachable grasp or a broken bound). surface: of q.object.mesh.
+void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::MeshDistance& surface,
+                    const std::array<ContactSchedule, 2>& schedules, Rng& rng, const SequenceOptions& options);
+
 // The anatomical limits the generator keeps to (per joint, the rotation angle from the rest pose): see
 // sequence.cpp. Returns radians beyond the limits over every frame and joint (0 when within) and, if asked, the
 // joint that went furthest.
