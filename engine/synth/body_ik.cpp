@@ -92,6 +92,27 @@ Vec3 normalized(const Vec3& v) {
   return n > 1e-12 ? v * (1.0 / n) : Vec3{0, 0, 0};
 }
 
+Mat3 limit_swing_twist(const Mat3& R, const Vec3& axis, double max_swing, double max_twist) {
+  const double twist = twist_angle(R, axis);
+  const Mat3 swing = R * Mat3::axis_angle(axis, -twist);
+  const double c = std::clamp((swing.m[0] + swing.m[4] + swing.m[8] - 1) / 2, -1.0, 1.0), angle = std::acos(c);
+  Mat3 limited_swing = swing;
+  if (angle > max_swing) {
+    // The swing's axis: from its skew part, or near a half turn from the largest column of R + I.
+    Vec3 u{swing.m[7] - swing.m[5], swing.m[2] - swing.m[6], swing.m[3] - swing.m[1]};
+    if (geometry::norm(u) < 1e-6) {
+      double best = -1;
+      for (int col = 0; col < 3; ++col) {
+        const Vec3 v{swing.m[size_t(col)] + (col == 0), swing.m[size_t(3 + col)] + (col == 1),
+                     swing.m[size_t(6 + col)] + (col == 2)};
+        if (geometry::norm(v) > best) best = geometry::norm(v), u = v;
+      }
+    }
+    limited_swing = Mat3::axis_angle(u, max_swing);
+  }
+  return limited_swing * Mat3::axis_angle(axis, std::clamp(twist, -max_twist, max_twist));
+}
+
 Mat3 align_frames(const Vec3& dir, const Vec3& pole, const Vec3& to_dir, const Vec3& to_pole) {
   const auto frame = [](const Vec3& d, const Vec3& p) {
     const Vec3 e1 = normalized(d);
@@ -314,7 +335,9 @@ BodySolve solve_body(const Skeleton& s, const BodyTargets& t) {
     const Mat3 g_forearm = g_elbow * Mat3::axis_angle(forearm_axis, twist);
     L[size_t(shoulder)] = torso.transposed() * g_shoulder;
     L[size_t(elbow)] = g_shoulder.transposed() * g_forearm;
-    L[size_t(wrist)] = g_forearm.transposed() * g_hand;
+    // The wrist within its limits (with 1 % to spare); a hand that would need more turns less and lies a little off.
+    L[size_t(wrist)] = limit_swing_twist(g_forearm.transposed() * g_hand, forearm_axis, 0.99 * kWristSwingLimit,
+                                         0.99 * kForearmTwistLimit);
     if (t.grasp[size_t(h)]) out.hand_shortfall[size_t(h)] = wrist_target - a.end;
     if (t.grasp[size_t(h)] && t.reach[size_t(h)] >= 1) {
       out.hand_reached[size_t(h)] = a.reached;

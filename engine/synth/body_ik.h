@@ -30,6 +30,14 @@ struct Mat3 {
 Vec3 normalized(const Vec3& v);
 // The angle (rad, in (−π, π]) of R's twist about `axis` in the swing-twist split R = swing · twist.
 double twist_angle(const Mat3& R, const Vec3& axis);
+// R split as swing · twist about `axis` (unit), with the swing's angle at most max_swing and the twist's magnitude at
+// most max_twist: the nearest rotation within a joint's limits of this kind.
+Mat3 limit_swing_twist(const Mat3& R, const Vec3& axis, double max_swing, double max_twist);
+
+// Limits of the arm joints, rad: the twist about the forearm (the elbow's and the wrist's each) and the rest of
+// their rotation (swing). The solver keeps the wrist within them; sequence.cpp checks every joint.
+inline constexpr double kForearmTwistLimit = 1.7, kElbowSwingLimit = 2.6, kWristSwingLimit = 1.4;
+
 // The rotation that maps the frame (dir, pole) to (to_dir, to_pole): both poles are first made orthogonal to their
 // directions (a degenerate pole takes a fallback axis).
 Mat3 align_frames(const Vec3& dir, const Vec3& pole, const Vec3& to_dir, const Vec3& to_pole);

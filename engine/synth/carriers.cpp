@@ -15,6 +15,7 @@ constexpr int kSwingFrames = 11;       // one step's swing, frames (0.37 s)
 constexpr double kStepTrigger = 0.09;  // a planted foot steps when it lags its nominal place by this (m) ...
 constexpr double kTurnTrigger = 0.3;   // ... or its yaw by this (rad)
 constexpr double kStepHeight = 0.07;   // the swing's peak above the floor, m
+constexpr double kMaxWalkSpeed = 2.0;  // m/s: the pelvis follows a faster jump of the object (a glitch) behind it
 constexpr double kLowestPelvis = 0.5;  // m above the floor: a deep squat
 
 Vec3 horizontal(const Vec3& v) { return {v.x, 0, v.z}; }
@@ -40,6 +41,16 @@ double wrap_angle(double a) {
 
 }  // namespace
 
+GraspPoint grasp_on_surface(const SynthObject& object, const geometry::MeshDistance& surface, const Vec3& near) {
+  const geometry::MeshDistance::Closest on = surface.closest(near);
+  const auto& f = object.mesh.faces[size_t(on.face)];
+  const Vec3 v0 = object.mesh.vertices[size_t(f[0])], v1 = object.mesh.vertices[size_t(f[1])],
+             v2 = object.mesh.vertices[size_t(f[2])];
+  Vec3 n = normalized(geometry::cross(v1 - v0, v2 - v0));
+  if (geometry::dot(n, on.point) < 0) n = -1.0 * n;
+  return {on.point, n};
+}
+
 Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDistance& surface, Rng& rng) {
   Arrangement a;
   const Vec3 e = object.extent;
@@ -63,26 +74,19 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
     for (int h = 0; h < 2; ++h) {
       const double lateral = h == 0 ? left_z : -left_z;  // left hand on the person's left
       // Below the top edge; closer to it where the side is thin (a table's top), until the surface there is a side.
-      geometry::MeshDistance::Closest on;
-      Vec3 n{0, 1, 0};
+      GraspPoint on;
       for (double d : {drop, drop / 2, drop / 4, 0.008}) {
         const Vec3 candidate = end_face ? Vec3{c.end * e.x / 2, e.y / 2 - d, lateral * std::min(0.25, e.z / 2 - 0.06)}
                                         : Vec3{c.end * (e.x / 2 - inset), e.y / 2 - d, lateral * e.z / 2};
-        on = surface.closest(candidate);
-        // The outward normal: the face's, turned away from the object's centre.
-        const auto& f = object.mesh.faces[size_t(on.face)];
-        const Vec3 v0 = object.mesh.vertices[size_t(f[0])], v1 = object.mesh.vertices[size_t(f[1])],
-                   v2 = object.mesh.vertices[size_t(f[2])];
-        n = normalized(geometry::cross(v1 - v0, v2 - v0));
-        if (geometry::dot(n, on.point) < 0) n = -1.0 * n;
-        if (std::fabs(n.y) <= 0.6) break;
+        on = grasp_on_surface(object, surface, candidate);
+        if (std::fabs(on.normal.y) <= 0.6) break;
       }
-      if (std::fabs(n.y) > 0.6) {
+      if (std::fabs(on.normal.y) > 0.6) {
         a.rejected = "no graspable side: the surface near the " + std::string(h == 0 ? "left" : "right") +
                      " hand of the person at the " + (c.end > 0 ? "+x" : "-x") + " end faces up or down";
         return a;
       }
-      c.hands[size_t(h)] = {on.point, n};
+      c.hands[size_t(h)] = on;
     }
     const double span = geometry::norm(c.hands[0].point - c.hands[1].point);
     if (span < 0.12 || span > 0.95) {
@@ -179,6 +183,18 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
     pelvis[size_t(f)] = horizontal(mid) + standoff * outward;
     pelvis[size_t(f)].y = pelvis_standing - 0.01 - knees;
     t.look_at = c.faces_object ? to_world(poses, f, {0, 0, 0}) : pelvis[size_t(f)] + 3.0 * forward + Vec3{0, 0.3, 0};
+  }
+
+  // The pelvis's horizontal path no faster than a person walks (catalogue plans stay below; a given trajectory's
+  // jump is followed over several frames, the hands reaching after it in step 4).
+  for (int64_t f = 1; f < T; ++f) {
+    const Vec3 step = horizontal(pelvis[size_t(f)] - pelvis[size_t(f - 1)]);
+    const double length = geometry::norm(step), most = kMaxWalkSpeed / kFps;
+    if (length > most) {
+      const Vec3 limited = pelvis[size_t(f - 1)] + (most / length) * step;
+      pelvis[size_t(f)].x = limited.x;
+      pelvis[size_t(f)].z = limited.z;
+    }
   }
 
   // 2. Footsteps: planted until the pelvis has moved or turned away from the footprint, then one swing.

@@ -30,6 +30,10 @@ struct GraspPoint {
   Vec3 normal;  // outward unit normal there
 };
 
+// The object surface's closest point to `near` (object frame) and the normal of its face there, turned away from
+// the object's centre (its bounding box's, the origin).
+GraspPoint grasp_on_surface(const SynthObject& object, const geometry::MeshDistance& surface, const Vec3& near);
+
 struct Carrier {
   double end = 1;                   // +1: stands at the object's +x end (in front when walking), −1: at the −x end
   bool faces_object = true;         // false: faces away from the object (the front person of a long object)

@@ -18,6 +18,14 @@ namespace {
 
 constexpr int64_t kAffordanceSamples = 1024;
 
+std::string sequence_id(const DatasetJob& job, const Candidate& c) {
+  char id[64];
+  std::snprintf(id, sizeof id, "%s-%06lld", split_name(job.split), static_cast<long long>(c.number));
+  return id;
+}
+
+}  // namespace
+
 nlohmann::json quality_json(const Quality& q) {
   return {{"hand_drift_max_m", q.hand_drift_max},
           {"hand_drift_mean_m", q.hand_drift_mean},
@@ -27,14 +35,6 @@ nlohmann::json quality_json(const Quality& q) {
           {"limb_clearance_min_m", q.body_gap_min},
           {"joint_limit_excess_rad", q.joint_limit_worst}};
 }
-
-std::string sequence_id(const DatasetJob& job, const Candidate& c) {
-  char id[64];
-  std::snprintf(id, sizeof id, "%s-%06lld", split_name(job.split), static_cast<long long>(c.number));
-  return id;
-}
-
-}  // namespace
 
 std::vector<Candidate> job_candidates(const DatasetJob& job) {
   std::vector<Candidate> out;

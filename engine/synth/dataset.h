@@ -35,6 +35,8 @@ std::vector<Candidate> job_candidates(const DatasetJob& job);
 // Writes one sequence's files into `dir` (atomically each) and returns its index entry. Throws OutputError.
 nlohmann::json write_sequence(const std::string& dir, const Sequence& sequence, const DatasetJob& job,
                               const Candidate& candidate);
+// A sequence's quality figures as the index and motion.npz's meta hold them (metres, m/s, radians).
+nlohmann::json quality_json(const Quality& quality);
 // The index entry of a rejected candidate.
 nlohmann::json rejected_entry(const Sequence& sequence, const DatasetJob& job, const Candidate& candidate);
 

@@ -30,9 +30,8 @@ constexpr double kJointLimit[kBodyJoints] = {1e9,            // pelvis (global o
                                              2.7, 2.7,       // elbows
                                              2.2, 2.2};      // wrists (flexion with forearm twist)
 
-// Elbows and wrists are limited by their twist about the forearm and the rest of their rotation apart.
-constexpr double kForearmTwistLimit = 1.7;
-constexpr double kElbowSwingLimit = 2.6, kWristSwingLimit = 1.4;
+// Elbows and wrists are limited by their twist about the forearm and the rest of their rotation apart
+// (kForearmTwistLimit, kElbowSwingLimit, kWristSwingLimit of body_ik.h).
 
 // Half the thickness of the limb that ends at each joint (the bone from its parent), m: the two people overlap
 // where two bones come closer than the sum of theirs.

@@ -48,6 +48,7 @@ struct Sequence {
   Tensor contact_valid;          // (T, 2, 2) 0/1
   Quality quality;
   std::string rejected;  // why it cannot be made or fails its bounds (empty: a good sequence)
+  std::vector<std::string> warnings;  // what was followed but looks wrong in a given input, one line each
 };
 
 struct SequenceOptions {

@@ -20,6 +20,7 @@
 
 #include "engine/stacom.h"
 #include "tools/cli/commands.h"
+#include "tools/cli/input_checks.h"
 #include "tools/cli/progress.h"
 #include "weights_format/npy.h"
 
@@ -38,44 +39,6 @@ struct GenerateArgs {
   int threads = 0;
   bool quiet = false, json = false;
 };
-
-std::string lower_extension(const std::string& path) {
-  std::string e = fs::path(path).extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-
-// A given input file must exist and have one of the extensions (a folder is allowed where `folder_ok`).
-void check_input(const std::string& path, const char* flag, std::initializer_list<const char*> extensions,
-                 bool folder_ok = false) {
-  if (path.empty()) return;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw wf::FormatError(path, flag, "does not exist");
-  if (folder_ok && fs::is_directory(path, ec)) return;
-  const std::string ext = lower_extension(path);
-  std::string expected;
-  for (const char* e : extensions) {
-    if (ext == e) return;
-    expected += std::string(expected.empty() ? "" : ", ") + e;
-  }
-  throw wf::FormatError(
-      path, flag,
-      "unsupported extension \"" + ext + "\" (expected " + expected + (folder_ok ? ", or a weights folder" : "") + ")");
-}
-
-// Creates the output folder and proves it writable before the slow part.
-void check_output_dir(const std::string& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir))
-    throw OutputError(dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
-  const fs::path probe = fs::path(dir) / (".stacom-probe-" + std::to_string(::getpid()));
-  {
-    std::ofstream f(probe);
-    if (!f) throw OutputError(dir + ": the output folder is not writable");
-  }
-  fs::remove(probe, ec);
-}
 
 void run_generate(GenerateArgs& a) {
   const bool terminal = ::isatty(::fileno(stderr)) == 1;

@@ -1,8 +1,12 @@
-// tools/cli/synth.cpp — `stacom synth`: a procedural data set of two-person carrying sequences (engine/synth) on
-// the body model, written to --out as the files of engine/synth/dataset.h with index.json. Candidates are made in
-// parallel and are independent: the same seed gives the same files at any thread count, and --shard i/n makes
-// every n-th candidate from i so that processes or cluster array jobs split a job without coordination.
-// Candidates that break a quality bound are not written; index.json and the summary say why.
+// tools/cli/synth.cpp — `stacom synth`, two modes:
+//   - a data set (--count, --out): procedural two-person carrying sequences (engine/synth) on the body model,
+//     written as the files of engine/synth/dataset.h with index.json. Candidates are made in parallel and are
+//     independent: the same seed gives the same files at any thread count, and --shard i/n makes every n-th
+//     candidate from i so that processes or cluster array jobs split a job without coordination. Candidates
+//     that break a quality bound are not written; index.json and the summary say why.
+//   - the procedural baseline (--obj-mesh, --obj-traj, [--contacts-file], --output-dir): one sequence for a given
+//     object and trajectory (engine/synth/baseline.h), written as `stacom generate` writes its outputs
+//     (motion.npz, scene.glb, preview.png); one that cannot be carried or breaks a bound is an input error.
 #include <omp.h>
 #include <unistd.h>
 
@@ -20,8 +24,12 @@
 #include "engine/body/synthetic_body.h"
 #include "engine/errors.h"
 #include "engine/output/atomic_file.h"
+#include "engine/pipeline/pipeline.h"
+#include "engine/stacom.h"
+#include "engine/synth/baseline.h"
 #include "engine/synth/dataset.h"
 #include "tools/cli/commands.h"
+#include "tools/cli/input_checks.h"
 #include "tools/cli/progress.h"
 
 namespace stacom::cli {
@@ -33,9 +41,88 @@ namespace {
 struct SynthArgs {
   synth::DatasetJob job;
   std::string split = "train", shard = "0/1", out, body_model;
+  ObjectFiles files;  // the baseline's object, trajectory and contacts
+  std::string output_dir;
   int threads = 0;
-  bool quiet = false, report = false;
+  bool quiet = false, report = false, json = false, strict = false;
+  bool dataset_flags = false;  // --count, --split, --shard, --frames or --out was given
 };
+
+// The procedural baseline for one given object and trajectory.
+void run_baseline(SynthArgs& a) {
+  if (a.dataset_flags)
+    throw InputError("--count, --split, --shard, --frames and --out make a data set; with --obj-mesh/--obj-traj "
+                     "give --output-dir");
+  if (a.files.mesh.empty() || a.files.trajectory.empty())
+    throw InputError("the baseline needs both --obj-mesh and --obj-traj");
+  if (!a.files.affordance.empty()) throw InputError("--affordance: not used by synth");
+  check_input(a.files.mesh, "--obj-mesh", {".obj", ".gltf", ".glb"});
+  check_input(a.files.trajectory, "--obj-traj", {".npy", ".npz"});
+  check_input(a.files.contacts, "--contacts-file", {".npz"});
+  check_input(a.body_model, "--body-model", {".npz"});
+  if (a.output_dir.empty()) a.output_dir = "stacom-output";
+  if (a.threads < 0) throw InputError("--threads: expected >= 0 (0 = all cores)");
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+  check_output_dir(a.output_dir);
+
+  const bool terminal = ::isatty(::fileno(stderr)) == 1;
+  ProgressReporter reporter(terminal, a.quiet);
+  const ObjectInput object = load_object(a.files);
+  for (const std::string& n : object.notes) reporter.log(n);
+  for (uint8_t v : object.frame_valid)
+    if (!v) throw InputError("--obj-traj: the trajectory has all-zero (padding) frames; synth needs every frame's pose");
+  std::unique_ptr<body::BodyModel> loaded;
+  if (!a.body_model.empty()) loaded = std::make_unique<body::BodyModel>(body::load_body_model(a.body_model));
+  const body::BodyModel& body = loaded ? *loaded : body::default_body_model();
+  reporter.log(std::string("body model: ") + (loaded ? a.body_model : "the synthetic stand-in (not SMPL-X)"));
+
+  synth::BaselineInput input;
+  input.name = fs::path(a.files.mesh).stem().string();
+  input.mesh = object.mesh;
+  input.poses = object.poses;
+  input.contact_points = object.contact_points;
+  input.contact_valid = object.contact_valid;
+  reporter.update(Progress{"synth", 0, 1});
+  const synth::Sequence q = synth::baseline_sequence(body, input, a.job.seed);
+  reporter.update(Progress{"synth", 1, 1});
+  reporter.finish();
+  for (const std::string& w : q.warnings) reporter.log("warning: " + w);
+  if (!q.rejected.empty() && q.quality.rejected.empty())
+    throw InputError("this object and trajectory cannot be carried: " + q.rejected);
+  if (!q.quality.rejected.empty()) {
+    if (a.strict) throw InputError("the sequence breaks a quality bound (--strict): " + q.quality.rejected);
+    reporter.log("warning: the sequence breaks a quality bound: " + q.quality.rejected +
+                 " (written all the same; --strict refuses it)");
+  }
+
+  Generation g;
+  g.motion = q.motion;
+  g.rotations = q.rotations;
+  g.real_frames = q.poses.dim(0);
+  const nlohmann::json meta = {{"source", "stacom synth (procedural baseline)"},
+                               {"seed", a.job.seed},
+                               {"object", input.name},
+                               {"contacts", a.files.contacts.empty() ? "generated" : "file"},
+                               {"quality_bound_broken", q.quality.rejected},
+                               {"fps", 30},
+                               {"hand_order", "left, right"},
+                               {"quality", synth::quality_json(q.quality)}};
+  g.motion.meta_json = meta.dump();
+  pipeline::write_generation_outputs(body, g, object, a.output_dir);
+  char line[200];
+  std::snprintf(line, sizeof line, "wrote %s/{motion.npz, scene.glb, preview.png} in %s (hand drift max %.4f m)",
+                a.output_dir.c_str(), format_duration(reporter.elapsed_seconds()).c_str(), q.quality.hand_drift_max);
+  reporter.log(line);
+  if (a.json)
+    std::printf("%s\n", nlohmann::json({{"status", "ok"},
+                                        {"output_dir", a.output_dir},
+                                        {"files", {"motion.npz", "scene.glb", "preview.png"}},
+                                        {"frames", g.real_frames},
+                                        {"quality_bound_broken", q.quality.rejected},
+                                        {"quality", synth::quality_json(q.quality)}})
+                            .dump()
+                            .c_str());
+}
 
 void parse_shard(const std::string& text, synth::DatasetJob& job) {
   long long i = -1, n = -1;
@@ -47,6 +134,9 @@ void parse_shard(const std::string& text, synth::DatasetJob& job) {
 }
 
 void run_synth(SynthArgs& a) {
+  if (!a.files.mesh.empty() || !a.files.trajectory.empty() || !a.files.contacts.empty() || !a.output_dir.empty())
+    return run_baseline(a);
+  if (a.out.empty()) throw InputError("--out: give the data set's folder (or --obj-mesh/--obj-traj for one sequence)");
   if (a.job.count < 1 || a.job.count > 10'000'000) throw InputError("--count: expected 1..10000000 candidates");
   if (a.job.frames < 128 || a.job.frames > 100'000) throw InputError("--frames: expected 128..100000 frames");
   a.job.split = a.split == "test" ? synth::Split::Test : synth::Split::Train;
@@ -133,7 +223,7 @@ void add_synth_command(CLI::App& app) {
   c->add_option("--split", a->split, "train or test: the split is by object, one in five held out")
       ->check(CLI::IsMember({"train", "test"}))
       ->capture_default_str();
-  c->add_option("--out", a->out, "output folder")->required();
+  c->add_option("--out", a->out, "the data set's output folder");
   c->add_option("--frames", a->job.frames, "frames per sequence (30 fps, >= 128)")->capture_default_str();
   c->add_option("--shard", a->shard, "i/n: make every n-th candidate from i (index_shard<i>.json)")
       ->capture_default_str();
@@ -142,7 +232,19 @@ void add_synth_command(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--report", a->report, "list the rejected candidates by reason");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
-  c->callback([a] { run_synth(*a); });
+  c->add_option("--obj-mesh", a->files.mesh, "baseline: the object mesh (.obj, .gltf, .glb), metres after --obj-scale");
+  c->add_option("--obj-scale", a->files.mesh_scale, "baseline: mesh coordinates × S")->capture_default_str();
+  c->add_option("--obj-traj", a->files.trajectory, "baseline: object poses (T, 4, 4) or (T, 16), .npy/.npz");
+  c->add_option("--contacts-file", a->files.contacts,
+                "baseline: hand contacts in the gt_contact.npz layout (default: the generator's grasps)");
+  c->add_option("--output-dir", a->output_dir, "baseline: where motion.npz, scene.glb and preview.png go");
+  c->add_flag("--json", a->json, "baseline: print a JSON summary on stdout");
+  c->add_flag("--strict", a->strict, "baseline: refuse a sequence that breaks a quality bound (exit 3)");
+  c->callback([a, c] {
+    for (const char* flag : {"--count", "--split", "--shard", "--frames", "--out"})
+      a->dataset_flags = a->dataset_flags || c->count(flag) > 0;
+    run_synth(*a);
+  });
 }
 
 }  // namespace stacom::cli
