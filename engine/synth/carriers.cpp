@@ -67,7 +67,7 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
     const bool end_face = e.z > 0.6;  // too wide to hold both sides: hold the end face near its corners
     // How far in from its end a person's hands hold: near the corners of a box; on a cylinder well round its
     // sides, so that the forearms lie along the surface instead of pushing into it.
-    const double inset = object.kind == ObjectKind::Cylinder ? 0.35 * e.x * rng.uniform(0.9, 1.1)
+    const double inset = object.kind == ObjectKind::Cylinder ? 0.15 * e.x * rng.uniform(0.9, 1.1)
                          : object.carried_at_ends            ? rng.uniform(0.04, 0.1)
                                                              : std::clamp(0.12 * e.x, 0.05, 0.2);
     const double drop = std::min(0.07, 0.3 * e.y) * rng.uniform(0.6, 1.0);

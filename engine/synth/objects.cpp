@@ -79,6 +79,11 @@ const char* split_name(Split split) { return split == Split::Train ? "train" : "
 
 Split split_of(int64_t object_index) { return mix(uint64_t(object_index)) % 5 == 0 ? Split::Test : Split::Train; }
 
+// The lowest top of a catalogue object resting on the floor, m: the generator's people cannot get their hands
+// lower than about 0.3 m within their joint limits (a deep stoop is not built), so flatter boxes and planks,
+// and barrels too narrow for two people's hands, are not drawn.
+constexpr double kLowestTop = 0.3;
+
 SynthObject catalogue_object(uint64_t seed, int64_t index) {
   Rng rng(seed ^ 0x6F626A656374ull, uint64_t(index));  // "object"
   SynthObject o;
@@ -89,19 +94,19 @@ SynthObject catalogue_object(uint64_t seed, int64_t index) {
   switch (o.kind) {
     case ObjectKind::Box: {  // cardboard or wooden boxes, 0.3-0.9 m
       const double x = rng.uniform(0.3, 0.9);
-      o.mesh = geometry::box_mesh({x, x * rng.uniform(0.4, 0.9), x * rng.uniform(0.5, 1.0)});
+      o.mesh = geometry::box_mesh({x, std::max(kLowestTop, x * rng.uniform(0.4, 0.9)), x * rng.uniform(0.5, 1.0)});
       o.density = rng.uniform(60, 250);
       break;
     }
     case ObjectKind::Crate: {  // crates: squat, heavier, 0.4-1.0 m
       const double x = rng.uniform(0.4, 1.0);
-      o.mesh = geometry::box_mesh({x, x * rng.uniform(0.35, 0.6), x * rng.uniform(0.6, 0.9)});
+      o.mesh = geometry::box_mesh({x, std::max(kLowestTop, x * rng.uniform(0.35, 0.6)), x * rng.uniform(0.6, 0.9)});
       o.density = rng.uniform(80, 200);
       break;
     }
-    case ObjectKind::Plank: {  // long boxes and planks, 1.4-2.0 m long
+    case ObjectKind::Plank: {  // long boxes and beams (packaged furniture, timber), 1.4-2.0 m long
       const double x = rng.uniform(1.4, 2.0);
-      o.mesh = geometry::box_mesh({x, rng.uniform(0.05, 0.3), rng.uniform(0.2, 0.45)}, 6);
+      o.mesh = geometry::box_mesh({x, rng.uniform(kLowestTop, 0.42), rng.uniform(0.2, 0.45)}, 6);
       o.density = rng.uniform(120, 450);
       break;
     }
@@ -112,9 +117,9 @@ SynthObject catalogue_object(uint64_t seed, int64_t index) {
       o.density = rng.uniform(400, 700);
       break;
     }
-    case ObjectKind::Cylinder: {  // barrels (upright) and tubes, 0.2-1.2 m
-      const double radius = rng.uniform(0.1, 0.3);
-      o.mesh = geometry::cylinder_mesh(radius, rng.uniform(std::max(0.2, 1.5 * radius), 1.2));
+    case ObjectKind::Cylinder: {  // upright barrels and drums, 0.4-1.1 m
+      const double radius = rng.uniform(0.2, 0.32);
+      o.mesh = geometry::cylinder_mesh(radius, rng.uniform(std::max(0.45, 1.5 * radius), 1.1));
       o.density = rng.uniform(60, 220);
       break;
     }
