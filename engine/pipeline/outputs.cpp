@@ -122,6 +122,13 @@ std::vector<output::PreviewPanel> build_panels(const body::BodyModel& body, cons
 
 }  // namespace
 
+void write_generation_preview(const body::BodyModel& body, const Generation& g, const ObjectInput& object,
+                              const std::string& path, double azimuth_degrees) {
+  output::PreviewOptions options;
+  options.azimuth_degrees = azimuth_degrees;
+  output::write_preview_png(path, build_panels(body, g, object), options);
+}
+
 void write_generation_outputs(const body::BodyModel& body, const Generation& g, const ObjectInput& object,
                               const std::string& folder) {
   // Build everything in memory first: a bad array is a bug (std::invalid_argument, not an output error).

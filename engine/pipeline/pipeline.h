@@ -26,5 +26,9 @@ inline constexpr uint64_t kDefaultWeightsSeed = 1;            // the embedded de
 // Writes the three files (see Engine::write_outputs).
 void write_generation_outputs(const body::BodyModel& body, const Generation& generation, const ObjectInput& object,
                               const std::string& folder);
+// preview.png alone (the contact sheet of write_generation_outputs, its camera from `azimuth_degrees` about +Y,
+// from +Z towards +X), written atomically to `path`.
+void write_generation_preview(const body::BodyModel& body, const Generation& generation, const ObjectInput& object,
+                              const std::string& path, double azimuth_degrees = 30);
 
 }  // namespace stacom::pipeline

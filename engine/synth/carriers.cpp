@@ -16,7 +16,8 @@ constexpr double kStepTrigger = 0.09;  // a planted foot steps when it lags its 
 constexpr double kTurnTrigger = 0.3;   // ... or its yaw by this (rad)
 constexpr double kStepHeight = 0.07;   // the swing's peak above the floor, m
 constexpr double kMaxWalkSpeed = 2.0;  // m/s: the pelvis follows a faster jump of the object (a glitch) behind it
-constexpr double kLowestPelvis = 0.5;  // m above the floor: a deep squat
+constexpr double kLowestPelvis = 0.5;          // m above the floor: a deep squat, leaning forward
+constexpr double kLowestPelvisUpright = 0.45;  // a full squat with the back upright (holding behind the back)
 
 Vec3 horizontal(const Vec3& v) { return {v.x, 0, v.z}; }
 
@@ -61,7 +62,10 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
   for (int p = 0; p < 2; ++p) {
     Carrier& c = a.people[size_t(p)];
     c.end = p == 0 ? 1.0 : -1.0;
-    c.faces_object = true;                                     // both face the object (the one in front walks backward)
+    // A box is held from both ends facing each other (the one in front walks backward); a long object at its ends
+    // with both facing the way they walk (the one in front holds it behind them, as a stretcher is carried).
+    c.faces_object = !(object.carried_at_ends && c.end > 0);
+    c.hands_hang = object.carried_at_ends;
     const double forward_x = c.faces_object ? -c.end : c.end;  // the person's forward along the object's x
     const double left_z = -forward_x;                          // up × forward
     const bool end_face = e.z > 0.6;  // too wide to hold both sides: hold the end face near its corners
@@ -93,8 +97,8 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
       a.rejected = "the hands would be " + std::to_string(span) + " m apart (holdable: 0.12 to 0.95 m)";
       return a;
     }
-    c.standoff = c.faces_object ? rng.uniform(0.26, 0.32) : rng.uniform(0.18, 0.22);
-    c.approach = rng.uniform(0.5, 0.9);
+    c.standoff = c.faces_object ? rng.uniform(0.26, 0.32) : rng.uniform(0.12, 0.18);
+    c.approach = c.faces_object ? rng.uniform(0.5, 0.9) : rng.uniform(0.2, 0.35);
   }
   return a;
 }
@@ -168,9 +172,11 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
     reach[size_t(f)] = r;
     // Hands below a comfortable reach (picking the object up from the floor): bend the knees (up to a squat),
     // and the spine for what the knees leave and a little more, as people do.
-    const double comfortable = c.faces_object ? 0.42 : 0.5;
+    // (Carried at hanging height, comfortable down to about the arms' length below the shoulders.)
+    const double comfortable = c.hands_hang ? 0.9 * (s.upper_arm[0] + s.forearm[0]) : 0.42;
     const double excess = std::max(0.0, shoulder_standing - mid.y - comfortable) * r;
-    const double knees = std::min(0.32, 0.55 * excess);
+    // Facing away (holding it behind), only the knees can lower the hands: a deeper squat with the back upright.
+    const double knees = c.faces_object ? std::min(0.32, 0.55 * excess) : std::min(0.6, excess);
     const double rest_drop = std::clamp((excess - knees) / torso, 0.0, 1.0);
     lean[size_t(f)] = c.faces_object ? std::clamp(std::acos(1 - rest_drop) + 0.4 * excess, 0.0, 1.3) : 0.0;
     const double away =
@@ -295,7 +301,7 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
       const Vec3 miss = 0.5 * (b.hand_shortfall[0] + b.hand_shortfall[1]);
       if (geometry::norm(miss) < 1e-4) break;
       t.pelvis = t.pelvis + 1.1 * miss;
-      t.pelvis.y = std::max(t.pelvis.y, kLowestPelvis);  // a squat, not lower
+      t.pelvis.y = std::max(t.pelvis.y, c.faces_object ? kLowestPelvis : kLowestPelvisUpright);  // a squat, not lower
       b = solve_body(s, t);
     }
     for (int h = 0; h < 2; ++h)

@@ -37,6 +37,7 @@ GraspPoint grasp_on_surface(const SynthObject& object, const geometry::MeshDista
 struct Carrier {
   double end = 1;                   // +1: stands at the object's +x end (in front when walking), −1: at the −x end
   bool faces_object = true;         // false: faces away from the object (the front person of a long object)
+  bool hands_hang = false;          // the object is carried at hanging-hand height (a long object, at its ends)
   std::array<GraspPoint, 2> hands;  // [left, right]
   double standoff = 0.3;            // pelvis distance beyond the hands' midpoint, along the outward axis, m
   double approach = 0.7;            // how far away the person starts (and steps back to), m

@@ -120,9 +120,11 @@ CarryPlan random_plan(const SynthObject& object, MotionType type, int64_t frames
   p.release = p.lower_end + release;
   p.heading = rng.uniform(-kPi, kPi);
   // The centre's carry height: hands at about hip to chest height, never so low that the object touches the floor.
-  p.carry_height = std::max(rng.uniform(0.75, 1.0), object.extent.y / 2 + 0.15);
+  // A long object held at its ends is carried at the hands' hanging height (the front person holds it behind them).
+  p.carry_height = object.carried_at_ends ? rng.uniform(0.8, 0.88) - object.extent.y / 2 + 0.05
+                                          : std::max(rng.uniform(0.75, 1.0), object.extent.y / 2 + 0.15);
   p.bob = rng.uniform(0.0, 0.06);
-  const double max_tilt = object.carried_at_ends ? 0.25 : kMaxTilt;  // a long object tilts less
+  const double max_tilt = object.carried_at_ends ? 0.06 : kMaxTilt;  // a long object's ends stay level
   p.tilt_pitch = rng.uniform(-max_tilt, max_tilt) * (rng.uniform() < 0.5 ? 1.0 : 0.3);
   p.tilt_roll = rng.uniform(-0.15, 0.15);
   switch (type) {

@@ -83,6 +83,9 @@ Split split_of(int64_t object_index) { return mix(uint64_t(object_index)) % 5 ==
 // lower than about 0.3 m within their joint limits (a deep stoop is not built), so flatter boxes and planks,
 // and barrels too narrow for two people's hands, are not drawn.
 constexpr double kLowestTop = 0.3;
+// The front person of a long object holds it behind their back and lifts it from the floor in a squat with the
+// back upright, which reaches less low.
+constexpr double kLowestLongTop = 0.45;
 
 SynthObject catalogue_object(uint64_t seed, int64_t index) {
   Rng rng(seed ^ 0x6F626A656374ull, uint64_t(index));  // "object"
@@ -106,7 +109,7 @@ SynthObject catalogue_object(uint64_t seed, int64_t index) {
     }
     case ObjectKind::Plank: {  // long boxes and beams (packaged furniture, timber), 1.4-2.0 m long
       const double x = rng.uniform(1.4, 2.0);
-      o.mesh = geometry::box_mesh({x, rng.uniform(kLowestTop, 0.42), rng.uniform(0.2, 0.45)}, 6);
+      o.mesh = geometry::box_mesh({x, rng.uniform(kLowestLongTop, 0.6), rng.uniform(0.2, 0.45)}, 6);
       o.density = rng.uniform(120, 450);
       break;
     }

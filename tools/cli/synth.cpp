@@ -44,9 +44,18 @@ struct SynthArgs {
   ObjectFiles files;  // the baseline's object, trajectory and contacts
   std::string output_dir;
   int threads = 0;
-  bool quiet = false, report = false, json = false, strict = false;
+  bool quiet = false, report = false, json = false, strict = false, previews = false;
   bool dataset_flags = false;  // --count, --split, --shard, --frames or --out was given
 };
+
+// A sequence as a generation, for the output writers (motion.npz, scene.glb, preview.png).
+Generation generation_of(const synth::Sequence& q) {
+  Generation g;
+  g.motion = q.motion;
+  g.rotations = q.rotations;
+  g.real_frames = q.poses.dim(0);
+  return g;
+}
 
 // The procedural baseline for one given object and trajectory.
 void run_baseline(SynthArgs& a) {
@@ -95,10 +104,7 @@ void run_baseline(SynthArgs& a) {
                  " (written all the same; --strict refuses it)");
   }
 
-  Generation g;
-  g.motion = q.motion;
-  g.rotations = q.rotations;
-  g.real_frames = q.poses.dim(0);
+  Generation g = generation_of(q);
   const nlohmann::json meta = {{"source", "stacom synth (procedural baseline)"},
                                {"seed", a.job.seed},
                                {"object", input.name},
@@ -169,6 +175,17 @@ void run_synth(SynthArgs& a) {
                                                      a.job.seed, c.number, options);
       entries[size_t(k)] =
           s.rejected.empty() ? synth::write_sequence(a.out, s, a.job, c) : synth::rejected_entry(s, a.job, c);
+      if (a.previews && s.rejected.empty()) {
+        ObjectInput object;
+        object.name = s.object.id;
+        object.mesh = s.object.mesh;
+        const std::string name = entries[size_t(k)]["id"].get<std::string>() + "_preview.png";
+        // Seen from the side of the carrying axis at the first frame, turned 35° towards its +x end.
+        const float* m = s.poses.data();
+        const double azimuth = std::atan2(-double(m[8]), double(m[0])) * 180 / 3.14159265358979323846 + 35;
+        pipeline::write_generation_preview(body, generation_of(s), object, (fs::path(a.out) / name).string(), azimuth);
+        entries[size_t(k)]["files"].push_back(name);
+      }
     } catch (const std::exception& e) {
 #pragma omp critical(synth_failure)
       if (failure.empty()) failure = e.what();
@@ -231,6 +248,7 @@ void add_synth_command(CLI::App& app) {
   c->add_option("--threads", a->threads, "worker threads (0 = all cores; the files do not depend on it)")
       ->capture_default_str();
   c->add_flag("--report", a->report, "list the rejected candidates by reason");
+  c->add_flag("--previews", a->previews, "also write <id>_preview.png, a contact sheet of each written sequence");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
   c->add_option("--obj-mesh", a->files.mesh, "baseline: the object mesh (.obj, .gltf, .glb), metres after --obj-scale");
   c->add_option("--obj-scale", a->files.mesh_scale, "baseline: mesh coordinates × S")->capture_default_str();
