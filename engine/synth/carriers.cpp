@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "engine/geometry/easing.h"
@@ -15,6 +16,7 @@ constexpr int kSwingFrames = 11;       // one step's swing, frames (0.37 s)
 constexpr double kStepTrigger = 0.09;  // a planted foot steps when it lags its nominal place by this (m) ...
 constexpr double kTurnTrigger = 0.3;   // ... or its yaw by this (rad)
 constexpr double kStepHeight = 0.07;   // the swing's peak above the floor, m
+constexpr double kThinnestSide = 0.03;  // m: the least height of a side a palm can hold
 constexpr double kMaxWalkSpeed = 2.0;  // m/s: the pelvis follows a faster jump of the object (a glitch) behind it
 constexpr double kLowestPelvis = 0.5;          // m above the floor: a deep squat, leaning forward
 constexpr double kLowestPelvisUpright = 0.45;  // a full squat with the back upright (holding behind the back)
@@ -59,6 +61,13 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
     a.rejected = "the object is shorter than 0.2 m along its carrying axis: no room for two people";
     return a;
   }
+  if (e.y < kThinnestSide) {
+    char line[120];
+    std::snprintf(line, sizeof line, "no graspable side: the object is %.3f m thick (a palm needs %.2f m of side)", e.y,
+                  kThinnestSide);
+    a.rejected = line;
+    return a;
+  }
   for (int p = 0; p < 2; ++p) {
     Carrier& c = a.people[size_t(p)];
     c.end = p == 0 ? 1.0 : -1.0;
@@ -94,7 +103,10 @@ Arrangement arrange_carriers(const SynthObject& object, const geometry::MeshDist
     }
     const double span = geometry::norm(c.hands[0].point - c.hands[1].point);
     if (span < 0.12 || span > 0.95) {
-      a.rejected = "the hands would be " + std::to_string(span) + " m apart (holdable: 0.12 to 0.95 m)";
+      char line[120];
+      std::snprintf(line, sizeof line, "hand span out of range: %.3f m between the hands (holdable: 0.12 to 0.95 m)",
+                    span);
+      a.rejected = line;
       return a;
     }
     c.standoff = c.faces_object ? rng.uniform(0.26, 0.32) : rng.uniform(0.12, 0.18);

@@ -18,6 +18,16 @@ namespace {
 
 constexpr int64_t kAffordanceSamples = 1024;
 
+// The plan's phases as [{"phase", "begin", "end"}] (frames [begin, end)), empty phases left out.
+nlohmann::json phases_json(const CarryPlan& p) {
+  const int64_t bounds[] = {0, p.grasp, p.lift_begin, p.lift_end, p.lower_begin, p.lower_end, p.release, p.frames};
+  nlohmann::json phases = nlohmann::json::array();
+  for (int k = 0; k < 7; ++k)
+    if (bounds[k + 1] > bounds[k])
+      phases.push_back({{"phase", phase_name(Phase(k))}, {"begin", bounds[k]}, {"end", bounds[k + 1]}});
+  return phases;
+}
+
 std::string sequence_id(const DatasetJob& job, const Candidate& c) {
   char id[64];
   std::snprintf(id, sizeof id, "%s-%06lld", split_name(job.split), static_cast<long long>(c.number));
@@ -95,6 +105,7 @@ nlohmann::json write_sequence(const std::string& dir, const Sequence& q, const D
                            {"object_mass_kg", q.object.mass},
                            {"split", split_name(job.split)},
                            {"motion_type", motion_type_name(c.type)},
+                           {"phases", phases_json(q.plan)},
                            {"fps", 30},
                            {"hand_order", "left, right"},
                            {"quality", quality_json(q.quality)}};
@@ -108,19 +119,24 @@ nlohmann::json write_sequence(const std::string& dir, const Sequence& q, const D
 
     Rng rng(job.seed ^ 0x616666ull, uint64_t(c.object_index));  // "aff": the object's own surface samples
     const geometry::SurfaceSamples samples = geometry::sample_surface(q.object.mesh, kAffordanceSamples, rng);
-    std::vector<Vec3> grasps;
-    for (const Carrier& person : q.arrangement.people)
-      for (const GraspPoint& g : person.hands) grasps.push_back(g.point);
-    const Tensor scores = grasp_affordance(samples.points, grasps);
+    const std::vector<HeldPoint> held = held_points(q);
+    const Tensor scores = contact_frequency(samples.points, held);
+    const int64_t V = int64_t(q.object.mesh.vertices.size());
+    Tensor vertices({V, 3});
+    for (int64_t v = 0; v < V; ++v)
+      for (int c = 0; c < 3; ++c) vertices.at(v, c) = float(q.object.mesh.vertices[size_t(v)][c]);
+    const Tensor vertex_scores = contact_frequency(vertices, held);
     wf::write_npz((fs::path(dir) / (id + "_affordance.npz")).string(),
                   {{"sampled_scores", wf::NpyArray::from_float32(scores.data(), {kAffordanceSamples})},
                    {"points", wf::NpyArray::from_float32(samples.points.data(), {kAffordanceSamples, 3})},
-                   {"normals", wf::NpyArray::from_float32(samples.normals.data(), {kAffordanceSamples, 3})}});
+                   {"normals", wf::NpyArray::from_float32(samples.normals.data(), {kAffordanceSamples, 3})},
+                   {"vertex_scores", wf::NpyArray::from_float32(vertex_scores.data(), {V})}});
   } catch (const std::exception& e) {
     throw OutputError(dir + ": " + id + ": " + e.what());
   }
   nlohmann::json entry = rejected_entry(q, job, c);
   entry["written"] = true;
+  entry["phases"] = phases_json(q.plan);
   entry.erase("rejected");
   entry["files"] = {id + ".npz", id + "_contact.npz", id + "_affordance.npz", "objects/" + q.object.id + ".obj"};
   return entry;

@@ -1,8 +1,10 @@
 // engine/synth/dataset.h — procedural data sets on disk: which candidate sequences a job makes (a seed, a count,
 // a split, a shard), and the files of one sequence:
-//   <id>.npz            the motion.npz layout (one sample), meta: source, seed, index, object, motion type, quality
+//   <id>.npz            the motion.npz layout (one sample), meta: source, seed, index, object, motion type, the
+//                       phases (approach, grasp, lift, carry, lower, release, step-back as frame ranges), quality
 //   <id>_contact.npz    the gt_contact.npz layout: points (T, 2, 2, 3) world, valid (T, 2, 2)
-//   <id>_affordance.npz sampled_scores (N,) over N = 1024 surface samples of the object (its points and normals too)
+//   <id>_affordance.npz sampled_scores (N,) over N = 1024 surface samples of the object (their points and normals
+//                       too) and vertex_scores (V,) over the mesh's vertices: contact-frequency labels in [0, 1]
 //   objects/<object>.obj the object's mesh (object frame, metres), once per object
 // and index.json: one entry per candidate (written or rejected, with the reason and the quality figures).
 #pragma once

@@ -114,22 +114,35 @@ double joint_limit_excess(const std::vector<float>& rotations, int64_t persons, 
   return worst;
 }
 
-Tensor grasp_affordance(const Tensor& points, const std::vector<Vec3>& grasp_points) {
+Tensor contact_frequency(const Tensor& points, const std::vector<HeldPoint>& held) {
   const int64_t N = points.dim(0);
   Tensor score({N});  // score: (N,)
   constexpr double kSigma = 0.05;
   double hi = 0;
   for (int64_t i = 0; i < N; ++i) {
     const Vec3 p{points.data()[i * 3], points.data()[i * 3 + 1], points.data()[i * 3 + 2]};
-    double nearest = std::numeric_limits<double>::infinity();
-    for (const Vec3& g : grasp_points) nearest = std::min(nearest, geometry::norm(p - g));
-    const double s = std::exp(-nearest * nearest / (2 * kSigma * kSigma));
+    double s = 0;
+    for (const HeldPoint& h : held) {
+      const double d = geometry::norm(p - h.point);
+      s += double(h.frames) * std::exp(-d * d / (2 * kSigma * kSigma));
+    }
     score.data()[i] = float(s);
     hi = std::max(hi, s);
   }
-  if (hi > 0)
-    for (int64_t i = 0; i < N; ++i) score.data()[i] = float(score.data()[i] / hi);
+  for (int64_t i = 0; i < N; ++i) score.data()[i] = hi > 0 ? float(score.data()[i] / hi) : 0.f;
   return score;
+}
+
+std::vector<HeldPoint> held_points(const Sequence& q) {
+  std::vector<HeldPoint> held;
+  const int64_t T = q.contact_valid.empty() ? 0 : q.contact_valid.dim(0);
+  for (int p = 0; p < 2; ++p)
+    for (int h = 0; h < 2; ++h) {
+      HeldPoint k{q.arrangement.people[size_t(p)].hands[size_t(h)].point, 0};
+      for (int64_t t = 0; t < T; ++t) k.frames += q.contact_valid.at(t, p, h) > 0.5f ? 1 : 0;
+      held.push_back(k);
+    }
+  return held;
 }
 
 Sequence make_sequence(const body::BodyModel& body, const SynthObject& object, MotionType type, uint64_t seed,
@@ -288,11 +301,12 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
     std::snprintf(line, sizeof line, "foot sliding %.4f m/s > %.3f m/s", Q.foot_sliding, B.foot_sliding),
         Q.rejected = line;
   else if (Q.body_gap_min < B.body_gap)
-    std::snprintf(line, sizeof line, "the two people come %.3f m close (< %.3f m)", Q.body_gap_min, B.body_gap),
+    std::snprintf(line, sizeof line, "the two people's limbs overlap: clearance %.3f m < %.3f m", Q.body_gap_min,
+                  B.body_gap),
         Q.rejected = line;
   else if (Q.joint_limit_worst > 0)
-    std::snprintf(line, sizeof line, "joint %d (%s) %.3f rad beyond its limit", worst_joint,
-                  body::kSmplxJointNames[worst_joint], Q.joint_limit_worst),
+    std::snprintf(line, sizeof line, "%s past its joint limit: %.3f rad (joint %d)", body::kSmplxJointNames[worst_joint],
+                  Q.joint_limit_worst, worst_joint),
         Q.rejected = line;
   q.rejected = Q.rejected;
   q.motion.meta_json = "{}";

@@ -73,8 +73,15 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
 double joint_limit_excess(const std::vector<float>& rotations, int64_t persons, int64_t frames,
                           int* worst_joint = nullptr);
 
-// Per-point affordance labels for surface points (N, 3) of the object frame: how close each point is to the
-// grasp points used (a Gaussian of 5 cm over the distance to the nearest), normalised to [0, 1].
-Tensor grasp_affordance(const Tensor& points, const std::vector<Vec3>& grasp_points);
+// Per-point affordance labels for points (N, 3) of the object frame, as contact-frequency labels are made: each
+// point scores the frames in which a hand held the object near it (every held frame-hand adds a Gaussian of 5 cm
+// over its distance to the point), normalised so that the most-held point scores 1 (all 0 when nothing is held).
+struct HeldPoint {
+  Vec3 point;          // object frame
+  int64_t frames = 0;  // frames a hand held it
+};
+Tensor contact_frequency(const Tensor& points, const std::vector<HeldPoint>& held);
+// The held points of a sequence: each hand's grasp point with its contact frames.
+std::vector<HeldPoint> held_points(const Sequence& sequence);
 
 }  // namespace stacom::synth

@@ -48,6 +48,57 @@ struct SynthArgs {
   bool dataset_flags = false;  // --count, --split, --shard, --frames or --out was given
 };
 
+// What kind of reason a rejection is: its text up to a colon, else up to its first figure.
+std::string reason_category(const std::string& why) {
+  std::string head = why.substr(0, std::min(why.find(':'), why.find_first_of("-0123456789")));
+  while (!head.empty() && head.back() == ' ') head.pop_back();
+  return head;
+}
+
+// The quality report on stdout: each bound, and over the written sequences the worst and the mean figure; then the
+// rejected candidates by reason.
+void print_report(const std::vector<nlohmann::json>& entries, int64_t written,
+                  const std::map<std::string, int64_t>& reasons) {
+  const synth::QualityBounds bounds;
+  struct Row {
+    const char* name;
+    const char* key;
+    const char* unit;
+    double bound;
+    bool at_least;  // the bound is a minimum (clearance), else a maximum
+  };
+  const Row rows[] = {{"hand drift (contact frames)", "hand_drift_max_m", "m", bounds.hand_drift, false},
+                      {"hand penetration", "hand_penetration_max_m", "m", bounds.hand_penetration, false},
+                      {"floor penetration", "floor_penetration_max_m", "m", bounds.floor_penetration, false},
+                      {"foot sliding (planted)", "foot_sliding_m_per_s", "m/s", bounds.foot_sliding, false},
+                      {"limb clearance (two people)", "limb_clearance_min_m", "m", bounds.body_gap, true},
+                      {"joint limit excess", "joint_limit_excess_rad", "rad", 0.0, false}};
+  std::printf("quality of the %lld written sequences (the same metric code as stacom eval)\n",
+              static_cast<long long>(written));
+  std::printf("  %-28s %-5s %11s %10s %10s\n", "figure", "unit", "bound", "worst", "mean");
+  for (const Row& r : rows) {
+    double worst = r.at_least ? 1e300 : 0, sum = 0;
+    int64_t count = 0;
+    for (const nlohmann::json& e : entries) {
+      if (!e["written"].get<bool>()) continue;
+      const double v = e["quality"][r.key].is_number() ? e["quality"][r.key].get<double>() : NAN;
+      if (!std::isfinite(v)) continue;
+      worst = r.at_least ? std::min(worst, v) : std::max(worst, v);
+      sum += v;
+      ++count;
+    }
+    std::printf("  %-28s %-5s %s%9.4f %10.4f %10.4f\n", r.name, r.unit, r.at_least ? ">=" : "<=", r.bound,
+                count ? worst : NAN, count ? sum / double(count) : NAN);
+  }
+  int64_t rejected = 0;
+  for (const auto& [why, count] : reasons) rejected += count;
+  std::printf("rejected %lld candidates (not written)\n", static_cast<long long>(rejected));
+  std::vector<std::pair<int64_t, std::string>> sorted;
+  for (const auto& [why, count] : reasons) sorted.push_back({count, why});
+  std::sort(sorted.begin(), sorted.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+  for (const auto& [count, why] : sorted) std::printf("  %6lld  %s\n", static_cast<long long>(count), why.c_str());
+}
+
 // A sequence as a generation, for the output writers (motion.npz, scene.glb, preview.png).
 Generation generation_of(const synth::Sequence& q) {
   Generation g;
@@ -214,8 +265,7 @@ void run_synth(SynthArgs& a) {
       drift = std::max(drift, e["quality"]["hand_drift_max_m"].get<double>());
       sliding = std::max(sliding, e["quality"]["foot_sliding_m_per_s"].get<double>());
     } else {
-      std::string why = e["rejected"].get<std::string>();
-      ++reasons[why.substr(0, why.find_first_of("0123456789"))];
+      ++reasons[reason_category(e["rejected"].get<std::string>())];
     }
   }
   char line[200];
@@ -224,8 +274,7 @@ void run_synth(SynthArgs& a) {
                 static_cast<long long>(written), static_cast<long long>(n), a.out.c_str(),
                 format_duration(reporter.elapsed_seconds()).c_str(), drift, sliding);
   reporter.log(line);
-  if (a.report)
-    for (const auto& [why, count] : reasons) reporter.log("  rejected " + std::to_string(count) + ": " + why);
+  if (a.report) print_report(entries, written, reasons);
 }
 
 }  // namespace
@@ -247,7 +296,9 @@ void add_synth_command(CLI::App& app) {
   c->add_option("--body-model", a->body_model, "SMPL-X .npz (default: the synthetic stand-in body)");
   c->add_option("--threads", a->threads, "worker threads (0 = all cores; the files do not depend on it)")
       ->capture_default_str();
-  c->add_flag("--report", a->report, "list the rejected candidates by reason");
+  c->add_flag("--report", a->report,
+              "print a quality report on stdout: each bound with the worst and mean figure of the written sequences, "
+              "and the rejected candidates by reason");
   c->add_flag("--previews", a->previews, "also write <id>_preview.png, a contact sheet of each written sequence");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
   c->add_option("--obj-mesh", a->files.mesh, "baseline: the object mesh (.obj, .gltf, .glb), metres after --obj-scale");
