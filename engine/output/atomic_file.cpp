@@ -2,6 +2,7 @@
 #include "engine/output/atomic_file.h"
 
 #include <unistd.h>
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -10,8 +11,10 @@
 namespace stacom::output {
 
 void write_file_atomically(const std::string& path, const std::vector<uint8_t>& bytes) {
-  // The pid keeps two processes writing the same output from sharing one temporary file.
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  // The pid and a per-call number keep two processes, or two threads of one (stacom synth writes an object's
+  // mesh from whichever thread needs it first), from sharing one temporary file.
+  static std::atomic<uint64_t> calls{0};
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(calls.fetch_add(1));
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw std::runtime_error(path + ": cannot create the temporary file: " + std::strerror(errno));
   const size_t written = bytes.empty() ? 0 : std::fwrite(bytes.data(), 1, bytes.size(), f);

@@ -178,3 +178,30 @@ TEST_CASE("stacom synth: a baseline that cannot be carried is one line, exit 3, 
     CHECK_MESSAGE((!fs::exists(out) || fs::is_empty(out)), args);
   }
 }
+
+TEST_CASE("stacom synth: a data set of given meshes instead of the catalogue") {
+  const std::string dir = test::temp_dir("synth_meshes");
+  write_box_obj(fs::path(dir) / "chest.obj", 60, 45, 40);  // centimetres
+  write_box_obj(fs::path(dir) / "bench.obj", 110, 45, 35);
+  const std::string args = "synth --quiet --count 6 --seed 2 --obj-scale 0.01 --mesh-objects " + dir + "/chest.obj," +
+                           dir + "/bench.obj --out ";
+  REQUIRE(test::run_stacom(args + dir + "/a --threads 2", dir).exit_code == 0);
+  REQUIRE(test::run_stacom(args + dir + "/b --threads 1", dir).exit_code == 0);
+  CHECK(bytes_of(fs::path(dir) / "a" / "index.json") == bytes_of(fs::path(dir) / "b" / "index.json"));
+  const nlohmann::json index = index_of(fs::path(dir) / "a" / "index.json");
+  REQUIRE(index["sequences"].size() == 6);
+  int written = 0;
+  for (const nlohmann::json& e : index["sequences"]) {
+    const int64_t c = e["candidate"].get<int64_t>();
+    CHECK(e["object"].get<std::string>() == (c % 2 == 0 ? "chest" : "bench"));
+    CHECK(e["object_kind"].get<std::string>() == "mesh");
+    const auto extent = e["object_extent_m"];
+    CHECK(extent[0].get<double>() == doctest::Approx(c % 2 == 0 ? 0.6 : 1.1));
+    written += e["written"].get<bool>() ? 1 : 0;
+  }
+  CHECK(written >= 3);
+  CHECK(fs::exists(fs::path(dir) / "a" / "objects" / "chest.obj"));
+  // --mesh-objects and the baseline's flags do not mix.
+  const test::CliRun r = test::run_stacom(args + dir + "/c --obj-traj " + dir + "/none.npy", dir);
+  CHECK(r.exit_code == 3);
+}

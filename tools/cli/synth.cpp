@@ -23,6 +23,7 @@
 #include "engine/body/body_model.h"
 #include "engine/body/synthetic_body.h"
 #include "engine/errors.h"
+#include "engine/geometry/mesh.h"
 #include "engine/output/atomic_file.h"
 #include "engine/pipeline/pipeline.h"
 #include "engine/stacom.h"
@@ -42,6 +43,7 @@ struct SynthArgs {
   synth::DatasetJob job;
   std::string split = "train", shard = "0/1", out, body_model;
   ObjectFiles files;  // the baseline's object, trajectory and contacts
+  std::vector<std::string> mesh_objects;  // a data set of these meshes instead of the catalogue
   std::string output_dir;
   int threads = 0;
   bool quiet = false, report = false, json = false, strict = false, previews = false;
@@ -191,6 +193,8 @@ void parse_shard(const std::string& text, synth::DatasetJob& job) {
 }
 
 void run_synth(SynthArgs& a) {
+  if (!a.mesh_objects.empty() && (!a.files.mesh.empty() || !a.files.trajectory.empty()))
+    throw InputError("--mesh-objects makes a data set of given meshes; --obj-mesh/--obj-traj make one baseline sequence");
   if (!a.files.mesh.empty() || !a.files.trajectory.empty() || !a.files.contacts.empty() || !a.output_dir.empty())
     return run_baseline(a);
   if (a.out.empty()) throw InputError("--out: give the data set's folder (or --obj-mesh/--obj-traj for one sequence)");
@@ -211,6 +215,21 @@ void run_synth(SynthArgs& a) {
   const body::BodyModel& body = loaded ? *loaded : body::default_body_model();
   reporter.log(std::string("body model: ") + (loaded ? a.body_model : "the synthetic stand-in (not SMPL-X)"));
 
+  // Given meshes replace the catalogue: candidate c carries mesh c mod M (all of them in the requested split).
+  std::vector<synth::SynthObject> given;
+  for (const std::string& path : a.mesh_objects) {
+    check_input(path, "--mesh-objects", {".obj", ".gltf", ".glb"});
+    geometry::LoadOptions load;
+    load.scale = a.files.mesh_scale;
+    geometry::LoadedMesh m = geometry::load_mesh(path, load);
+    for (const std::string& w : m.warnings) reporter.log("warning: " + w);
+    try {
+      given.push_back(synth::mesh_object(m.mesh, fs::path(path).stem().string()));
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string("--mesh-objects: ") + e.what());
+    }
+    reporter.log("object: " + path + " as " + given.back().id);
+  }
   const std::vector<synth::Candidate> candidates = synth::job_candidates(a.job);
   const int64_t n = int64_t(candidates.size());
   std::vector<nlohmann::json> entries(static_cast<size_t>(n));
@@ -222,8 +241,11 @@ void run_synth(SynthArgs& a) {
   for (int64_t k = 0; k < n; ++k) {
     const synth::Candidate& c = candidates[size_t(k)];
     try {
-      const synth::Sequence s = synth::make_sequence(body, synth::catalogue_object(a.job.seed, c.object_index), c.type,
-                                                     a.job.seed, c.number, options);
+      const synth::Sequence s =
+          synth::make_sequence(body,
+                               given.empty() ? synth::catalogue_object(a.job.seed, c.object_index)
+                                             : given[size_t(c.number) % given.size()],
+                               c.type, a.job.seed, c.number, options);
       entries[size_t(k)] =
           s.rejected.empty() ? synth::write_sequence(a.out, s, a.job, c) : synth::rejected_entry(s, a.job, c);
       if (a.previews && s.rejected.empty()) {
@@ -301,6 +323,10 @@ void add_synth_command(CLI::App& app) {
               "and the rejected candidates by reason");
   c->add_flag("--previews", a->previews, "also write <id>_preview.png, a contact sheet of each written sequence");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
+  c->add_option("--mesh-objects", a->mesh_objects,
+                "data set: these meshes (.obj, .gltf, .glb; Y up, metres after --obj-scale) instead of the catalogue, "
+                "one per candidate in turn, all in --split")
+      ->delimiter(',');
   c->add_option("--obj-mesh", a->files.mesh, "baseline: the object mesh (.obj, .gltf, .glb), metres after --obj-scale");
   c->add_option("--obj-scale", a->files.mesh_scale, "baseline: mesh coordinates × S")->capture_default_str();
   c->add_option("--obj-traj", a->files.trajectory, "baseline: object poses (T, 4, 4) or (T, 16), .npy/.npz");
