@@ -254,6 +254,7 @@ Sequence baseline_sequence(const body::BodyModel& body, const BaselineInput& in,
     }
     q.arrangement = Arrangement{};  // the file gives every hand: the default standoffs
     q.arrangement.people[1].end = -1;
+    for (Carrier& c : q.arrangement.people) c.half_length = q.object.extent.x / 2, c.half_height = q.object.extent.y / 2;
   }
   for (int p = 0; p < 2; ++p)
     for (int h = 0; h < 2; ++h)

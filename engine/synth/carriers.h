@@ -41,6 +41,8 @@ struct Carrier {
   std::array<GraspPoint, 2> hands;  // [left, right]
   double standoff = 0.3;            // pelvis distance beyond the hands' midpoint, along the outward axis, m
   double approach = 0.7;            // how far away the person starts (and steps back to), m
+  double half_length = 0.3;         // the object's half extent along the people's axis (its x), m
+  double half_height = 0.2;         // and its half height (y), m
 };
 
 struct Arrangement {

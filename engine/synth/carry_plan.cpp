@@ -114,7 +114,7 @@ CarryPlan random_plan(const SynthObject& object, MotionType type, int64_t frames
   p.grasp = frames_in(12, 20);
   p.lift_begin = p.grasp + 6;
   p.lift_end = p.lift_begin + frames_in(22, 30);
-  const int64_t lower = frames_in(22, 30), release = 6, step_back = 12;
+  const int64_t lower = frames_in(22, 30), release = 6, step_back = 16;
   p.lower_begin = frames - step_back - release - lower;
   p.lower_end = p.lower_begin + lower;
   p.release = p.lower_end + release;
@@ -142,6 +142,29 @@ CarryPlan random_plan(const SynthObject& object, MotionType type, int64_t frames
     case MotionType::Rotate:
       p.turn = rng.uniform(kPi / 3, kPi) * (rng.uniform() < 0.5 ? -1.0 : 1.0);
       break;
+  }
+  // Speeding up and slowing down no harder than kMaxCarryAccel: a short carry is a slow one (the speed profile's
+  // quintic ramps peak at 15/8 of peak_speed / ramp).
+  {
+    const double D = double(p.lower_begin - p.lift_end) / kFps, ramp = std::min(0.8, D / 3);
+    double fastest = kMaxCarryAccel * ramp / 1.875;
+    if (p.stop_midway) fastest = std::min(fastest, kMaxCarryAccel * (2 * std::min(0.9, D / 4) / 3) / 1.875);
+    p.peak_speed = std::min(p.peak_speed, fastest);
+    // The carry height's variation (1.5 periods over the carry) within half of that acceleration.
+    p.bob = std::min(p.bob, 0.5 * kMaxCarryAccel * std::pow(D / (3 * kPi), 2));
+  }
+  // Turning no faster than two people can walk round it: the heading's peak rate at most kMaxTurnRate (a carry's
+  // heading follows its distance, a rotation in place a quintic over the carry).
+  const double D = double(p.lower_begin - p.lift_end) / kFps;
+  if (type == MotionType::CarryTurn) {
+    double total = 0;
+    for (int64_t f = p.lift_end; f < p.lower_begin; ++f) total += carry_speed(p, double(f - p.lift_end) / kFps, D) / kFps;
+    const double most = kMaxTurnRate * total / p.peak_speed;
+    p.turn = std::clamp(p.turn, -most, most);
+  }
+  if (type == MotionType::Rotate) {
+    const double most = kMaxTurnRate * D / 1.875;  // the quintic's peak slope is 15/8
+    p.turn = std::clamp(p.turn, -most, most);
   }
   check_plan(p, object);
   return p;

@@ -3,7 +3,7 @@
 //
 // Frames are 30 fps, Y up. The object starts and ends at rest on the floor (its bounding box's bottom at y = 0,
 // upright); it is lifted to a carry height, carried along a smooth path (straight, turning, with speed changes
-// and stops, at most 1.5 m/s) while its height varies a little and it tilts (at most 30°), then lowered. Every
+// and stops, at most 1.5 m/s, turning at most 0.9 rad/s, accelerating at most 4 m/s²) while its height varies a little and it tilts (at most 30°), then lowered. Every
 // phase is blended with C²-continuous curves, so positions, velocities and accelerations have no jumps.
 // The object's x axis points along the walking direction (its yaw follows the path's heading): the people who
 // carry it stand at its ±x sides or ends.
@@ -21,6 +21,8 @@ namespace stacom::synth {
 inline constexpr double kFps = 30.0;
 inline constexpr double kMaxCarrySpeed = 1.5;           // m/s, the object's horizontal speed
 inline constexpr double kMaxTilt = 0.5235987755982988;  // 30° in radians
+inline constexpr double kMaxTurnRate = 0.9;             // rad/s, the heading's peak rate of change
+inline constexpr double kMaxCarryAccel = 4.0;           // m/s², the speed profile's steepest change
 
 enum class MotionType { Lift, CarryStraight, CarryTurn, Rotate };
 inline constexpr int kMotionTypes = 4;

@@ -40,10 +40,12 @@ nlohmann::json quality_json(const Quality& q) {
   return {{"hand_drift_max_m", q.hand_drift_max},
           {"hand_drift_mean_m", q.hand_drift_mean},
           {"hand_penetration_max_m", q.hand_penetration_max},
+          {"body_penetration_max_m", q.body_penetration_max},
           {"floor_penetration_max_m", q.floor_penetration_max},
           {"foot_sliding_m_per_s", q.foot_sliding},
           {"limb_clearance_min_m", q.body_gap_min},
-          {"joint_limit_excess_rad", q.joint_limit_worst}};
+          {"joint_limit_excess_rad", q.joint_limit_worst},
+          {"joint_acceleration_max_m_per_s2", q.joint_acceleration_max}};
 }
 
 std::vector<Candidate> job_candidates(const DatasetJob& job) {

@@ -235,6 +235,16 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
             {bo.joints.at(t, parent, 0), bo.joints.at(t, parent, 1), bo.joints.at(t, parent, 2)});
         bones[size_t(p)].push_back({bo.joints.at(t, j, 0), bo.joints.at(t, j, 1), bo.joints.at(t, j, 2)});
       }
+    for (int64_t t = 1; t + 1 < T; ++t)
+      for (int64_t j = 0; j < J; ++j) {
+        double a2 = 0;
+        for (int c = 0; c < 3; ++c) {
+          const double a = (double(bo.joints.at(t + 1, j, c)) - 2.0 * bo.joints.at(t, j, c) + bo.joints.at(t - 1, j, c)) *
+                           kFps * kFps;
+          a2 += a * a;
+        }
+        q.quality.joint_acceleration_max = std::max(q.quality.joint_acceleration_max, std::sqrt(a2));
+      }
     vertices[size_t(p)] = bo.vertices;
   }
 
@@ -272,6 +282,21 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
       metrics::add_foot_sliding(foot.data(), T, int64_t(foot.size()) / (3 * T), valid.data(), sliding);
     }
   }
+  // The rest of each body (every vertex that is not a hand's) against the object: knees, legs and torso.
+  {
+    std::vector<int32_t> rest;
+    std::vector<uint8_t> is_hand(static_cast<size_t>(V), 0);
+    for (int h = 0; h < 2; ++h)
+      for (int32_t v : metrics::vertices_of_joints(body, metrics::hand_joints(h))) is_hand[size_t(v)] = 1;
+    for (int32_t v = 0; v < int32_t(V); ++v)
+      if (!is_hand[size_t(v)]) rest.push_back(v);
+    metrics::PenetrationStats body_pen;
+    for (int64_t p = 0; p < P; ++p) {
+      const std::vector<float> verts = gather_vertices(vertices[size_t(p)], rest);
+      metrics::add_penetration(surface, q.poses.data(), verts.data(), T, int64_t(rest.size()), valid.data(), body_pen);
+    }
+    Q.body_penetration_max = body_pen.max_depth;
+  }
   Q.hand_drift_mean = drift.count ? drift.mean() : 0.0;
   Q.hand_penetration_max = hand_pen.max_depth;
   Q.floor_penetration_max = -floor;
@@ -294,6 +319,9 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
   else if (Q.hand_penetration_max > B.hand_penetration)
     std::snprintf(line, sizeof line, "hand penetration %.4f m > %.3f m", Q.hand_penetration_max, B.hand_penetration),
         Q.rejected = line;
+  else if (Q.body_penetration_max > B.body_penetration)
+    std::snprintf(line, sizeof line, "body penetration %.4f m > %.3f m", Q.body_penetration_max, B.body_penetration),
+        Q.rejected = line;
   else if (Q.floor_penetration_max > B.floor_penetration)
     std::snprintf(line, sizeof line, "floor penetration %.4f m > %.3f m", Q.floor_penetration_max, B.floor_penetration),
         Q.rejected = line;
@@ -303,6 +331,10 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
   else if (Q.body_gap_min < B.body_gap)
     std::snprintf(line, sizeof line, "the two people's limbs overlap: clearance %.3f m < %.3f m", Q.body_gap_min,
                   B.body_gap),
+        Q.rejected = line;
+  else if (Q.joint_acceleration_max > B.joint_acceleration)
+    std::snprintf(line, sizeof line, "jitter: a joint accelerates %.1f m/s^2 > %.1f m/s^2", Q.joint_acceleration_max,
+                  B.joint_acceleration),
         Q.rejected = line;
   else if (Q.joint_limit_worst > 0)
     std::snprintf(line, sizeof line, "%s past its joint limit: %.3f rad (joint %d)", body::kSmplxJointNames[worst_joint],

@@ -21,18 +21,22 @@ namespace stacom::synth {
 struct QualityBounds {
   double hand_drift = 0.02;         // m: in contact frames, each palm within this of its grasp point
   double hand_penetration = 0.01;   // m: the deepest hand vertex inside the object
+  double body_penetration = 0.05;   // m: the deepest other body vertex inside the object (knees, legs, torso)
   double floor_penetration = 0.01;  // m: the lowest body vertex below the floor
   double foot_sliding = 0.05;       // m/s: mean speed of planted feet
   double body_gap = 0.0;            // m: the least clearance between the two people's limbs (bones less their radii)
+  double joint_acceleration = 75.0;  // m/s²: the largest acceleration of a body joint (a pop of 8 cm/frame² is more)
 };
 
 struct Quality {
   double hand_drift_max = 0, hand_drift_mean = 0;  // palm-to-grasp-point distance in contact frames, m
   double hand_penetration_max = 0;                 // m
+  double body_penetration_max = 0;                 // m, the rest of the body (every vertex but the hands')
   double floor_penetration_max = 0;                // m
   double foot_sliding = 0;                         // m/s (NaN when no foot was planted twice in a row)
   double body_gap_min = 0;                         // m, clearance between the two people's limbs (< 0: overlap)
   double joint_limit_worst = 0;                    // rad beyond the anatomical limits (0: within)
+  double joint_acceleration_max = 0;               // m/s², the largest of the 22 body joints' (central second differences)
   std::string rejected;                            // the first bound broken, with its figure (empty: passes)
 };
 

@@ -33,14 +33,16 @@ TEST_CASE("synth sequences: accepted sequences meet every quality bound; the lab
     CHECK(q.foot_sliding <= options.bounds.foot_sliding);
     CHECK(q.body_gap_min >= options.bounds.body_gap);
     CHECK(q.joint_limit_worst <= 0);
+    CHECK(q.body_penetration_max <= options.bounds.body_penetration);
+    CHECK(q.joint_acceleration_max <= options.bounds.joint_acceleration);
     for (int64_t t = 0; t < s.plan.frames; ++t)
       for (int p = 0; p < 2; ++p)
         for (int h = 0; h < 2; ++h) CHECK(s.contact_valid.at(t, p, h) == (in_contact(s.plan, t) ? 1.f : 0.f));
   }
   for (const auto& [why, n] : reasons) std::printf("rejected %d: %s\n", n, why.c_str());
-  // The generator's yield on this sample: 34 of 50 (the rest rejected with their reasons: hand penetration, hips,
-  // ankles and elbows past their limits, limbs of the two people overlapping).
-  CHECK(accepted >= 30);
+  // The generator's yield on this sample: 29 of 50 (the rest rejected with their reasons: hips and elbows past
+  // their limits, hand penetration, grasps out of reach once the body keeps clear of the object).
+  CHECK(accepted >= 25);
 }
 
 TEST_CASE("synth sequences: a long object is carried at its ends with both people facing the way they walk") {

@@ -71,10 +71,13 @@ void print_report(const std::vector<nlohmann::json>& entries, int64_t written,
   };
   const Row rows[] = {{"hand drift (contact frames)", "hand_drift_max_m", "m", bounds.hand_drift, false},
                       {"hand penetration", "hand_penetration_max_m", "m", bounds.hand_penetration, false},
+                      {"body penetration (not hands)", "body_penetration_max_m", "m", bounds.body_penetration, false},
                       {"floor penetration", "floor_penetration_max_m", "m", bounds.floor_penetration, false},
                       {"foot sliding (planted)", "foot_sliding_m_per_s", "m/s", bounds.foot_sliding, false},
                       {"limb clearance (two people)", "limb_clearance_min_m", "m", bounds.body_gap, true},
-                      {"joint limit excess", "joint_limit_excess_rad", "rad", 0.0, false}};
+                      {"joint limit excess", "joint_limit_excess_rad", "rad", 0.0, false},
+                      {"joint acceleration (jitter)", "joint_acceleration_max_m_per_s2", "m/s2", bounds.joint_acceleration,
+                       false}};
   std::printf("quality of the %lld written sequences (the same metric code as stacom eval)\n",
               static_cast<long long>(written));
   std::printf("  %-28s %-5s %11s %10s %10s\n", "figure", "unit", "bound", "worst", "mean");
