@@ -37,7 +37,8 @@ std::string sequence_id(const DatasetJob& job, const Candidate& c) {
 }  // namespace
 
 nlohmann::json quality_json(const Quality& q) {
-  return {{"hand_drift_max_m", q.hand_drift_max},
+  return {{"reach_gap_m", q.reach_gap},
+          {"hand_drift_max_m", q.hand_drift_max},
           {"hand_drift_mean_m", q.hand_drift_mean},
           {"hand_penetration_max_m", q.hand_penetration_max},
           {"body_penetration_max_m", q.body_penetration_max},

@@ -181,7 +181,8 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
     for (float& b : q.betas[size_t(p)]) b = float(std::clamp(0.7 * rng.normal(), -2.0, 2.0));
     const Skeleton skeleton = make_skeleton(body, q.betas[size_t(p)].data(), 10);
     const CarrierMotion m = carrier_motion(skeleton, q.arrangement.people[size_t(p)], schedules[size_t(p)], q.poses);
-    if (m.worst_hand_gap > options.bounds.hand_drift) {
+    if (m.worst_hand_gap > q.quality.reach_gap) q.quality.reach_gap = m.worst_hand_gap, q.quality.reach_person = int(p);
+    if (m.worst_hand_gap > options.bounds.hand_drift && !options.finish_unreachable) {
       char line[160];
       std::snprintf(line, sizeof line, "unreachable grasp: person %d's arms end %.3f m short of a grasp point",
                     int(p), m.worst_hand_gap);
@@ -314,7 +315,11 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
   Q.joint_limit_worst = joint_limit_excess(q.rotations, P, T, &worst_joint);
   const QualityBounds& B = options.bounds;
   char line[200];
-  if (Q.hand_drift_max > B.hand_drift)
+  if (Q.reach_gap > B.hand_drift)
+    std::snprintf(line, sizeof line, "unreachable grasp: person %d's arms end %.3f m short of a grasp point",
+                  Q.reach_person, Q.reach_gap),
+        Q.rejected = line;
+  else if (Q.hand_drift_max > B.hand_drift)
     std::snprintf(line, sizeof line, "hand drift %.4f m > %.3f m", Q.hand_drift_max, B.hand_drift), Q.rejected = line;
   else if (Q.hand_penetration_max > B.hand_penetration)
     std::snprintf(line, sizeof line, "hand penetration %.4f m > %.3f m", Q.hand_penetration_max, B.hand_penetration),

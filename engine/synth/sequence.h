@@ -36,6 +36,8 @@ struct Quality {
   double foot_sliding = 0;                         // m/s (NaN when no foot was planted twice in a row)
   double body_gap_min = 0;                         // m, clearance between the two people's limbs (< 0: overlap)
   double joint_limit_worst = 0;                    // rad beyond the anatomical limits (0: within)
+  double reach_gap = 0;                            // m the arms fell short of a grasp point while holding (0: reached)
+  int reach_person = 0;                            // whose
   double joint_acceleration_max = 0;               // m/s², the largest of the 22 body joints' (central second differences)
   std::string rejected;                            // the first bound broken, with its figure (empty: passes)
 };
@@ -58,6 +60,9 @@ struct Sequence {
 struct SequenceOptions {
   int64_t frames = 128;
   QualityBounds bounds;
+  // An unreachable grasp ends the sequence at once (a data set skips it) unless this is set: then the motion is
+  // made all the same and the gap is the first bound it breaks (the baseline writes it with a warning).
+  bool finish_unreachable = false;
 };
 
 // Sequence `index` of a data set drawn with `seed`: its object is catalogue_object(seed, object_index), its motion

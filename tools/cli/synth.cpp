@@ -148,7 +148,9 @@ void run_baseline(SynthArgs& a) {
   input.contact_points = object.contact_points;
   input.contact_valid = object.contact_valid;
   reporter.update(Progress{"synth", 0, 1});
-  const synth::Sequence q = synth::baseline_sequence(body, input, a.job.seed);
+  synth::SequenceOptions options;
+  options.finish_unreachable = true;  // a grasp out of reach in some frames is reported, not refused (--strict)
+  const synth::Sequence q = synth::baseline_sequence(body, input, a.job.seed, options);
   reporter.update(Progress{"synth", 1, 1});
   reporter.finish();
   for (const std::string& w : q.warnings) reporter.log("warning: " + w);
