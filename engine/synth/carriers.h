@@ -9,9 +9,13 @@
 // an object too wide for that is held on its end face. Grasp points are the object surface's closest points to
 // these candidates, with the surface normal there.
 //
+// Root: the pelvis path from the grasp points (standoff, crouch, lean, walking in and back), then its corrections
+// where the arms cannot reach and its keep-out from the object, each widened and smoothed over time (no pops).
+//
 // Gait: each foot stays planted on its footprint until the pelvis has moved or turned far enough from it, then
 // swings in 11 frames along an arc to where the pelvis will be, one foot at a time; the pelvis is lowered
-// where needed so that both legs reach their ankles. Turning makes sideways and crossing steps the same way.
+// where needed so that both legs reach their ankles at 97 % of their length. Turning makes sideways and crossing
+// steps the same way.
 #pragma once
 
 #include <array>
@@ -62,7 +66,7 @@ struct CarrierMotion {
   double worst_hand_gap = 0;                     // metres the arms fell short of a grasp point (0: reached)
 };
 // When each of one person's hands holds the object: (T) × [left, right], 1 while holding. The hands reach out
-// over the 10 frames before a hold begins and let go over the 8 after it ends; the person walks in from
+// over the 10 frames before a hold begins and let go over the 10 after it ends; the person walks in from
 // Carrier::approach before their first hold and steps back after their last.
 using ContactSchedule = std::vector<std::array<uint8_t, 2>>;
 ContactSchedule plan_schedule(const CarryPlan& plan);  // both hands on [grasp, release)
