@@ -31,9 +31,8 @@ STACOM_BENCH_CASE(synth_sequence) {
     st->candidates = synth::job_candidates(job);
     return Work([st, job] {
       const synth::Candidate& k = st->candidates[st->next++ % st->candidates.size()];
-      const synth::Sequence s = synth::make_sequence(body::default_body_model(),
-                                                     synth::catalogue_object(job.seed, k.object_index), k.type,
-                                                     job.seed, k.number);
+      const synth::Sequence s = synth::make_sequence(
+          body::default_body_model(), synth::catalogue_object(job.seed, k.object_index), k.type, job.seed, k.number);
       st->written += s.rejected.empty() ? 1 : 0;
     });
   };

@@ -13,7 +13,7 @@ namespace stacom::synth {
 
 namespace {
 
-constexpr int64_t kHoldMargin = 8;      // frames held before the object leaves its rest and after it settles
+constexpr int64_t kHoldMargin = 8;       // frames held before the object leaves its rest and after it settles
 constexpr double kMovedDistance = 0.01;  // m: the object has left its rest pose ...
 constexpr double kMovedAngle = 0.03;     // ... or turned this far (rad)
 constexpr int64_t kWindow = 15;          // frames over which speed and turn rate are limited (0.5 s)
@@ -39,7 +39,8 @@ Vec3 horizontal(const Vec3& v) { return {v.x, 0, v.z}; }
 
 void check_finite(const Tensor& t, const std::string& what) {
   for (int64_t i = 0; i < t.numel(); ++i)
-    if (!std::isfinite(t.data()[i])) throw InputError(what + ": a value is not finite (element " + std::to_string(i) + ")");
+    if (!std::isfinite(t.data()[i]))
+      throw InputError(what + ": a value is not finite (element " + std::to_string(i) + ")");
 }
 
 // The trajectory's speed and turn rate against what two people can do, over windows of kWindow frames (a capture
@@ -112,8 +113,8 @@ Sequence baseline_sequence(const body::BodyModel& body, const BaselineInput& in,
       throw InputError("--obj-mesh: a vertex is not finite");
   const bool have_contacts = !in.contact_valid.empty() || !in.contact_points.empty();
   if (have_contacts) {
-    if (in.contact_points.empty() || in.contact_valid.empty() || in.contact_points.ndim() != 4 || in.contact_points.dim(0) != T || in.contact_valid.ndim() != 3 ||
-        in.contact_valid.dim(0) != T)
+    if (in.contact_points.empty() || in.contact_valid.empty() || in.contact_points.ndim() != 4 ||
+        in.contact_points.dim(0) != T || in.contact_valid.ndim() != 3 || in.contact_valid.dim(0) != T)
       throw InputError("--contacts-file: expected points (T, 2, 2, 3) and valid (T, 2, 2) with T = " +
                        std::to_string(T) + ", the trajectory's frames");
     check_finite(in.contact_points, "--contacts-file points");
@@ -134,10 +135,12 @@ Sequence baseline_sequence(const body::BodyModel& body, const BaselineInput& in,
     const std::vector<uint8_t> moved = moved_frames(in.poses, in.mesh);
     const auto first = std::find(moved.begin(), moved.end(), 1);
     if (first == moved.end())
-      throw InputError("--obj-traj: the object never leaves its rest pose: there is nothing to carry "
-                       "(give --contacts-file to say when it is held)");
+      throw InputError(
+          "--obj-traj: the object never leaves its rest pose: there is nothing to carry "
+          "(give --contacts-file to say when it is held)");
     const int64_t begin = std::max<int64_t>(0, (first - moved.begin()) - kHoldMargin);
-    const int64_t end = std::min<int64_t>(T, T - (std::find(moved.rbegin(), moved.rend(), 1) - moved.rbegin()) + kHoldMargin);
+    const int64_t end =
+        std::min<int64_t>(T, T - (std::find(moved.rbegin(), moved.rend(), 1) - moved.rbegin()) + kHoldMargin);
     for (int p = 0; p < 2; ++p) {
       schedules[size_t(p)].assign(static_cast<size_t>(T), {0, 0});
       for (int64_t f = begin; f < end; ++f) schedules[size_t(p)][size_t(f)] = {1, 1};
@@ -254,7 +257,8 @@ Sequence baseline_sequence(const body::BodyModel& body, const BaselineInput& in,
     }
     q.arrangement = Arrangement{};  // the file gives every hand: the default standoffs
     q.arrangement.people[1].end = -1;
-    for (Carrier& c : q.arrangement.people) c.half_length = q.object.extent.x / 2, c.half_height = q.object.extent.y / 2;
+    for (Carrier& c : q.arrangement.people)
+      c.half_length = q.object.extent.x / 2, c.half_height = q.object.extent.y / 2;
   }
   for (int p = 0; p < 2; ++p)
     for (int h = 0; h < 2; ++h)

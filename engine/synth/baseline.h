@@ -31,7 +31,7 @@ struct BaselineInput {
 // The limits of a trajectory two people can follow, over any 0.5 s (a jump of a frame or two is a warning).
 inline constexpr double kMaxGivenSpeed = 3.0;          // m/s, the object's speed
 inline constexpr double kMaxGivenTurnRate = 3.141593;  // rad/s, its rotation
-inline constexpr double kMaxHoldHeight = 2.0;         // m, the object's centre above the floor while held
+inline constexpr double kMaxHoldHeight = 2.0;          // m, the object's centre above the floor while held
 
 // Throws InputError naming the problem when the input cannot be carried at all: fewer than 2 frames, a
 // non-finite value, a trajectory faster than the limits above (over any 0.5 s) or held out of reach, contacts of another length,

@@ -12,15 +12,15 @@ namespace stacom::synth {
 
 namespace {
 
-constexpr int kSwingFrames = 11;       // one step's swing, frames (0.37 s)
-constexpr double kStepTrigger = 0.09;  // a planted foot steps when it lags its nominal place by this (m) ...
-constexpr double kTurnTrigger = 0.3;   // ... or its yaw by this (rad)
-constexpr double kStepHeight = 0.07;   // the swing's peak above the floor, m
+constexpr int kSwingFrames = 11;        // one step's swing, frames (0.37 s)
+constexpr double kStepTrigger = 0.09;   // a planted foot steps when it lags its nominal place by this (m) ...
+constexpr double kTurnTrigger = 0.3;    // ... or its yaw by this (rad)
+constexpr double kStepHeight = 0.07;    // the swing's peak above the floor, m
 constexpr double kApproachSpeed = 0.8;  // m/s, the mean speed of walking in to the object and stepping back
 // Legs no straighter than this fraction of their length (a knee bent about 14°): near full extension the knee of a
 // two-bone solve moves without bound as the ankle distance changes (a pop in the knee with every small step).
 constexpr double kLegStretch = 0.97;
-constexpr double kLargestShift = 0.3;     // m: the most the pelvis follows the hands (a given object's jump is not)
+constexpr double kLargestShift = 0.3;  // m: the most the pelvis follows the hands (a given object's jump is not)
 // The pelvis's least distance out from the object's end (its half length along the people's axis), m: the body's
 // depth in front of the pelvis joint (more by a share of the knees' drop in a squat, when the knees come forward)
 // and behind it (holding behind the back).
@@ -30,9 +30,9 @@ constexpr double kFrontDepth = 0.15, kKneeReach = 0.6, kBackDepth = 0.15;
 constexpr double kKneeHeight = 0.6, kStrideReach = 0.15;
 constexpr double kHipHeight = 0.95, kThighDepth = 0.08;
 constexpr double kShiftSmoothing = 4.0;  // frames: σ of the smoothing of the pelvis's corrections
-constexpr double kThinnestSide = 0.03;  // m: the least height of a side a palm can hold
-constexpr double kMaxWalkSpeed = 2.0;  // m/s: the pelvis follows a faster jump of the object (a glitch) behind it
-constexpr double kLowestPelvis = 0.5;          // m above the floor: a deep squat, leaning forward
+constexpr double kThinnestSide = 0.03;   // m: the least height of a side a palm can hold
+constexpr double kMaxWalkSpeed = 2.0;    // m/s: the pelvis follows a faster jump of the object (a glitch) behind it
+constexpr double kLowestPelvis = 0.5;    // m above the floor: a deep squat, leaning forward
 constexpr double kLowestPelvisUpright = 0.45;  // a full squat with the back upright (holding behind the back)
 
 Vec3 horizontal(const Vec3& v) { return {v.x, 0, v.z}; }
@@ -213,12 +213,14 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
   const int64_t T = int64_t(schedule.size());
   if (poses.dim(0) != T) throw std::invalid_argument("carrier_motion: the schedule and the poses differ in frames");
   CarrierMotion out;
-  // The hands reach out over 10 frames before a hold and let go over 8; the body crouches to a low grasp over a
-  // longer 18 and rises over 12, so that knees and spine move no faster than people's do.
+  // The hands reach out over 10 frames before a hold and let go over 10; the body crouches to a low grasp over a
+  // longer 18 and rises over 16, so that knees and spine move no faster than people's do.
   const std::vector<std::array<double, 2>> hand_reach = hold_weights(schedule, 10, 10);
   const std::vector<std::array<double, 2>> crouch_weight = hold_weights(schedule, 18, 16);
   // The walk in before the first hold and back after the last: no faster than an unhurried 0.8 m/s on average.
-  const auto walk = [&](int64_t frames) { return std::min(c.approach, kApproachSpeed * double(std::max<int64_t>(frames, 0)) / kFps); };
+  const auto walk = [&](int64_t frames) {
+    return std::min(c.approach, kApproachSpeed * double(std::max<int64_t>(frames, 0)) / kFps);
+  };
   int64_t first_hold = T, last_hold = -1;
   for (int64_t f = 0; f < T; ++f)
     if (schedule[size_t(f)][0] || schedule[size_t(f)][1]) first_hold = std::min(first_hold, f), last_hold = f;
@@ -267,10 +269,10 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
     // pop as an object rises clear); (π/2)·x·(2 − x) has its ends and is smooth (the arms take the difference).
     const double bow = 1.5707963267948966 * rest_drop * (2 - rest_drop);
     lean[size_t(f)] = c.faces_object ? crouch * std::clamp(bow + 0.4 * excess, 0.0, 1.3) : 0.0;
-    const double away =
-        last_hold < 0 ? c.approach
-                      : come_in * (1 - geometry::smootherstep(0, double(first_hold - 3), double(f))) +
-                            go_back * geometry::smootherstep(double(last_hold + 3), double(T - 1), double(f));
+    const double away = last_hold < 0
+                            ? c.approach
+                            : come_in * (1 - geometry::smootherstep(0, double(first_hold - 3), double(f))) +
+                                  go_back * geometry::smootherstep(double(last_hold + 3), double(T - 1), double(f));
     // Reaching low, the shoulders come over the hands; the lean carries them forward of the pelvis.
     const double shoulders_ahead = c.standoff - 0.15 * crouch * std::min(1.0, excess / 0.5);
     const double standoff = shoulders_ahead + 0.85 * torso * std::sin(lean[size_t(f)]) + away;
@@ -279,9 +281,11 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
     outward_at[size_t(f)] = outward;
     // Walking (the object moving) with an object lower than the knees, the legs' strides need room too.
     const double bottom = to_world(poses, f, {0, 0, 0}).y - c.half_height;
-    const Vec3 ahead = to_world(poses, std::min(f + 1, T - 1), {0, 0, 0}), behind = to_world(poses, std::max<int64_t>(f - 1, 0), {0, 0, 0});
+    const Vec3 ahead = to_world(poses, std::min(f + 1, T - 1), {0, 0, 0}),
+               behind = to_world(poses, std::max<int64_t>(f - 1, 0), {0, 0, 0});
     const double speed = geometry::norm(horizontal(ahead - behind)) * kFps / 2;
-    const double striding = geometry::smoothstep(0.05, 0.3, speed) * geometry::smoothstep(kKneeHeight, kKneeHeight - 0.15, bottom);
+    const double striding =
+        geometry::smoothstep(0.05, 0.3, speed) * geometry::smoothstep(kKneeHeight, kKneeHeight - 0.15, bottom);
     // Below the hips, the object also clears the thighs and the knees ahead of them (the knees stay a little bent).
     const double thighs = geometry::smoothstep(kHipHeight, kHipHeight - 0.2, bottom);
     nearest[size_t(f)] = c.half_length +
@@ -326,8 +330,8 @@ CarrierMotion carrier_motion(const Skeleton& s, const Carrier& c, const ContactS
       for (int h = 0; h < 2; ++h) {
         t.grasp[size_t(h)] = hand_reach[size_t(f)][size_t(h)] > 0;
         t.reach[size_t(h)] = hand_reach[size_t(f)][size_t(h)];
-        t.ankle[size_t(h)] = horizontal(t.pelvis) + (h == 0 ? foot_lateral : -foot_lateral) * left +
-                             Vec3{0, ankle_height, 0};
+        t.ankle[size_t(h)] =
+            horizontal(t.pelvis) + (h == 0 ? foot_lateral : -foot_lateral) * left + Vec3{0, ankle_height, 0};
         t.foot_yaw[size_t(h)] = t.yaw;
       }
       follow_hands(s, t, [&](Vec3& p) { keep_out(p, f); });

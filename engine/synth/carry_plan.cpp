@@ -158,7 +158,8 @@ CarryPlan random_plan(const SynthObject& object, MotionType type, int64_t frames
   const double D = double(p.lower_begin - p.lift_end) / kFps;
   if (type == MotionType::CarryTurn && p.peak_speed > 0) {
     double total = 0;
-    for (int64_t f = p.lift_end; f < p.lower_begin; ++f) total += carry_speed(p, double(f - p.lift_end) / kFps, D) / kFps;
+    for (int64_t f = p.lift_end; f < p.lower_begin; ++f)
+      total += carry_speed(p, double(f - p.lift_end) / kFps, D) / kFps;
     const double most = kMaxTurnRate * total / p.peak_speed;
     p.turn = std::clamp(p.turn, -most, most);
   }

@@ -184,8 +184,8 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
     if (m.worst_hand_gap > q.quality.reach_gap) q.quality.reach_gap = m.worst_hand_gap, q.quality.reach_person = int(p);
     if (m.worst_hand_gap > options.bounds.hand_drift && !options.finish_unreachable) {
       char line[160];
-      std::snprintf(line, sizeof line, "unreachable grasp: person %d's arms end %.3f m short of a grasp point",
-                    int(p), m.worst_hand_gap);
+      std::snprintf(line, sizeof line, "unreachable grasp: person %d's arms end %.3f m short of a grasp point", int(p),
+                    m.worst_hand_gap);
       q.rejected = line;
       return;
     }
@@ -240,8 +240,9 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
       for (int64_t j = 0; j < J; ++j) {
         double a2 = 0;
         for (int c = 0; c < 3; ++c) {
-          const double a = (double(bo.joints.at(t + 1, j, c)) - 2.0 * bo.joints.at(t, j, c) + bo.joints.at(t - 1, j, c)) *
-                           kFps * kFps;
+          const double a =
+              (double(bo.joints.at(t + 1, j, c)) - 2.0 * bo.joints.at(t, j, c) + bo.joints.at(t - 1, j, c)) * kFps *
+              kFps;
           a2 += a * a;
         }
         q.quality.joint_acceleration_max = std::max(q.quality.joint_acceleration_max, std::sqrt(a2));
@@ -342,8 +343,8 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
                   B.joint_acceleration),
         Q.rejected = line;
   else if (Q.joint_limit_worst > 0)
-    std::snprintf(line, sizeof line, "%s past its joint limit: %.3f rad (joint %d)", body::kSmplxJointNames[worst_joint],
-                  Q.joint_limit_worst, worst_joint),
+    std::snprintf(line, sizeof line, "%s past its joint limit: %.3f rad (joint %d)",
+                  body::kSmplxJointNames[worst_joint], Q.joint_limit_worst, worst_joint),
         Q.rejected = line;
   q.rejected = Q.rejected;
   q.motion.meta_json = "{}";

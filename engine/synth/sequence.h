@@ -19,12 +19,12 @@ namespace stacom::synth {
 
 // The bounds a sequence must meet to be written (checked by sequence_quality).
 struct QualityBounds {
-  double hand_drift = 0.02;         // m: in contact frames, each palm within this of its grasp point
-  double hand_penetration = 0.01;   // m: the deepest hand vertex inside the object
-  double body_penetration = 0.05;   // m: the deepest other body vertex inside the object (knees, legs, torso)
-  double floor_penetration = 0.01;  // m: the lowest body vertex below the floor
-  double foot_sliding = 0.05;       // m/s: mean speed of planted feet
-  double body_gap = 0.0;            // m: the least clearance between the two people's limbs (bones less their radii)
+  double hand_drift = 0.02;          // m: in contact frames, each palm within this of its grasp point
+  double hand_penetration = 0.01;    // m: the deepest hand vertex inside the object
+  double body_penetration = 0.05;    // m: the deepest other body vertex inside the object (knees, legs, torso)
+  double floor_penetration = 0.01;   // m: the lowest body vertex below the floor
+  double foot_sliding = 0.05;        // m/s: mean speed of planted feet
+  double body_gap = 0.0;             // m: the least clearance between the two people's limbs (bones less their radii)
   double joint_acceleration = 75.0;  // m/s²: the largest acceleration of a body joint (a pop of 8 cm/frame² is more)
 };
 
@@ -38,8 +38,8 @@ struct Quality {
   double joint_limit_worst = 0;                    // rad beyond the anatomical limits (0: within)
   double reach_gap = 0;                            // m the arms fell short of a grasp point while holding (0: reached)
   int reach_person = 0;                            // whose
-  double joint_acceleration_max = 0;               // m/s², the largest of the 22 body joints' (central second differences)
-  std::string rejected;                            // the first bound broken, with its figure (empty: passes)
+  double joint_acceleration_max = 0;  // m/s², the largest of the 22 body joints' (central second differences)
+  std::string rejected;               // the first bound broken, with its figure (empty: passes)
 };
 
 struct Sequence {
@@ -53,7 +53,7 @@ struct Sequence {
   Tensor contact_points;         // (T, 2, 2, 3) world, [person][left, right]: the gt_contact.npz layout
   Tensor contact_valid;          // (T, 2, 2) 0/1
   Quality quality;
-  std::string rejected;  // why it cannot be made or fails its bounds (empty: a good sequence)
+  std::string rejected;               // why it cannot be made or fails its bounds (empty: a good sequence)
   std::vector<std::string> warnings;  // what was followed but looks wrong in a given input, one line each
 };
 

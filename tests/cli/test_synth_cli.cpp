@@ -125,10 +125,10 @@ TEST_CASE("stacom synth: the procedural baseline on the release's demo case, ran
   if (!data) return;
   const std::string dir = test::temp_dir("synth_demo");
   const std::string d = *data;
-  const test::CliRun r = test::run_stacom("synth --quiet --obj-mesh " + d + "/box001.obj --obj-traj " + d +
-                                              "/trajectory.npy --contacts-file " + d + "/gt_contact.npz --output-dir " +
-                                              dir + "/out",
-                                          dir);
+  const test::CliRun r =
+      test::run_stacom("synth --quiet --obj-mesh " + d + "/box001.obj --obj-traj " + d +
+                           "/trajectory.npy --contacts-file " + d + "/gt_contact.npz --output-dir " + dir + "/out",
+                       dir);
   REQUIRE_MESSAGE(r.exit_code == 0, r.err);
   for (const char* f : {"motion.npz", "scene.glb", "preview.png"}) CHECK(fs::exists(fs::path(dir) / "out" / f));
   const test::CliRun e = test::run_stacom("eval --json --generated " + dir + "/out/motion.npz --ground-truth " + d +
@@ -156,8 +156,8 @@ TEST_CASE("stacom synth: a baseline that cannot be carried is one line, exit 3, 
   wf::write_npy((fs::path(dir) / "nan.npy").string(), wf::NpyArray::from_float32(nan.data(), {T, 4, 4}));
 
   // The good case is written, so that the refusals below are about their inputs.
-  const std::string ok = "synth --quiet --obj-mesh " + box.string() + " --obj-traj " + dir + "/good.npy --output-dir " +
-                         dir + "/ok";
+  const std::string ok =
+      "synth --quiet --obj-mesh " + box.string() + " --obj-traj " + dir + "/good.npy --output-dir " + dir + "/ok";
   const test::CliRun r = test::run_stacom(ok, dir);
   REQUIRE_MESSAGE(r.exit_code == 0, r.err);
   CHECK(fs::exists(fs::path(dir) / "ok" / "motion.npz"));

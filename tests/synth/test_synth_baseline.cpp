@@ -56,7 +56,8 @@ TEST_CASE("baseline: a carried box's trajectory given back is held while it move
   REQUIRE(first > 0);
   CHECK(last < T - 1);
   for (int64_t t = 1; t < T; ++t) {
-    const double moved = std::hypot(in.poses.at(t, 0, 3) - in.poses.at(0, 0, 3), in.poses.at(t, 1, 3) - in.poses.at(0, 1, 3));
+    const double moved =
+        std::hypot(in.poses.at(t, 0, 3) - in.poses.at(0, 0, 3), in.poses.at(t, 1, 3) - in.poses.at(0, 1, 3));
     if (moved > 0.02 && std::fabs(in.poses.at(t, 1, 3) - in.poses.at(T - 1, 1, 3)) > 0.02)
       for (int p = 0; p < 2; ++p)
         for (int h = 0; h < 2; ++h) CHECK(q.contact_valid.at(t, p, h) == 1.f);
@@ -88,7 +89,8 @@ TEST_CASE("baseline: the release's demo case with its ground-truth contacts") {
   const int64_t T = in.poses.dim(0);
   for (int64_t t = 0; t < T; ++t)
     for (int p = 0; p < 2; ++p)
-      for (int h = 0; h < 2; ++h) CHECK(q.contact_valid.at(t, p, h) == (in.contact_valid.at(t, p, h) > 0.5f ? 1.f : 0.f));
+      for (int h = 0; h < 2; ++h)
+        CHECK(q.contact_valid.at(t, p, h) == (in.contact_valid.at(t, p, h) > 0.5f ? 1.f : 0.f));
   CHECK(q.quality.hand_drift_max <= 0.02);
   // Each person stands on the side of the object where the file's hands are: the pelvis nearer to them.
   const int64_t mid = 80;  // both hold the object

@@ -3,9 +3,9 @@
 // contact schedule, determinism, and rejected sequences saying why.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <algorithm>
 #include <map>
 
 #include "engine/body/synthetic_body.h"
@@ -59,7 +59,8 @@ TEST_CASE("synth sequences: a long object is carried at its ends with both peopl
     CHECK(s.arrangement.people[1].faces_object);
     // In mid-carry both pelvises face the object's motion: the pelvis's forward (its +Z) along the velocity.
     const int64_t t = (s.plan.lift_end + s.plan.lower_begin) / 2;
-    const Vec3 velocity{s.poses.at(t + 1, 0, 3) - s.poses.at(t - 1, 0, 3), 0, s.poses.at(t + 1, 2, 3) - s.poses.at(t - 1, 2, 3)};
+    const Vec3 velocity{s.poses.at(t + 1, 0, 3) - s.poses.at(t - 1, 0, 3), 0,
+                        s.poses.at(t + 1, 2, 3) - s.poses.at(t - 1, 2, 3)};
     REQUIRE(geometry::norm(velocity) > 1e-3);
     for (int p = 0; p < 2; ++p) {
       const float* R = &s.rotations[size_t(((p * s.plan.frames + t) * 22 + 0) * 9)];

@@ -42,7 +42,7 @@ namespace {
 struct SynthArgs {
   synth::DatasetJob job;
   std::string split = "train", shard = "0/1", out, body_model;
-  ObjectFiles files;  // the baseline's object, trajectory and contacts
+  ObjectFiles files;                      // the baseline's object, trajectory and contacts
   std::vector<std::string> mesh_objects;  // a data set of these meshes instead of the catalogue
   std::string output_dir;
   int threads = 0;
@@ -69,15 +69,15 @@ void print_report(const std::vector<nlohmann::json>& entries, int64_t written,
     double bound;
     bool at_least;  // the bound is a minimum (clearance), else a maximum
   };
-  const Row rows[] = {{"hand drift (contact frames)", "hand_drift_max_m", "m", bounds.hand_drift, false},
-                      {"hand penetration", "hand_penetration_max_m", "m", bounds.hand_penetration, false},
-                      {"body penetration (not hands)", "body_penetration_max_m", "m", bounds.body_penetration, false},
-                      {"floor penetration", "floor_penetration_max_m", "m", bounds.floor_penetration, false},
-                      {"foot sliding (planted)", "foot_sliding_m_per_s", "m/s", bounds.foot_sliding, false},
-                      {"limb clearance (two people)", "limb_clearance_min_m", "m", bounds.body_gap, true},
-                      {"joint limit excess", "joint_limit_excess_rad", "rad", 0.0, false},
-                      {"joint acceleration (jitter)", "joint_acceleration_max_m_per_s2", "m/s2", bounds.joint_acceleration,
-                       false}};
+  const Row rows[] = {
+      {"hand drift (contact frames)", "hand_drift_max_m", "m", bounds.hand_drift, false},
+      {"hand penetration", "hand_penetration_max_m", "m", bounds.hand_penetration, false},
+      {"body penetration (not hands)", "body_penetration_max_m", "m", bounds.body_penetration, false},
+      {"floor penetration", "floor_penetration_max_m", "m", bounds.floor_penetration, false},
+      {"foot sliding (planted)", "foot_sliding_m_per_s", "m/s", bounds.foot_sliding, false},
+      {"limb clearance (two people)", "limb_clearance_min_m", "m", bounds.body_gap, true},
+      {"joint limit excess", "joint_limit_excess_rad", "rad", 0.0, false},
+      {"joint acceleration (jitter)", "joint_acceleration_max_m_per_s2", "m/s2", bounds.joint_acceleration, false}};
   std::printf("quality of the %lld written sequences (the same metric code as stacom eval)\n",
               static_cast<long long>(written));
   std::printf("  %-28s %-5s %11s %10s %10s\n", "figure", "unit", "bound", "worst", "mean");
@@ -116,8 +116,9 @@ Generation generation_of(const synth::Sequence& q) {
 // The procedural baseline for one given object and trajectory.
 void run_baseline(SynthArgs& a) {
   if (a.dataset_flags)
-    throw InputError("--count, --split, --shard, --frames and --out make a data set; with --obj-mesh/--obj-traj "
-                     "give --output-dir");
+    throw InputError(
+        "--count, --split, --shard, --frames and --out make a data set; with --obj-mesh/--obj-traj "
+        "give --output-dir");
   if (a.files.mesh.empty() || a.files.trajectory.empty())
     throw InputError("the baseline needs both --obj-mesh and --obj-traj");
   if (!a.files.affordance.empty()) throw InputError("--affordance: not used by synth");
@@ -135,7 +136,8 @@ void run_baseline(SynthArgs& a) {
   const ObjectInput object = load_object(a.files);
   for (const std::string& n : object.notes) reporter.log(n);
   for (uint8_t v : object.frame_valid)
-    if (!v) throw InputError("--obj-traj: the trajectory has all-zero (padding) frames; synth needs every frame's pose");
+    if (!v)
+      throw InputError("--obj-traj: the trajectory has all-zero (padding) frames; synth needs every frame's pose");
   std::unique_ptr<body::BodyModel> loaded;
   if (!a.body_model.empty()) loaded = std::make_unique<body::BodyModel>(body::load_body_model(a.body_model));
   const body::BodyModel& body = loaded ? *loaded : body::default_body_model();
@@ -199,7 +201,8 @@ void parse_shard(const std::string& text, synth::DatasetJob& job) {
 
 void run_synth(SynthArgs& a) {
   if (!a.mesh_objects.empty() && (!a.files.mesh.empty() || !a.files.trajectory.empty()))
-    throw InputError("--mesh-objects makes a data set of given meshes; --obj-mesh/--obj-traj make one baseline sequence");
+    throw InputError(
+        "--mesh-objects makes a data set of given meshes; --obj-mesh/--obj-traj make one baseline sequence");
   if (!a.files.mesh.empty() || !a.files.trajectory.empty() || !a.files.contacts.empty() || !a.output_dir.empty())
     return run_baseline(a);
   if (a.out.empty()) throw InputError("--out: give the data set's folder (or --obj-mesh/--obj-traj for one sequence)");
@@ -246,11 +249,10 @@ void run_synth(SynthArgs& a) {
   for (int64_t k = 0; k < n; ++k) {
     const synth::Candidate& c = candidates[size_t(k)];
     try {
-      const synth::Sequence s =
-          synth::make_sequence(body,
-                               given.empty() ? synth::catalogue_object(a.job.seed, c.object_index)
-                                             : given[size_t(c.number) % given.size()],
-                               c.type, a.job.seed, c.number, options);
+      const synth::Sequence s = synth::make_sequence(
+          body,
+          given.empty() ? synth::catalogue_object(a.job.seed, c.object_index) : given[size_t(c.number) % given.size()],
+          c.type, a.job.seed, c.number, options);
       entries[size_t(k)] =
           s.rejected.empty() ? synth::write_sequence(a.out, s, a.job, c) : synth::rejected_entry(s, a.job, c);
       if (a.previews && s.rejected.empty()) {
