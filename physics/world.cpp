@@ -1,0 +1,191 @@
+// physics/world.cpp — see world.h.
+#include "physics/world.h"
+
+#include <ode/ode.h>
+
+#include <cmath>
+#include <deque>
+#include <stdexcept>
+#include <string>
+
+#include "physics/ode_runtime.h"
+
+namespace stacom::physics {
+
+namespace {
+
+// Every thread that touches a world needs its own ODE data, allocated once and released when the thread ends.
+struct ThreadData {
+  bool allocated = false;
+  ~ThreadData() {
+    if (allocated) dCleanupODEAllDataForThread();
+  }
+};
+void ensure_thread_data() {
+  thread_local ThreadData data;
+  if (!data.allocated) {
+    if (!ensure_ode_initialised() || !dAllocateODEDataForThread(dAllocateMaskAll))
+      throw std::runtime_error("physics: ODE could not allocate its data for this thread");
+    data.allocated = true;
+  }
+}
+
+}  // namespace
+
+struct World::Impl {
+  WorldOptions options;
+  dWorldID world = nullptr;
+  dSpaceID space = nullptr;
+  dJointGroupID contacts = nullptr;
+  dThreadingImplementationID threading = nullptr;
+  dGeomID ground = nullptr;
+  std::vector<dBodyID> bodies;
+  std::vector<dGeomID> geoms;
+  std::deque<dJointFeedback> ground_feedback;  // a deque: the joints keep pointers into it while it grows
+  Eigen::Vector3d last_ground_force = Eigen::Vector3d::Zero();
+
+  static void near(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide(a, b); }
+
+  void collide(dGeomID a, dGeomID b) {
+    dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
+    if (ba && bb && dAreConnectedExcluding(ba, bb, dJointTypeContact)) return;
+    std::vector<dContact> contact(static_cast<size_t>(options.max_contacts));
+    const int n = dCollide(a, b, options.max_contacts, &contact[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+      dContact& c = contact[size_t(i)];
+      c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+      c.surface.mu = options.friction;
+      c.surface.soft_erp = options.contact_erp;
+      c.surface.soft_cfm = options.contact_cfm;
+      dJointID j = dJointCreateContact(world, contacts, &c);
+      dJointAttach(j, ba, bb);
+      if (a == ground || b == ground) {
+        ground_feedback.emplace_back();
+        dJointSetFeedback(j, &ground_feedback.back());
+      }
+    }
+  }
+};
+
+World::World(const WorldOptions& options) : impl_(std::make_unique<Impl>()) {
+  ensure_thread_data();
+  Impl& w = *impl_;
+  w.options = options;
+  if (!(options.dt > 0) || options.solver_iterations < 1 || options.max_contacts < 1)
+    throw std::invalid_argument("physics: the world needs dt > 0, >= 1 solver iteration and >= 1 contact");
+  w.world = dWorldCreate();
+  w.space = dSimpleSpaceCreate(nullptr);  // collides in the order geometries were added: repeatable
+  w.contacts = dJointGroupCreate(0);
+  w.threading = dThreadingAllocateSelfThreadedImplementation();
+  dWorldSetStepThreadingImplementation(w.world, dThreadingImplementationGetFunctions(w.threading), w.threading);
+  dWorldSetGravity(w.world, options.gravity.x(), options.gravity.y(), options.gravity.z());
+  dWorldSetQuickStepNumIterations(w.world, options.solver_iterations);
+  dWorldSetERP(w.world, 0.2);
+  dWorldSetCFM(w.world, 1e-5);
+  dWorldSetContactSurfaceLayer(w.world, 0.0005);
+  w.ground = dCreatePlane(w.space, 0, 1, 0, options.ground_height);
+}
+
+World::~World() {
+  Impl& w = *impl_;
+  dJointGroupDestroy(w.contacts);
+  dSpaceDestroy(w.space);  // destroys the geometries it holds
+  dWorldSetStepThreadingImplementation(w.world, nullptr, nullptr);
+  dWorldDestroy(w.world);
+  dThreadingFreeImplementation(w.threading);
+}
+
+int World::add_box(const Eigen::Vector3d& size, double mass, const Eigen::Vector3d& position,
+                   const Eigen::Quaterniond& orientation) {
+  if (!(size.minCoeff() > 0) || !(mass > 0) || !position.allFinite())
+    throw std::invalid_argument("physics: a box needs positive sizes and mass and a finite position");
+  Impl& w = *impl_;
+  dBodyID body = dBodyCreate(w.world);
+  dMass m;
+  dMassSetBoxTotal(&m, mass, size.x(), size.y(), size.z());
+  dBodySetMass(body, &m);
+  dGeomID geom = dCreateBox(w.space, size.x(), size.y(), size.z());
+  dGeomSetBody(geom, body);
+  w.bodies.push_back(body);
+  w.geoms.push_back(geom);
+  BodyState s;
+  s.position = position;
+  s.orientation = orientation.normalized();
+  WorldState all = save();
+  all.back() = s;
+  restore(all);
+  return int(w.bodies.size()) - 1;
+}
+
+void World::step() {
+  ensure_thread_data();
+  Impl& w = *impl_;
+  w.ground_feedback.clear();
+  dSpaceCollide(w.space, &w, &Impl::near);
+  dWorldQuickStep(w.world, w.options.dt);
+  Eigen::Vector3d f = Eigen::Vector3d::Zero();
+  // On the body's side: ODE fills the feedback of the joint's attached body (the ground has none; the other stays 0).
+  for (const dJointFeedback& fb : w.ground_feedback)
+    f += Eigen::Vector3d(fb.f1[0] + fb.f2[0], fb.f1[1] + fb.f2[1], fb.f1[2] + fb.f2[2]);
+  w.last_ground_force = f;
+  dJointGroupEmpty(w.contacts);
+}
+
+void World::steps(int count) {
+  for (int i = 0; i < count; ++i) step();
+}
+
+WorldState World::save() const {
+  WorldState out;
+  for (dBodyID b : impl_->bodies) {
+    BodyState s;
+    const dReal* p = dBodyGetPosition(b);
+    const dReal* q = dBodyGetQuaternion(b);  // (w, x, y, z)
+    const dReal* v = dBodyGetLinearVel(b);
+    const dReal* a = dBodyGetAngularVel(b);
+    s.position = {p[0], p[1], p[2]};
+    s.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    s.linear = {v[0], v[1], v[2]};
+    s.angular = {a[0], a[1], a[2]};
+    out.push_back(s);
+  }
+  return out;
+}
+
+void World::restore(const WorldState& state) {
+  Impl& w = *impl_;
+  if (state.size() != w.bodies.size())
+    throw std::invalid_argument("physics: restore() with " + std::to_string(state.size()) + " bodies, the world has " +
+                                std::to_string(w.bodies.size()));
+  for (size_t i = 0; i < state.size(); ++i) {
+    const BodyState& s = state[i];
+    dBodySetPosition(w.bodies[i], s.position.x(), s.position.y(), s.position.z());
+    const dReal q[4] = {s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z()};
+    dBodySetQuaternion(w.bodies[i], q);
+    dBodySetLinearVel(w.bodies[i], s.linear.x(), s.linear.y(), s.linear.z());
+    dBodySetAngularVel(w.bodies[i], s.angular.x(), s.angular.y(), s.angular.z());
+    dBodySetForce(w.bodies[i], 0, 0, 0);
+    dBodySetTorque(w.bodies[i], 0, 0, 0);
+  }
+}
+
+BodyState World::body(int index) const {
+  if (index < 0 || index >= int(impl_->bodies.size())) throw std::out_of_range("physics: no such body");
+  return save()[size_t(index)];
+}
+
+int World::bodies() const { return int(impl_->bodies.size()); }
+
+Eigen::Vector3d World::ground_force() const { return impl_->last_ground_force; }
+
+bool World::finite() const {
+  for (const BodyState& s : save())
+    if (!s.position.allFinite() || !s.orientation.coeffs().allFinite() || !s.linear.allFinite() ||
+        !s.angular.allFinite())
+      return false;
+  return true;
+}
+
+const WorldOptions& World::options() const { return impl_->options; }
+
+}  // namespace stacom::physics

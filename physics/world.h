@@ -1,0 +1,64 @@
+// physics/world.h — one ODE world of the stability stage: its own world, collision space, contact group and
+// threading implementation (so that worlds step in several threads at once), a ground plane, rigid bodies,
+// 240 Hz QuickStep, save/restore of the whole state, and the ground's contact force.
+//
+// Repeatability: QuickStep shuffles its constraint rows with ODE's one process-wide random seed (quickstep.cpp,
+// REORDERING_METHOD__RANDOMLY) at SOR iterations 8, 16, …, so worlds stepping at once with 9 or more iterations
+// would draw from one generator in an order the threads decide. With at most 8 iterations (the default here) it
+// never draws: a world's result then does not depend on the seed, on other worlds or on the thread count
+// (tests/physics/test_world.cpp measures both sides of this).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+namespace stacom::physics {
+
+struct WorldOptions {
+  double dt = 1.0 / 240;                         // s
+  Eigen::Vector3d gravity{0.0, -9.81, 0.0};      // m/s², Y up
+  double ground_height = 0.0;                    // the ground plane y = ground_height
+  double friction = 1.0;                         // Coulomb μ of every contact (ODE's friction pyramid)
+  double contact_erp = 0.2, contact_cfm = 1e-5;  // contact softness
+  int max_contacts = 8;                          // per pair of geometries
+  int solver_iterations = 8;                     // QuickStep SOR iterations (≤ 8: no use of ODE's global seed)
+};
+
+struct BodyState {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d linear = Eigen::Vector3d::Zero(), angular = Eigen::Vector3d::Zero();
+};
+using WorldState = std::vector<BodyState>;  // every body, in the order they were added
+
+class World {
+ public:
+  explicit World(const WorldOptions& options = {});
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // A dynamic box of `size` (full edge lengths, m) and `mass` (kg), uniform density. Returns its index.
+  int add_box(const Eigen::Vector3d& size, double mass, const Eigen::Vector3d& position,
+              const Eigen::Quaterniond& orientation = Eigen::Quaterniond::Identity());
+
+  void step();                            // one dt: collisions, then QuickStep
+  void steps(int count);                  // `count` steps
+  WorldState save() const;                // the state of every body
+  void restore(const WorldState& state);  // throws std::invalid_argument for another number of bodies
+  BodyState body(int index) const;
+  int bodies() const;
+  // The total force the ground's contacts exerted during the last step (N, world frame).
+  Eigen::Vector3d ground_force() const;
+  bool finite() const;  // every body's state is finite
+  const WorldOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace stacom::physics
