@@ -9,6 +9,7 @@
 #include <string>
 
 #include "physics/ode_runtime.h"
+#include "physics/world_internal.h"
 
 namespace stacom::physics {
 
@@ -21,6 +22,8 @@ struct ThreadData {
     if (allocated) dCleanupODEAllDataForThread();
   }
 };
+}  // namespace
+
 void ensure_thread_data() {
   thread_local ThreadData data;
   if (!data.allocated) {
@@ -29,43 +32,6 @@ void ensure_thread_data() {
     data.allocated = true;
   }
 }
-
-}  // namespace
-
-struct World::Impl {
-  WorldOptions options;
-  dWorldID world = nullptr;
-  dSpaceID space = nullptr;
-  dJointGroupID contacts = nullptr;
-  dThreadingImplementationID threading = nullptr;
-  dGeomID ground = nullptr;
-  std::vector<dBodyID> bodies;
-  std::vector<dGeomID> geoms;
-  std::deque<dJointFeedback> ground_feedback;  // a deque: the joints keep pointers into it while it grows
-  Eigen::Vector3d last_ground_force = Eigen::Vector3d::Zero();
-
-  static void near(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide(a, b); }
-
-  void collide(dGeomID a, dGeomID b) {
-    dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
-    if (ba && bb && dAreConnectedExcluding(ba, bb, dJointTypeContact)) return;
-    std::vector<dContact> contact(static_cast<size_t>(options.max_contacts));
-    const int n = dCollide(a, b, options.max_contacts, &contact[0].geom, sizeof(dContact));
-    for (int i = 0; i < n; ++i) {
-      dContact& c = contact[size_t(i)];
-      c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
-      c.surface.mu = options.friction;
-      c.surface.soft_erp = options.contact_erp;
-      c.surface.soft_cfm = options.contact_cfm;
-      dJointID j = dJointCreateContact(world, contacts, &c);
-      dJointAttach(j, ba, bb);
-      if (a == ground || b == ground) {
-        ground_feedback.emplace_back();
-        dJointSetFeedback(j, &ground_feedback.back());
-      }
-    }
-  }
-};
 
 World::World(const WorldOptions& options) : impl_(std::make_unique<Impl>()) {
   ensure_thread_data();

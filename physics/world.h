@@ -57,6 +57,7 @@ class World {
   const WorldOptions& options() const;
 
  private:
+  friend class Humanoid;  // physics/humanoid.h builds its bodies and motors in this world
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

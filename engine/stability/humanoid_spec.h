@@ -1,0 +1,27 @@
+// engine/stability/humanoid_spec.h — the engine's side of the stability stage's humanoids: a person of the body
+// model with given betas as the plain data physics/humanoid.h builds (one capsule per body joint's bone, fitted to
+// the vertices that bone skins most, masses from the body mesh's volume at body density shared as the capsules'
+// volumes are, PD gains per joint group).
+#pragma once
+
+#include "engine/body/body_model.h"
+#include "physics/humanoid.h"
+
+namespace stacom::stability {
+
+inline constexpr double kBodyDensity = 1010.0;  // kg/m³, the human body's mean density
+
+struct HumanoidFit {
+  double density = kBodyDensity;
+  double radius_quantile = 0.5;  // the capsule radius: this quantile of the vertices' distances to the axis
+};
+
+// The 22 body joints of SMPL-X (pelvis … wrists) as segments, the hands' and face's vertices with the wrists' and
+// the head's. Capsule of segment j: the principal axis of its vertices, from the 5 % to the 95 % quantile of their
+// projections, shortened by the radius at both ends. Rest pose for `betas` (num_betas floats), world metres.
+// Gains (kp N·m/rad, kd = kp / 10): hips and spine 500, knees and collars 400, ankles and shoulders 200, neck
+// 150, elbows 120, head 80, feet and wrists 50.
+physics::HumanoidSpec humanoid_spec(const body::BodyModel& model, const float* betas, int num_betas,
+                                    const HumanoidFit& fit = {});
+
+}  // namespace stacom::stability

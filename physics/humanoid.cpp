@@ -1,0 +1,198 @@
+// physics/humanoid.cpp — capsules, ball joints and implicit PD motors (see humanoid.h).
+#include "physics/humanoid.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "physics/world_internal.h"
+
+namespace stacom::physics {
+
+namespace {
+
+Eigen::Matrix3d body_rotation(dBodyID b) {
+  const dReal* q = dBodyGetQuaternion(b);  // (w, x, y, z)
+  return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+}
+Eigen::Vector3d body_position(dBodyID b) {
+  const dReal* p = dBodyGetPosition(b);
+  return {p[0], p[1], p[2]};
+}
+void set_body_pose(dBodyID b, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  dBodySetPosition(b, p.x(), p.y(), p.z());
+  const Eigen::Quaterniond q(R);
+  const dReal w[4] = {q.w(), q.x(), q.y(), q.z()};
+  dBodySetQuaternion(b, w);
+}
+// The rotation vector (axis × angle, |angle| ≤ π) of R.
+Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  double angle = aa.angle();
+  Eigen::Vector3d axis = aa.axis();
+  if (angle > 3.14159265358979323846) angle -= 2 * 3.14159265358979323846;
+  return angle * axis;
+}
+
+}  // namespace
+
+double HumanoidSpec::total_mass() const {
+  double m = 0;
+  for (const SegmentSpec& s : segments) m += s.mass;
+  return m;
+}
+
+struct Humanoid::Impl {
+  World* world = nullptr;
+  HumanoidSpec spec;
+  bool kinematic_root = true;
+  std::vector<dBodyID> bodies;
+  std::vector<dGeomID> geoms;
+  std::vector<dJointID> balls, motors;         // per segment (null for the root)
+  std::vector<Eigen::Matrix3d> rest_rotation;  // R0: the body's orientation at rest (capsule axis along its z)
+  std::vector<Eigen::Vector3d> rest_centre;    // the body's centre at rest (offset included)
+  std::vector<Eigen::Quaterniond> target;      // local targets
+  Eigen::Vector3d root_target;                 // the root joint's target position
+  Eigen::Vector3d offset;
+
+  Eigen::Matrix3d global(int s) const {
+    return body_rotation(bodies[size_t(s)]) * rest_rotation[size_t(s)].transpose();
+  }
+};
+
+Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, const Eigen::Vector3d& offset)
+    : impl_(std::make_unique<Impl>()) {
+  ensure_thread_data();
+  Impl& h = *impl_;
+  h.world = &world;
+  h.spec = spec;
+  h.kinematic_root = kinematic_root;
+  h.offset = offset;
+  const int S = int(spec.segments.size());
+  if (S < 1 || spec.segments[0].parent != -1) throw std::invalid_argument("humanoid: segment 0 must be the root");
+  World::Impl& w = *world.impl_;
+  // Each humanoid's geometries share one group (their data pointer): no self-collision.
+  void* group = &h;
+  for (int s = 0; s < S; ++s) {
+    const SegmentSpec& g = spec.segments[size_t(s)];
+    if (s > 0 && (g.parent < 0 || g.parent >= s))
+      throw std::invalid_argument("humanoid: segment " + g.name + " must come after its parent");
+    const Eigen::Vector3d axis = g.b - g.a;
+    if (!(g.radius > 0) || !(g.mass > 0) || !axis.allFinite() || !(g.kp >= 0) || !(g.kd >= 0))
+      throw std::invalid_argument("humanoid: segment " + g.name + " needs a positive radius and mass, finite ends");
+    const double length = axis.norm();
+    const Eigen::Vector3d z = length > 1e-9 ? Eigen::Vector3d(axis / length) : Eigen::Vector3d::UnitY();
+    const Eigen::Matrix3d R0 = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), z).toRotationMatrix();
+    const Eigen::Vector3d centre = 0.5 * (g.a + g.b) + offset;
+    dBodyID body = dBodyCreate(w.world);
+    dMass m;
+    dMassSetCapsuleTotal(&m, g.mass, 3, g.radius, std::max(length, 1e-6));
+    dBodySetMass(body, &m);
+    dGeomID geom = dCreateCapsule(w.space, g.radius, std::max(length, 1e-6));
+    dGeomSetBody(geom, body);
+    dGeomSetData(geom, group);
+    set_body_pose(body, centre, R0);
+    h.bodies.push_back(body);
+    h.geoms.push_back(geom);
+    h.rest_rotation.push_back(R0);
+    h.rest_centre.push_back(centre);
+    h.balls.push_back(nullptr);
+    h.motors.push_back(nullptr);
+    if (s == 0) {
+      if (kinematic_root) dBodySetKinematic(body);
+      continue;
+    }
+    dBodyID parent = h.bodies[size_t(g.parent)];
+    const Eigen::Vector3d anchor = g.joint + offset;
+    dJointID ball = dJointCreateBall(w.world, nullptr);
+    dJointAttach(ball, parent, body);
+    dJointSetBallAnchor(ball, anchor.x(), anchor.y(), anchor.z());
+    dJointID motor = dJointCreateAMotor(w.world, nullptr);
+    dJointAttach(motor, parent, body);
+    dJointSetAMotorMode(motor, dAMotorUser);
+    dJointSetAMotorNumAxes(motor, 3);
+    const Eigen::Matrix3d Rp = h.rest_rotation[size_t(g.parent)];
+    for (int i = 0; i < 3; ++i) dJointSetAMotorAxis(motor, i, 1, Rp(0, i), Rp(1, i), Rp(2, i));  // the parent's axes
+    const double dt = world.options().dt, denominator = dt * g.kp + g.kd;
+    const int cfm[3] = {dParamCFM1, dParamCFM2, dParamCFM3}, fmax[3] = {dParamFMax1, dParamFMax2, dParamFMax3};
+    for (int i = 0; i < 3; ++i) {
+      dJointSetAMotorParam(motor, cfm[i], denominator > 0 ? 1.0 / denominator : 1e9);
+      dJointSetAMotorParam(motor, fmax[i], 4.0 * g.kp);
+    }
+    h.balls.back() = ball;
+    h.motors.back() = motor;
+  }
+  // To the bodies' list of the world, so that save/restore carries them.
+  for (int s = 0; s < S; ++s) {
+    w.bodies.push_back(h.bodies[size_t(s)]);
+    w.geoms.push_back(h.geoms[size_t(s)]);
+  }
+  h.target.assign(size_t(S), Eigen::Quaterniond::Identity());
+  h.root_target = spec.segments[0].joint + offset;
+}
+
+Humanoid::~Humanoid() = default;  // the world owns the ODE objects and destroys them with it
+
+int Humanoid::segments() const { return int(impl_->bodies.size()); }
+
+void Humanoid::set_targets(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position) {
+  if (local.size() != impl_->bodies.size())
+    throw std::invalid_argument("humanoid: set_targets needs one rotation per segment");
+  for (const Eigen::Quaterniond& q : local)
+    if (!q.coeffs().allFinite()) throw std::invalid_argument("humanoid: a target rotation is not finite");
+  if (!root_position.allFinite()) throw std::invalid_argument("humanoid: the root target is not finite");
+  impl_->target = local;
+  for (Eigen::Quaterniond& q : impl_->target) q.normalize();
+  impl_->root_target = root_position;
+}
+
+void Humanoid::apply_control() {
+  Impl& h = *impl_;
+  const SegmentSpec& root = h.spec.segments[0];
+  if (h.kinematic_root) {
+    const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
+    const Eigen::Vector3d centre = h.root_target + G * (0.5 * (root.a + root.b) - root.joint);
+    set_body_pose(h.bodies[0], centre, G * h.rest_rotation[0]);
+    dBodySetLinearVel(h.bodies[0], 0, 0, 0);
+    dBodySetAngularVel(h.bodies[0], 0, 0, 0);
+  }
+  const double dt = h.world->options().dt;
+  std::vector<Eigen::Matrix3d> G(h.bodies.size());
+  for (size_t s = 0; s < h.bodies.size(); ++s) G[s] = h.global(int(s));
+  const int vel[3] = {dParamVel1, dParamVel2, dParamVel3};
+  for (size_t s = 1; s < h.bodies.size(); ++s) {
+    const SegmentSpec& g = h.spec.segments[s];
+    const Eigen::Matrix3d wanted = G[size_t(g.parent)] * h.target[s].toRotationMatrix();
+    const Eigen::Vector3d e_world = rotation_vector(wanted * G[s].transpose());
+    const Eigen::Vector3d e = body_rotation(h.bodies[size_t(g.parent)]).transpose() * e_world;  // the motor's axes
+    const double gain = g.kp / (dt * g.kp + g.kd);
+    for (int i = 0; i < 3; ++i) dJointSetAMotorParam(h.motors[s], vel[i], -gain * e[i]);
+  }
+}
+
+std::vector<Eigen::Quaterniond> Humanoid::local_rotations() const {
+  const Impl& h = *impl_;
+  std::vector<Eigen::Quaterniond> out;
+  for (size_t s = 0; s < h.bodies.size(); ++s) {
+    const int p = h.spec.segments[s].parent;
+    const Eigen::Matrix3d G = h.global(int(s));
+    out.emplace_back(p < 0 ? G : Eigen::Matrix3d(h.global(p).transpose() * G));
+  }
+  return out;
+}
+
+Eigen::Quaterniond Humanoid::global_rotation(int segment) const { return Eigen::Quaterniond(impl_->global(segment)); }
+
+Eigen::Vector3d Humanoid::joint_position(int segment) const {
+  const Impl& h = *impl_;
+  const SegmentSpec& g = h.spec.segments[size_t(segment)];
+  const int s = segment;
+  // The joint's rest point in the segment's own body frame, carried by the body now.
+  const Eigen::Vector3d local =
+      h.rest_rotation[size_t(s)].transpose() * (g.joint + h.offset - h.rest_centre[size_t(s)]);
+  return body_position(h.bodies[size_t(s)]) + body_rotation(h.bodies[size_t(s)]) * local;
+}
+
+double Humanoid::total_mass() const { return impl_->spec.total_mass(); }
+
+}  // namespace stacom::physics

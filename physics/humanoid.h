@@ -1,0 +1,66 @@
+// physics/humanoid.h — a person in a World, from plain data: one capsule per segment (the bone tree of the body
+// model, fitted by the engine to each bone's skinned vertices: engine/stability/humanoid_spec.h), ball joints at
+// the rest joints, and PD control of every joint towards target local rotations.
+//
+// PD is implicit, through one user-mode angular motor (3 axes fixed to the parent's body) per ball joint: a motor
+// of constraint-force mixing CFM = 1 / (h·kp + kd) and target velocity kp / (h·kp + kd) · e (e: the rotation vector
+// from the child's orientation to its target, in the parent's frame) applies kp·e − (kp·h + kd)·ω and stays
+// stable at full gains where explicit torques diverge on light segments (DESIGN.md §7, measured); the force is
+// capped at 4·kp per axis. The root is kinematic (it follows a given pose, as the release's base does) unless
+// built free. The segments of one humanoid do not collide with each other.
+//
+// Rotations are rest-relative as the body model's: segment s's global rotation G_s maps rest-pose directions to
+// posed ones, and its local rotation is G_parent⁻¹ G_s.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+#include "physics/world.h"
+
+namespace stacom::physics {
+
+struct SegmentSpec {
+  std::string name;
+  int parent = -1;               // index of the parent segment (−1: the root, which must be segment 0)
+  Eigen::Vector3d joint;         // rest position of the joint where the segment hangs from its parent, world m
+  Eigen::Vector3d a, b;          // rest capsule axis ends, world m
+  double radius = 0.05;          // capsule radius, m
+  double mass = 1.0;             // kg
+  double kp = 300.0, kd = 30.0;  // PD gains of its joint (N·m/rad, N·m·s/rad)
+};
+struct HumanoidSpec {
+  std::vector<SegmentSpec> segments;  // parents before children
+  double total_mass() const;
+};
+
+class Humanoid {
+ public:
+  // Adds the humanoid to `world`, posed at rest with its root joint at spec position + `offset`.
+  // Throws std::invalid_argument for a spec whose tree, sizes or masses are not valid.
+  Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root = true,
+           const Eigen::Vector3d& offset = Eigen::Vector3d::Zero());
+  ~Humanoid();
+  Humanoid(const Humanoid&) = delete;
+  Humanoid& operator=(const Humanoid&) = delete;
+
+  int segments() const;
+  // Targets: local rotations (one per segment; the root's is its global rotation) and the root joint's position.
+  void set_targets(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
+  // Before each World::step(): moves a kinematic root to its target and sets every joint motor from the state.
+  void apply_control();
+  std::vector<Eigen::Quaterniond> local_rotations() const;  // the current ones
+  Eigen::Quaterniond global_rotation(int segment) const;
+  Eigen::Vector3d joint_position(int segment) const;  // where the segment's joint is now
+  double total_mass() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace stacom::physics

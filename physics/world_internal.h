@@ -1,0 +1,54 @@
+// physics/world_internal.h — the ODE handles behind World, for the files of physics/ that build on a world
+// (humanoid.cpp). Not part of the module's interface.
+#pragma once
+
+#include <ode/ode.h>
+
+#include <deque>
+#include <vector>
+
+#include "physics/world.h"
+
+namespace stacom::physics {
+
+// Allocates this thread's ODE data once (released when the thread ends). Throws std::runtime_error.
+void ensure_thread_data();
+
+struct World::Impl {
+  WorldOptions options;
+  dWorldID world = nullptr;
+  dSpaceID space = nullptr;
+  dJointGroupID contacts = nullptr;
+  dThreadingImplementationID threading = nullptr;
+  dGeomID ground = nullptr;
+  std::vector<dBodyID> bodies;
+  std::vector<dGeomID> geoms;
+  std::deque<dJointFeedback> ground_feedback;  // a deque: the joints keep pointers into it while it grows
+  Eigen::Vector3d last_ground_force = Eigen::Vector3d::Zero();
+
+  static void near(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide(a, b); }
+
+  void collide(dGeomID a, dGeomID b) {
+    dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
+    if (ba && bb && dAreConnectedExcluding(ba, bb, dJointTypeContact)) return;
+    // Geometries of one humanoid (the same non-null group in their data) do not collide with each other.
+    if (dGeomGetData(a) != nullptr && dGeomGetData(a) == dGeomGetData(b)) return;
+    std::vector<dContact> contact(static_cast<size_t>(options.max_contacts));
+    const int n = dCollide(a, b, options.max_contacts, &contact[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+      dContact& c = contact[size_t(i)];
+      c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+      c.surface.mu = options.friction;
+      c.surface.soft_erp = options.contact_erp;
+      c.surface.soft_cfm = options.contact_cfm;
+      dJointID j = dJointCreateContact(world, contacts, &c);
+      dJointAttach(j, ba, bb);
+      if (a == ground || b == ground) {
+        ground_feedback.emplace_back();
+        dJointSetFeedback(j, &ground_feedback.back());
+      }
+    }
+  }
+};
+
+}  // namespace stacom::physics
