@@ -126,6 +126,7 @@ Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, 
   for (int s = 0; s < S; ++s) {
     w.bodies.push_back(h.bodies[size_t(s)]);
     w.geoms.push_back(h.geoms[size_t(s)]);
+    w.centre.push_back(Eigen::Vector3d::Zero());  // a capsule's body origin is its centre
   }
   h.target.assign(size_t(S), Eigen::Quaterniond::Identity());
   h.root_target = spec.segments[0].joint + offset;

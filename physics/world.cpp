@@ -74,11 +74,57 @@ int World::add_box(const Eigen::Vector3d& size, double mass, const Eigen::Vector
   dGeomSetBody(geom, body);
   w.bodies.push_back(body);
   w.geoms.push_back(geom);
+  w.centre.push_back(Eigen::Vector3d::Zero());
   BodyState s;
   s.position = position;
   s.orientation = orientation.normalized();
   WorldState all = save();
   all.back() = s;
+  restore(all);
+  return int(w.bodies.size()) - 1;
+}
+
+int World::add_convex(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
+                      double mass, const Eigen::Vector3d& centre_of_mass, const Eigen::Matrix3d& inertia,
+                      const Eigen::Vector3d& position, const Eigen::Quaterniond& orientation) {
+  if (vertices.size() < 4 || triangles.size() < 4 || !(mass > 0) || !centre_of_mass.allFinite() ||
+      !inertia.allFinite() || !position.allFinite())
+    throw std::invalid_argument("physics: a convex body needs a closed hull, a positive mass and finite properties");
+  Impl& w = *impl_;
+  // ODE puts a body's origin at its centre of mass: the hull is given relative to it.
+  Impl::Convex hull;
+  for (const Eigen::Vector3d& v : vertices) {
+    if (!v.allFinite()) throw std::invalid_argument("physics: a hull vertex is not finite");
+    for (int c = 0; c < 3; ++c) hull.points.push_back(v[c] - centre_of_mass[c]);
+  }
+  for (const auto& t : triangles) {
+    for (int k : t)
+      if (k < 0 || k >= int(vertices.size())) throw std::invalid_argument("physics: a hull index is out of range");
+    const Eigen::Vector3d a = vertices[size_t(t[0])] - centre_of_mass, b = vertices[size_t(t[1])] - centre_of_mass,
+                          c = vertices[size_t(t[2])] - centre_of_mass;
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-15) continue;  // a degenerate sliver of the hull
+    n.normalize();
+    hull.planes.insert(hull.planes.end(), {n.x(), n.y(), n.z(), n.dot(a)});
+    hull.polygons.insert(hull.polygons.end(), {3u, unsigned(t[0]), unsigned(t[1]), unsigned(t[2])});
+  }
+  w.convex.push_back(std::move(hull));
+  Impl::Convex& stored = w.convex.back();
+  dGeomID geom = dCreateConvex(w.space, stored.planes.data(), unsigned(stored.planes.size() / 4), stored.points.data(),
+                               unsigned(stored.points.size() / 3), stored.polygons.data());
+  dBodyID body = dBodyCreate(w.world);
+  dMass m;
+  dMassSetParameters(&m, mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
+                     inertia(1, 2));
+  if (!dMassCheck(&m)) throw std::invalid_argument("physics: the inertia is not that of a rigid body");
+  dBodySetMass(body, &m);
+  dGeomSetBody(geom, body);
+  w.bodies.push_back(body);
+  w.geoms.push_back(geom);
+  w.centre.push_back(centre_of_mass);
+  WorldState all = save();
+  all.back().position = position;
+  all.back().orientation = orientation.normalized();
   restore(all);
   return int(w.bodies.size()) - 1;
 }
@@ -109,8 +155,10 @@ WorldState World::save() const {
     const dReal* q = dBodyGetQuaternion(b);  // (w, x, y, z)
     const dReal* v = dBodyGetLinearVel(b);
     const dReal* a = dBodyGetAngularVel(b);
-    s.position = {p[0], p[1], p[2]};
     s.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+    const size_t i = out.size();
+    const Eigen::Vector3d com = i < impl_->centre.size() ? impl_->centre[i] : Eigen::Vector3d::Zero();
+    s.position = Eigen::Vector3d(p[0], p[1], p[2]) - s.orientation.toRotationMatrix() * com;
     s.linear = {v[0], v[1], v[2]};
     s.angular = {a[0], a[1], a[2]};
     out.push_back(s);
@@ -125,7 +173,9 @@ void World::restore(const WorldState& state) {
                                 std::to_string(w.bodies.size()));
   for (size_t i = 0; i < state.size(); ++i) {
     const BodyState& s = state[i];
-    dBodySetPosition(w.bodies[i], s.position.x(), s.position.y(), s.position.z());
+    const Eigen::Vector3d com = i < w.centre.size() ? w.centre[i] : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d origin = s.position + s.orientation.normalized().toRotationMatrix() * com;
+    dBodySetPosition(w.bodies[i], origin.x(), origin.y(), origin.z());
     const dReal q[4] = {s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z()};
     dBodySetQuaternion(w.bodies[i], q);
     dBodySetLinearVel(w.bodies[i], s.linear.x(), s.linear.y(), s.linear.z());
@@ -150,6 +200,21 @@ bool World::finite() const {
         !s.angular.allFinite())
       return false;
   return true;
+}
+
+std::string World::blow_up(double max_speed, double max_spin, double max_depth) const {
+  const WorldState all = save();
+  for (size_t i = 0; i < all.size(); ++i) {
+    const BodyState& b = all[i];
+    const std::string which = "body " + std::to_string(i);
+    if (!b.position.allFinite() || !b.orientation.coeffs().allFinite() || !b.linear.allFinite() ||
+        !b.angular.allFinite())
+      return which + ": a non-finite state";
+    if (b.linear.norm() > max_speed) return which + ": moving at " + std::to_string(b.linear.norm()) + " m/s";
+    if (b.angular.norm() > max_spin) return which + ": spinning at " + std::to_string(b.angular.norm()) + " rad/s";
+    if (b.position.y() < impl_->options.ground_height - max_depth) return which + ": through the ground";
+  }
+  return {};
 }
 
 const WorldOptions& World::options() const { return impl_->options; }

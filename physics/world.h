@@ -9,7 +9,9 @@
 // (tests/physics/test_world.cpp measures both sides of this).
 #pragma once
 
+#include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -32,7 +34,7 @@ struct BodyState {
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
   Eigen::Vector3d linear = Eigen::Vector3d::Zero(), angular = Eigen::Vector3d::Zero();
 };
-using WorldState = std::vector<BodyState>;  // every body, in the order they were added
+using WorldState = std::vector<BodyState>;  // every body, in the order they were added (frame origins)
 
 class World {
  public:
@@ -45,6 +47,14 @@ class World {
   int add_box(const Eigen::Vector3d& size, double mass, const Eigen::Vector3d& position,
               const Eigen::Quaterniond& orientation = Eigen::Quaterniond::Identity());
 
+  // A dynamic convex body: `vertices` and outward `triangles` of a convex hull in the body's own frame, its mass
+  // (kg), centre of mass and inertia about it (that frame's axes), posed with its frame's origin at `position`.
+  // Returns its index; body() and save() report the frame's origin (not the centre of mass).
+  int add_convex(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
+                 double mass, const Eigen::Vector3d& centre_of_mass, const Eigen::Matrix3d& inertia,
+                 const Eigen::Vector3d& position,
+                 const Eigen::Quaterniond& orientation = Eigen::Quaterniond::Identity());
+
   void step();                            // one dt: collisions, then QuickStep
   void steps(int count);                  // `count` steps
   WorldState save() const;                // the state of every body
@@ -54,6 +64,9 @@ class World {
   // The total force the ground's contacts exerted during the last step (N, world frame).
   Eigen::Vector3d ground_force() const;
   bool finite() const;  // every body's state is finite
+  // A rollout's health: finite, no body faster than max_speed (m/s) or spinning faster than max_spin (rad/s), and
+  // none (its frame origin) further than max_depth below the ground. Returns the first problem, or empty.
+  std::string blow_up(double max_speed = 50.0, double max_spin = 200.0, double max_depth = 0.5) const;
   const WorldOptions& options() const;
 
  private:

@@ -23,6 +23,12 @@ struct World::Impl {
   dGeomID ground = nullptr;
   std::vector<dBodyID> bodies;
   std::vector<dGeomID> geoms;
+  std::vector<Eigen::Vector3d> centre;  // per body: its centre of mass in its own frame (ODE's body origin)
+  struct Convex {                       // the hull data ODE reads for the geometry's lifetime
+    std::vector<dReal> planes, points;
+    std::vector<unsigned int> polygons;
+  };
+  std::deque<Convex> convex;
   std::deque<dJointFeedback> ground_feedback;  // a deque: the joints keep pointers into it while it grows
   Eigen::Vector3d last_ground_force = Eigen::Vector3d::Zero();
 

@@ -114,3 +114,30 @@ TEST_CASE("humanoid: PD tracks a bent pose") {
     CHECK(error < 0.1);
   }
 }
+
+TEST_CASE("humanoid: an exploding gain or a NaN target is caught, never a crash") {
+  physics::HumanoidSpec spec = spec_for(0.f);
+  for (auto& g : spec.segments) g.kp = 1e13, g.kd = 0;  // far past what 240 Hz can integrate
+  physics::World world;
+  physics::Humanoid person(world, spec, false, Eigen::Vector3d(0, -lowest_point(spec) + 0.3, 0));
+  std::vector<Eigen::Quaterniond> bent(size_t(person.segments()), Eigen::Quaterniond::Identity());
+  for (auto& q : bent) q = Eigen::AngleAxisd(1.5, Eigen::Vector3d(0.3, 0.8, 0.5).normalized());
+  person.set_targets(bent, person.joint_position(0));
+  std::string problem;
+  for (int step = 0; step < 240 && problem.empty(); ++step) {
+    person.apply_control();
+    world.step();
+    problem = world.blow_up();
+  }
+  MESSAGE("exploding gains: " << (problem.empty() ? std::string("no blow-up in 1 s") : problem));
+  CHECK_FALSE(problem.empty());
+  // A NaN target is refused before it reaches the world.
+  std::vector<Eigen::Quaterniond> nan(size_t(person.segments()), Eigen::Quaterniond::Identity());
+  nan[3] = Eigen::Quaterniond(std::nan(""), 0, 0, 0);
+  CHECK_THROWS_AS(person.set_targets(nan, Eigen::Vector3d::Zero()), std::invalid_argument);
+  // A healthy world reports nothing.
+  physics::World calm;
+  calm.add_box({0.5, 0.5, 0.5}, 5.0, {0, 0.25, 0});
+  calm.steps(60);
+  CHECK(calm.blow_up().empty());
+}
