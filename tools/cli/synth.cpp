@@ -309,7 +309,10 @@ void run_synth(SynthArgs& a) {
 }  // namespace
 
 void add_synth_command(CLI::App& app) {
-  CLI::App* c = app.add_subcommand("synth", "Make a procedural data set of two people carrying objects (engine/synth)");
+  CLI::App* c = app.add_subcommand(
+      "synth",
+      "Procedural two-person carrying motions (engine/synth, docs/SYNTH.md): a data set (--count, --out), or the "
+      "procedural baseline for a given object and trajectory (--obj-mesh, --obj-traj, --output-dir)");
   auto a = std::make_shared<SynthArgs>();
   c->add_option("--count", a->job.count,
                 "candidate sequences to make (those that break a quality bound are not written)")
@@ -335,7 +338,9 @@ void add_synth_command(CLI::App& app) {
                 "one per candidate in turn, all in --split")
       ->delimiter(',');
   c->add_option("--obj-mesh", a->files.mesh, "baseline: the object mesh (.obj, .gltf, .glb), metres after --obj-scale");
-  c->add_option("--obj-scale", a->files.mesh_scale, "baseline: mesh coordinates × S")->capture_default_str();
+  c->add_option("--obj-scale", a->files.mesh_scale,
+                "mesh coordinates × S (--obj-mesh and --mesh-objects; 0.01 for centimetres)")
+      ->capture_default_str();
   c->add_option("--obj-traj", a->files.trajectory, "baseline: object poses (T, 4, 4) or (T, 16), .npy/.npz");
   c->add_option("--contacts-file", a->files.contacts,
                 "baseline: hand contacts in the gt_contact.npz layout (default: the generator's grasps)");
