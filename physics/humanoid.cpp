@@ -147,6 +147,30 @@ void Humanoid::set_targets(const std::vector<Eigen::Quaterniond>& local, const E
   impl_->root_target = root_position;
 }
 
+void Humanoid::set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position) {
+  set_targets(local, root_position);
+  Impl& h = *impl_;
+  const size_t S = h.bodies.size();
+  std::vector<Eigen::Matrix3d> G(S);
+  std::vector<Eigen::Vector3d> joint(S);
+  for (size_t s = 0; s < S; ++s) {
+    const SegmentSpec& g = h.spec.segments[s];
+    const Eigen::Matrix3d L = h.target[s].toRotationMatrix();
+    if (g.parent < 0) {
+      G[s] = L;
+      joint[s] = root_position;
+    } else {
+      const size_t p = size_t(g.parent);
+      G[s] = G[p] * L;
+      joint[s] = joint[p] + G[p] * (g.joint - h.spec.segments[p].joint);
+    }
+    const Eigen::Vector3d centre = joint[s] + G[s] * (h.rest_centre[s] - (g.joint + h.offset));
+    set_body_pose(h.bodies[s], centre, G[s] * h.rest_rotation[s]);
+    dBodySetLinearVel(h.bodies[s], 0, 0, 0);
+    dBodySetAngularVel(h.bodies[s], 0, 0, 0);
+  }
+}
+
 void Humanoid::apply_control() {
   Impl& h = *impl_;
   const SegmentSpec& root = h.spec.segments[0];

@@ -51,6 +51,9 @@ class Humanoid {
   int segments() const;
   // Targets: local rotations (one per segment; the root's is its global rotation) and the root joint's position.
   void set_targets(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
+  // Places every segment at the pose (local rotations, root joint position) at rest, velocities zero, and makes it
+  // the target: a rollout starts from the motion's first frame instead of the T-pose.
+  void set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
   // Before each World::step(): moves a kinematic root to its target and sets every joint motor from the state.
   void apply_control();
   std::vector<Eigen::Quaterniond> local_rotations() const;  // the current ones

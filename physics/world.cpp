@@ -133,13 +133,28 @@ void World::step() {
   ensure_thread_data();
   Impl& w = *impl_;
   w.ground_feedback.clear();
+  w.watched_feedback.clear();
+  w.ground_watched.clear();
+  w.watched_depth = 0;
   dSpaceCollide(w.space, &w, &Impl::near);
   dWorldQuickStep(w.world, w.options.dt);
   Eigen::Vector3d f = Eigen::Vector3d::Zero();
   // On the body's side: ODE fills the feedback of the joint's attached body (the ground has none; the other stays 0).
   for (const dJointFeedback& fb : w.ground_feedback)
     f += Eigen::Vector3d(fb.f1[0] + fb.f2[0], fb.f1[1] + fb.f2[1], fb.f1[2] + fb.f2[2]);
+  for (const dJointFeedback* fb : w.ground_watched)
+    f += Eigen::Vector3d(fb->f1[0] + fb->f2[0], fb->f1[1] + fb->f2[1], fb->f1[2] + fb->f2[2]);
   w.last_ground_force = f;
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (const Impl::Watched& x : w.watched_feedback) {
+    if (x.side == 0)
+      g += Eigen::Vector3d(x.feedback.f1[0] + x.feedback.f2[0], x.feedback.f1[1] + x.feedback.f2[1],
+                           x.feedback.f1[2] + x.feedback.f2[2]);
+    else
+      g += x.side == 2 ? Eigen::Vector3d(x.feedback.f2[0], x.feedback.f2[1], x.feedback.f2[2])
+                       : Eigen::Vector3d(x.feedback.f1[0], x.feedback.f1[1], x.feedback.f1[2]);
+  }
+  w.last_watched_force = g;
   dJointGroupEmpty(w.contacts);
 }
 
@@ -193,6 +208,13 @@ BodyState World::body(int index) const {
 int World::bodies() const { return int(impl_->bodies.size()); }
 
 Eigen::Vector3d World::ground_force() const { return impl_->last_ground_force; }
+
+void World::watch(int index) {
+  if (index < 0 || index >= int(impl_->bodies.size())) throw std::out_of_range("physics: no such body to watch");
+  impl_->watched = impl_->bodies[size_t(index)];
+}
+Eigen::Vector3d World::watched_force() const { return impl_->last_watched_force; }
+double World::watched_depth() const { return impl_->watched_depth; }
 
 bool World::finite() const {
   for (const BodyState& s : save())

@@ -63,6 +63,11 @@ class World {
   int bodies() const;
   // The total force the ground's contacts exerted during the last step (N, world frame).
   Eigen::Vector3d ground_force() const;
+  // One body (the carried object) whose contacts are summed each step: the force they exerted on it during the
+  // last step (N; the ground's included) and the deepest contact with another body (m; the ground's not).
+  void watch(int body);
+  Eigen::Vector3d watched_force() const;
+  double watched_depth() const;
   bool finite() const;  // every body's state is finite
   // A rollout's health: finite, no body faster than max_speed (m/s) or spinning faster than max_spin (rad/s), and
   // none (its frame origin) further than max_depth below the ground. Returns the first problem, or empty.

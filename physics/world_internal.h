@@ -4,6 +4,7 @@
 
 #include <ode/ode.h>
 
+#include <algorithm>
 #include <deque>
 #include <vector>
 
@@ -30,7 +31,16 @@ struct World::Impl {
   };
   std::deque<Convex> convex;
   std::deque<dJointFeedback> ground_feedback;  // a deque: the joints keep pointers into it while it grows
+  dBodyID watched = nullptr;                   // the body whose contact forces are summed (the carried object)
+  struct Watched {
+    dJointFeedback feedback{};
+    int side = 0;  // 1: the force on the joint's first body, 2: on its second, 0: either (the other is the ground)
+  };
+  std::deque<Watched> watched_feedback;
+  std::vector<const dJointFeedback*> ground_watched;  // the watched body's ground contacts (in ground_force too)
+  double watched_depth = 0;  // the deepest contact of the watched body with another body in the last step, m
   Eigen::Vector3d last_ground_force = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_watched_force = Eigen::Vector3d::Zero();
 
   static void near(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide(a, b); }
 
@@ -52,6 +62,19 @@ struct World::Impl {
       if (a == ground || b == ground) {
         ground_feedback.emplace_back();
         dJointSetFeedback(j, &ground_feedback.back());
+      }
+      if (watched && (ba == watched || bb == watched)) {
+        const bool on_ground = a == ground || b == ground;
+        if (!on_ground) watched_depth = std::max(watched_depth, double(c.geom.depth));
+        // A joint has one feedback: a ground contact of the watched body reads it as the ground's does.
+        if (on_ground) {
+          watched_feedback.push_back({dJointFeedback{}, 0});
+          ground_feedback.pop_back();
+          ground_watched.push_back(&watched_feedback.back().feedback);
+        } else {
+          watched_feedback.push_back({dJointFeedback{}, ba == watched ? 1 : 2});
+        }
+        dJointSetFeedback(j, &watched_feedback.back().feedback);
       }
     }
   }

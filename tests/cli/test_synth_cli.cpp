@@ -140,6 +140,25 @@ TEST_CASE("stacom synth: the procedural baseline on the release's demo case, ran
   CHECK(m["contact_f1"].get<double>() >= 0.9);
   CHECK(m["hand_drift"].get<double>() <= 0.02);
   CHECK(m["foot_sliding"].get<double>() <= 0.05);
+
+  // The physical check of the same motion: people tracking it under PD, the object free.
+  const test::CliRun p = test::run_stacom(
+      "eval --json --physics --generated " + dir + "/out/motion.npz --object " + d + "/box001.obj", dir);
+  REQUIRE_MESSAGE(p.exit_code == 0, p.err);
+  const nlohmann::json pm = nlohmann::json::parse(p.out)["metrics"];
+  for (const char* key : {"physics_object_held", "physics_position_error", "physics_rotation_error",
+                          "physics_penetration", "physics_force_balance"}) {
+    INFO(key);
+    REQUIRE(pm[key].is_number());
+    CHECK(std::isfinite(pm[key].get<double>()));
+  }
+  CHECK(pm["physics_object_held"].get<double>() >= 0.0);
+  CHECK(pm["physics_object_held"].get<double>() <= 1.0);
+  // Before the people lift it (frames 1-47 at rest) the object stays where the motion has it: held.
+  CHECK(pm["physics_object_held"].get<double>() > 0.2);
+  const test::CliRun no_object = test::run_stacom("eval --physics --generated " + dir + "/out/motion.npz", dir);
+  CHECK(no_object.exit_code == 3);
+  CHECK(no_object.err.find("--object") != std::string::npos);
 }
 
 TEST_CASE("stacom synth: a baseline that cannot be carried is one line, exit 3, nothing written") {

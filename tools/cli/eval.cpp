@@ -13,9 +13,11 @@
 #include <string>
 
 #include "engine/body/synthetic_body.h"
+#include "engine/errors.h"
 #include "engine/geometry/mesh.h"
 #include "engine/metrics/evaluate.h"
 #include "engine/output/motion_npz.h"
+#include "engine/stability/physical_check.h"
 #include "tools/cli/commands.h"
 #include "weights_format/npy.h"
 
@@ -30,7 +32,33 @@ struct EvalArgs {
   double obj_scale = 1.0;
   double floor_height = 0.0;
   bool json = false;
+  bool physics = false;      // the physical check (engine/stability/physical_check.h)
+  double object_mass = 5.0;  // kg, for --physics
 };
+
+// The physical check's figures as metrics of the report (sample 0).
+void add_physical_check(const EvalArgs& a, const body::BodyModel& model, const output::MotionFile& motion,
+                        const geometry::TriMesh& object, metrics::EvalReport& report) {
+  stability::PhysicalCheckOptions options;
+  options.object_mass = a.object_mass;
+  const physics::TrackingReport r = stability::physical_check(model, motion, object, options);
+  const std::string frames = std::to_string(r.frames.size()) + " frames simulated (sample 0)";
+  char held[96];
+  std::snprintf(held, sizeof held, "within %.0f cm and %.0f deg of the trajectory; %s",
+                100 * options.tracking.held_distance, options.tracking.held_angle * 180 / 3.14159265358979323846,
+                frames.c_str());
+  report.values.push_back({"physics_object_held", "physics: object held", r.held_share, "share", held});
+  report.values.push_back({"physics_position_error", "physics: object drift", r.mean_position_error, "m",
+                           "mean; max " + std::to_string(r.max_position_error) + " m"});
+  report.values.push_back({"physics_rotation_error", "physics: object rotation", r.mean_angle_error, "rad", "mean"});
+  report.values.push_back({"physics_penetration", "physics: hand-object depth", r.max_depth, "m",
+                           "deepest contact of the object with a person"});
+  report.values.push_back({"physics_force_balance", "physics: force balance", r.mean_force_balance, "g",
+                           "|f_contacts + M g - M a| / (M |g|), mean"});
+  if (!r.failure.empty()) report.notes.push_back("physics: the simulation blew up at " + r.failure);
+  report.notes.push_back("physics: humanoids from the body model, PD-tracked with kinematic roots; object " +
+                         std::to_string(options.object_mass) + " kg, free");
+}
 
 void require_npz(const std::string& path, const char* option) {
   std::error_code ec;
@@ -149,9 +177,11 @@ void run_eval(const EvalArgs& a) {
   in.body = loaded_body ? &*loaded_body : &body::default_body_model();
   metrics::EvalOptions options;
   options.foot.floor_height = a.floor_height;
+  if (a.physics && !object) throw InputError("--physics needs --object (the mesh the people carry)");
   metrics::EvalReport report = metrics::evaluate(in, options);
   if (object)
     for (const std::string& w : object->warnings) report.notes.push_back(w);
+  if (a.physics) add_physical_check(a, *in.body, generated, object->mesh, report);
 
   if (a.json)
     print_json(a, truth_kind, body_name, report);
@@ -177,6 +207,12 @@ void add_eval_command(CLI::App& app) {
                   "SMPL-X .npz used to pose the bodies (default: the synthetic stand-in body)");
   cmd->add_option("--floor-height", a->floor_height, "floor height (world Y) for foot sliding, metres (default 0)");
   cmd->add_flag("--json", a->json, "print one JSON object instead of the table");
+  cmd->add_flag("--physics", a->physics,
+                "also simulate the motion: people tracking it under PD, the object free; report whether it stays "
+                "held (needs --object)");
+  cmd->add_option("--object-mass", a->object_mass, "the object's mass for --physics, kg")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([a] { run_eval(*a); });
 }
 
