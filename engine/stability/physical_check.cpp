@@ -5,7 +5,6 @@
 
 #include "engine/body/rotations.h"
 #include "engine/stability/humanoid_spec.h"
-#include "engine/stability/object_body.h"
 
 namespace stacom::stability {
 
@@ -21,6 +20,16 @@ Eigen::Quaterniond from_axis_angle(const float* aa) {
 }
 
 }  // namespace
+
+physics::TrackedObject tracked_object(const ObjectBody& body) {
+  physics::TrackedObject object;
+  object.hull_vertices = body.hull_vertices;
+  object.hull_triangles = body.hull_triangles;
+  object.mass = body.mass;
+  object.centre_of_mass = body.centre_of_mass;
+  object.inertia = body.inertia;
+  return object;
+}
 
 physics::TrackingReport physical_check(const body::BodyModel& model, const output::MotionFile& motion,
                                        const geometry::TriMesh& mesh, const PhysicalCheckOptions& options) {
@@ -48,13 +57,7 @@ physics::TrackingReport physical_check(const body::BodyModel& model, const outpu
     }
   }
 
-  const ObjectBody body = object_body(mesh, options.object_mass, options.object_density);
-  physics::TrackedObject object;
-  object.hull_vertices = body.hull_vertices;
-  object.hull_triangles = body.hull_triangles;
-  object.mass = body.mass;
-  object.centre_of_mass = body.centre_of_mass;
-  object.inertia = body.inertia;
+  physics::TrackedObject object = tracked_object(object_body(mesh, options.object_mass, options.object_density));
   for (int64_t t = 0; t < frames; ++t) {
     const float* m = &motion.object_poses[size_t(t * 16)];
     Eigen::Matrix3d R;

@@ -6,6 +6,7 @@
 #include "engine/body/body_model.h"
 #include "engine/geometry/mesh.h"
 #include "engine/output/motion_npz.h"
+#include "engine/stability/object_body.h"
 #include "physics/tracking.h"
 
 namespace stacom::stability {
@@ -16,6 +17,9 @@ struct PhysicalCheckOptions {
   double object_density = 0;
   physics::TrackingOptions tracking;
 };
+
+// The object's body as the tracking's object (its poses left empty).
+physics::TrackedObject tracked_object(const ObjectBody& body);
 
 // Frames marked invalid (padding) are left out from the end; at least 2 valid frames are needed. Throws
 // std::invalid_argument for a sample out of range or too few frames.

@@ -10,6 +10,7 @@
 #include "engine/geometry/primitives.h"
 #include "engine/stability/humanoid_spec.h"
 #include "engine/stability/object_body.h"
+#include "engine/stability/physical_check.h"
 #include "physics/tracking.h"
 
 using namespace stacom;
@@ -32,13 +33,7 @@ physics::TrackedPerson standing_person(double x, size_t T) {
 }
 
 physics::TrackedObject box_object(size_t T, double lift) {
-  const stability::ObjectBody body = stability::object_body(geometry::box_mesh({0.6, 0.45, 0.4}));
-  physics::TrackedObject o;
-  o.hull_vertices = body.hull_vertices;
-  o.hull_triangles = body.hull_triangles;
-  o.mass = body.mass;
-  o.centre_of_mass = body.centre_of_mass;
-  o.inertia = body.inertia;
+  physics::TrackedObject o = stability::tracked_object(stability::object_body(geometry::box_mesh({0.6, 0.45, 0.4})));
   for (size_t t = 0; t < T; ++t) {
     const double u = std::min(1.0, double(t) / 30.0);  // lifted by `lift` over the first second
     o.position.emplace_back(0, 0.225 + lift * u * u * (3 - 2 * u), 0);
