@@ -6,7 +6,9 @@
 // REORDERING_METHOD__RANDOMLY) at SOR iterations 8, 16, …, so worlds stepping at once with 9 or more iterations
 // would draw from one generator in an order the threads decide. With at most 8 iterations (the default here) it
 // never draws: a world's result then does not depend on the seed, on other worlds or on the thread count
-// (tests/physics/test_world.cpp measures both sides of this).
+// (tests/physics/test_world.cpp measures both sides of this). The price is accuracy on stiff chains: a standing
+// humanoid's light collars settle 0.08 rad off their PD targets at 8 iterations and 0.021 rad at 60
+// (tests/physics/test_humanoid.cpp); a rollout that needs more can run more iterations serially.
 #pragma once
 
 #include <array>

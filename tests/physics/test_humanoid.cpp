@@ -81,7 +81,9 @@ TEST_CASE("humanoid: under PD with the root kinematic, a standing pose holds for
   MESSAGE("over 5 s the joints move at most " << worst << " m");
   CHECK(worst < 0.01);
   // The pose the motors hold: every local rotation near its target. Under gravity the collars settle 0.06-0.08 rad
-  // off and the ankles 0.02 rad, the same at 4 × the gains (not a PD sag; without gravity every joint is exact).
+  // off and the ankles 0.02 rad, the same at 4 × the gains: QuickStep's 8 SOR iterations (world.h: what keeps
+  // rollouts repeatable) do not converge on the stiff chain through the light collars; at 60 iterations they hold
+  // within 0.021 rad and the ankles within 0.004 (measured; without gravity every joint is exact at 8).
   const std::vector<Eigen::Quaterniond> held = person.local_rotations();
   double worst_angle = 0;
   for (size_t s = 1; s < held.size(); ++s) {
