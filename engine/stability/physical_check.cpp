@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "engine/body/rotations.h"
+#include "engine/geometry/nearest_rotation.h"
 #include "engine/stability/humanoid_spec.h"
 
 namespace stacom::stability {
@@ -60,19 +61,12 @@ physics::TrackingReport physical_check(const body::BodyModel& model, const outpu
   physics::TrackedObject object = tracked_object(object_body(mesh, options.object_mass, options.object_density));
   for (int64_t t = 0; t < frames; ++t) {
     const float* m = &motion.object_poses[size_t(t * 16)];
-    Eigen::Matrix3d R;
+    double block[9], rotation[9];  // the nearest rotation: a given trajectory may be a little off orthonormal
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) R(r, c) = m[r * 4 + c];
-    // The nearest rotation (a given trajectory may be a little off orthonormal).
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d Q = svd.matrixU() * svd.matrixV().transpose();
-    if (Q.determinant() < 0) {
-      Eigen::Matrix3d U = svd.matrixU();
-      U.col(2) *= -1;
-      Q = U * svd.matrixV().transpose();
-    }
+      for (int c = 0; c < 3; ++c) block[r * 3 + c] = m[r * 4 + c];
+    geometry::nearest_rotation(block, rotation);
     object.position.emplace_back(m[3], m[7], m[11]);
-    object.orientation.emplace_back(Q);
+    object.orientation.emplace_back(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rotation));
   }
   return physics::simulate_tracking(people, object, options.tracking);
 }

@@ -197,15 +197,13 @@ Sequence baseline_sequence(const body::BodyModel& body, const BaselineInput& in,
     axis = horizontal(ref.R * (mid[0] - mid[1]));
   }
   if (geometry::norm(axis) < 1e-3) {
-    geometry::Vec3 lo{1e30, 1e30, 1e30}, hi{-1e30, -1e30, -1e30};
-    for (const Vec3& v : in.mesh.vertices)
-      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], v[c]), hi[c] = std::max(hi[c], v[c]);
+    const Vec3 size = geometry::bounding_box(in.mesh.vertices).extent();
     double best = -1;
     for (int c = 0; c < 3; ++c) {  // the object axes lying most nearly flat at the reference frame: the longer
       Vec3 e{0, 0, 0};
       e[c] = 1;
       const Vec3 w = ref.R * e;
-      const double flat = std::sqrt(w.x * w.x + w.z * w.z), score = (hi[c] - lo[c]) * (flat > 0.7 ? 1.0 : 0.0);
+      const double flat = std::sqrt(w.x * w.x + w.z * w.z), score = size[c] * (flat > 0.7 ? 1.0 : 0.0);
       if (score > best) best = score, axis = horizontal(w);
     }
   }
@@ -223,10 +221,8 @@ Sequence baseline_sequence(const body::BodyModel& body, const BaselineInput& in,
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("--obj-mesh: ") + e.what());
   }
-  Vec3 lo{1e30, 1e30, 1e30}, hi{-1e30, -1e30, -1e30};
-  for (const Vec3& v : canonical.vertices)
-    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], v[c]), hi[c] = std::max(hi[c], v[c]);
-  const Vec3 centre = 0.5 * (lo + hi);  // canonical = q.object.mesh + centre
+  const geometry::Aabb box = geometry::bounding_box(canonical.vertices);
+  const Vec3 centre = 0.5 * (box.lo + box.hi);  // canonical = q.object.mesh + centre
   const Mat3 At = A.transposed();
   q.poses = Tensor({T, 4, 4});
   for (int64_t f = 0; f < T; ++f) {

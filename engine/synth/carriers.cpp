@@ -60,10 +60,7 @@ double wrap_angle(double a) {
 
 GraspPoint grasp_on_surface(const SynthObject& object, const geometry::MeshDistance& surface, const Vec3& near) {
   const geometry::MeshDistance::Closest on = surface.closest(near);
-  const auto& f = object.mesh.faces[size_t(on.face)];
-  const Vec3 v0 = object.mesh.vertices[size_t(f[0])], v1 = object.mesh.vertices[size_t(f[1])],
-             v2 = object.mesh.vertices[size_t(f[2])];
-  Vec3 n = normalized(geometry::cross(v1 - v0, v2 - v0));
+  Vec3 n = geometry::face_normal(object.mesh, on.face);
   if (geometry::dot(n, on.point) < 0) n = -1.0 * n;
   return {on.point, n};
 }

@@ -27,21 +27,8 @@ uint64_t mix(uint64_t z) {
   return z ^ (z >> 31);
 }
 
-struct Bounds {
-  Vec3 lo, hi;
-};
-Bounds bounds_of(const geometry::TriMesh& mesh) {
-  Bounds b{mesh.vertices.at(0), mesh.vertices.at(0)};
-  for (const Vec3& v : mesh.vertices)
-    for (int c = 0; c < 3; ++c) {
-      b.lo[c] = std::min(b.lo[c], v[c]);
-      b.hi[c] = std::max(b.hi[c], v[c]);
-    }
-  return b;
-}
-
 void finish(SynthObject& o) {
-  const Bounds b = bounds_of(o.mesh);
+  const geometry::Aabb b = geometry::bounding_box(o.mesh.vertices);
   const Vec3 centre = 0.5 * (b.lo + b.hi);
   for (Vec3& v : o.mesh.vertices) v = v - centre;
   o.extent = b.hi - b.lo;
@@ -140,7 +127,7 @@ SynthObject mesh_object(const geometry::TriMesh& mesh, const std::string& name, 
   o.kind = ObjectKind::Mesh;
   o.mesh = mesh;
   o.density = density;
-  const Bounds b = bounds_of(mesh);
+  const geometry::Aabb b = geometry::bounding_box(mesh.vertices);
   const Vec3 e = b.hi - b.lo;
   if (!(std::min({e.x, e.y, e.z}) > 0)) throw std::invalid_argument(name + ": the mesh is flat (no volume)");
   finish(o);
