@@ -164,20 +164,7 @@ void World::steps(int count) {
 
 WorldState World::save() const {
   WorldState out;
-  for (dBodyID b : impl_->bodies) {
-    BodyState s;
-    const dReal* p = dBodyGetPosition(b);
-    const dReal* q = dBodyGetQuaternion(b);  // (w, x, y, z)
-    const dReal* v = dBodyGetLinearVel(b);
-    const dReal* a = dBodyGetAngularVel(b);
-    s.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-    const size_t i = out.size();
-    const Eigen::Vector3d com = i < impl_->centre.size() ? impl_->centre[i] : Eigen::Vector3d::Zero();
-    s.position = Eigen::Vector3d(p[0], p[1], p[2]) - s.orientation.toRotationMatrix() * com;
-    s.linear = {v[0], v[1], v[2]};
-    s.angular = {a[0], a[1], a[2]};
-    out.push_back(s);
-  }
+  for (int i = 0; i < bodies(); ++i) out.push_back(body(i));
   return out;
 }
 
@@ -188,8 +175,7 @@ void World::restore(const WorldState& state) {
                                 std::to_string(w.bodies.size()));
   for (size_t i = 0; i < state.size(); ++i) {
     const BodyState& s = state[i];
-    const Eigen::Vector3d com = i < w.centre.size() ? w.centre[i] : Eigen::Vector3d::Zero();
-    const Eigen::Vector3d origin = s.position + s.orientation.normalized().toRotationMatrix() * com;
+    const Eigen::Vector3d origin = s.position + s.orientation.normalized().toRotationMatrix() * w.centre[i];
     dBodySetPosition(w.bodies[i], origin.x(), origin.y(), origin.z());
     const dReal q[4] = {s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z()};
     dBodySetQuaternion(w.bodies[i], q);
@@ -202,7 +188,18 @@ void World::restore(const WorldState& state) {
 
 BodyState World::body(int index) const {
   if (index < 0 || index >= int(impl_->bodies.size())) throw std::out_of_range("physics: no such body");
-  return save()[size_t(index)];
+  const dBodyID b = impl_->bodies[size_t(index)];
+  const dReal* p = dBodyGetPosition(b);
+  const dReal* q = dBodyGetQuaternion(b);  // (w, x, y, z)
+  const dReal* v = dBodyGetLinearVel(b);
+  const dReal* a = dBodyGetAngularVel(b);
+  BodyState s;
+  s.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  // ODE's origin is the centre of mass; the state is the body frame's origin.
+  s.position = Eigen::Vector3d(p[0], p[1], p[2]) - s.orientation.toRotationMatrix() * impl_->centre[size_t(index)];
+  s.linear = {v[0], v[1], v[2]};
+  s.angular = {a[0], a[1], a[2]};
+  return s;
 }
 
 int World::bodies() const { return int(impl_->bodies.size()); }

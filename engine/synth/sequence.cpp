@@ -316,36 +316,35 @@ void solve_sequence(const body::BodyModel& body, Sequence& q, const geometry::Me
   Q.joint_limit_worst = joint_limit_excess(q.rotations, P, T, &worst_joint);
   const QualityBounds& B = options.bounds;
   char line[200];
-  if (Q.reach_gap > B.hand_drift)
+  // The first bound broken, in this order, names the rejection ("hand drift 0.0432 m > 0.020 m").
+  const auto over = [&](const char* what, double value, double bound, const char* unit) {
+    if (!(value > bound)) return false;
+    std::snprintf(line, sizeof line, "%s %.4f %s > %.3f %s", what, value, unit, bound, unit);
+    Q.rejected = line;
+    return true;
+  };
+  if (Q.reach_gap > B.hand_drift) {
     std::snprintf(line, sizeof line, "unreachable grasp: person %d's arms end %.3f m short of a grasp point",
-                  Q.reach_person, Q.reach_gap),
-        Q.rejected = line;
-  else if (Q.hand_drift_max > B.hand_drift)
-    std::snprintf(line, sizeof line, "hand drift %.4f m > %.3f m", Q.hand_drift_max, B.hand_drift), Q.rejected = line;
-  else if (Q.hand_penetration_max > B.hand_penetration)
-    std::snprintf(line, sizeof line, "hand penetration %.4f m > %.3f m", Q.hand_penetration_max, B.hand_penetration),
-        Q.rejected = line;
-  else if (Q.body_penetration_max > B.body_penetration)
-    std::snprintf(line, sizeof line, "body penetration %.4f m > %.3f m", Q.body_penetration_max, B.body_penetration),
-        Q.rejected = line;
-  else if (Q.floor_penetration_max > B.floor_penetration)
-    std::snprintf(line, sizeof line, "floor penetration %.4f m > %.3f m", Q.floor_penetration_max, B.floor_penetration),
-        Q.rejected = line;
-  else if (Q.foot_sliding > B.foot_sliding)
-    std::snprintf(line, sizeof line, "foot sliding %.4f m/s > %.3f m/s", Q.foot_sliding, B.foot_sliding),
-        Q.rejected = line;
-  else if (Q.body_gap_min < B.body_gap)
+                  Q.reach_person, Q.reach_gap);
+    Q.rejected = line;
+  } else if (over("hand drift", Q.hand_drift_max, B.hand_drift, "m") ||
+             over("hand penetration", Q.hand_penetration_max, B.hand_penetration, "m") ||
+             over("body penetration", Q.body_penetration_max, B.body_penetration, "m") ||
+             over("floor penetration", Q.floor_penetration_max, B.floor_penetration, "m") ||
+             over("foot sliding", Q.foot_sliding, B.foot_sliding, "m/s")) {
+  } else if (Q.body_gap_min < B.body_gap) {
     std::snprintf(line, sizeof line, "the two people's limbs overlap: clearance %.3f m < %.3f m", Q.body_gap_min,
-                  B.body_gap),
-        Q.rejected = line;
-  else if (Q.joint_acceleration_max > B.joint_acceleration)
+                  B.body_gap);
+    Q.rejected = line;
+  } else if (Q.joint_acceleration_max > B.joint_acceleration) {
     std::snprintf(line, sizeof line, "jitter: a joint accelerates %.1f m/s^2 > %.1f m/s^2", Q.joint_acceleration_max,
-                  B.joint_acceleration),
-        Q.rejected = line;
-  else if (Q.joint_limit_worst > 0)
+                  B.joint_acceleration);
+    Q.rejected = line;
+  } else if (Q.joint_limit_worst > 0) {
     std::snprintf(line, sizeof line, "%s past its joint limit: %.3f rad (joint %d)",
-                  body::kSmplxJointNames[worst_joint], Q.joint_limit_worst, worst_joint),
-        Q.rejected = line;
+                  body::kSmplxJointNames[worst_joint], Q.joint_limit_worst, worst_joint);
+    Q.rejected = line;
+  }
   q.rejected = Q.rejected;
   q.motion.meta_json = "{}";
 }

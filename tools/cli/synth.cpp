@@ -104,6 +104,12 @@ void print_report(const std::vector<nlohmann::json>& entries, int64_t written,
   for (const auto& [count, why] : sorted) std::printf("  %6lld  %s\n", static_cast<long long>(count), why.c_str());
 }
 
+// --body-model's model, or null for the synthetic stand-in; says which.
+std::unique_ptr<body::BodyModel> load_body(const std::string& path, ProgressReporter& reporter) {
+  reporter.log("body model: " + (path.empty() ? std::string("the synthetic stand-in (not SMPL-X)") : path));
+  return path.empty() ? nullptr : std::make_unique<body::BodyModel>(body::load_body_model(path));
+}
+
 // A sequence as a generation, for the output writers (motion.npz, scene.glb, preview.png).
 Generation generation_of(const synth::Sequence& q) {
   Generation g;
@@ -138,10 +144,8 @@ void run_baseline(SynthArgs& a) {
   for (uint8_t v : object.frame_valid)
     if (!v)
       throw InputError("--obj-traj: the trajectory has all-zero (padding) frames; synth needs every frame's pose");
-  std::unique_ptr<body::BodyModel> loaded;
-  if (!a.body_model.empty()) loaded = std::make_unique<body::BodyModel>(body::load_body_model(a.body_model));
+  const std::unique_ptr<body::BodyModel> loaded = load_body(a.body_model, reporter);
   const body::BodyModel& body = loaded ? *loaded : body::default_body_model();
-  reporter.log(std::string("body model: ") + (loaded ? a.body_model : "the synthetic stand-in (not SMPL-X)"));
 
   synth::BaselineInput input;
   input.name = fs::path(a.files.mesh).stem().string();
@@ -218,10 +222,8 @@ void run_synth(SynthArgs& a) {
 
   const bool terminal = ::isatty(::fileno(stderr)) == 1;
   ProgressReporter reporter(terminal, a.quiet);
-  std::unique_ptr<body::BodyModel> loaded;
-  if (!a.body_model.empty()) loaded = std::make_unique<body::BodyModel>(body::load_body_model(a.body_model));
+  const std::unique_ptr<body::BodyModel> loaded = load_body(a.body_model, reporter);
   const body::BodyModel& body = loaded ? *loaded : body::default_body_model();
-  reporter.log(std::string("body model: ") + (loaded ? a.body_model : "the synthetic stand-in (not SMPL-X)"));
 
   // Given meshes replace the catalogue: candidate c carries mesh c mod M (all of them in the requested split).
   std::vector<synth::SynthObject> given;
