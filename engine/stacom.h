@@ -19,6 +19,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/errors.h"
@@ -76,10 +77,25 @@ ObjectInput load_object(const ObjectFiles& files);
 ObjectInput default_object();
 
 // Progress of one generation, for a progress bar: stage names in order "geometry", "contacts", "sampling",
-// "decoding"; step/steps count the Euler steps of "sampling" (0/0 for the other stages).
+// "decoding"; step/steps count the Euler steps of "sampling" and the frames of "physics" (the stability stage,
+// inside sampling), 0/0 for the other stages.
 struct Progress {
   std::string stage;
   int step = 0, steps = 0;
+  std::string detail = {};  // e.g. "850 rollouts/s" (the physics stage), or empty
+};
+
+// The stability stage (docs/STABILITY.md, engine/stability/stage.h): a preset and what to change of it.
+struct PhysicsOptions {
+  std::string preset;                                   // "" off; "release" or "paper"
+  int generations = 0;                                  // CMA-ES generations per frame; 0: the preset's (20)
+  int population = 0;                                   // rollouts per generation; 0: the preset's (12)
+  double sigma = 0;                                     // CMA-ES σ₀; 0: the preset's (0.3)
+  int frame_stride = 0;                                 // every n-th contact frame; 0: the preset's (3)
+  double smoothing_sigma = -1;                          // frames; < 0: the preset's (release 2, paper 0)
+  double object_mass = 5.0;                             // kg
+  int threads = 0;                                      // 0: OpenMP's default
+  std::vector<std::pair<std::string, double>> weights;  // cost weights by name, over the preset's
 };
 
 struct GenerateOptions {
@@ -96,9 +112,9 @@ struct GenerateOptions {
   // left out of the smoothness term. Off: they are conditioned and guided by those terms like real frames, as the
   // release does. (The discriminator prior, the paper's term, weights padded frames 0 either way.)
   bool mask_padded_frames = false;
-  bool physics = false;  // the stability stage (not built: the identity stage runs, with a warning)
-  std::string inject;    // .npz of inputs to use instead of sampling them (pipeline/inject_dump.h)
-  std::string dump;      // .npz to write intermediates to
+  PhysicsOptions physics;  // the stability stage at step K−2 (off unless a preset is named)
+  std::string inject;      // .npz of inputs to use instead of sampling them (pipeline/inject_dump.h)
+  std::string dump;        // .npz to write intermediates to
   std::function<void(const Progress&)> progress;  // called from the generating thread; may be empty
   std::function<void(const std::string&)> log;    // each line of Generation::log as it happens; may be empty
 };

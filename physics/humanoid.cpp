@@ -54,6 +54,8 @@ struct Humanoid::Impl {
   std::vector<Eigen::Quaterniond> target;      // local targets
   Eigen::Vector3d root_target;                 // the root joint's target position
   Eigen::Vector3d offset;
+  bool limp = false;
+  double power = 0;  // of the last apply_control()
 
   Eigen::Matrix3d global(int s) const {
     return body_rotation(bodies[size_t(s)]) * rest_rotation[size_t(s)].transpose();
@@ -147,23 +149,48 @@ void Humanoid::set_targets(const std::vector<Eigen::Quaterniond>& local, const E
   impl_->root_target = root_position;
 }
 
+namespace {
+// Forward kinematics: the global rotation and joint position of every segment.
+void forward(const HumanoidSpec& spec, const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root,
+             std::vector<Eigen::Matrix3d>& G, std::vector<Eigen::Vector3d>& joint) {
+  const size_t S = spec.segments.size();
+  G.resize(S);
+  joint.resize(S);
+  for (size_t s = 0; s < S; ++s) {
+    const SegmentSpec& g = spec.segments[s];
+    const Eigen::Matrix3d L = local[s].normalized().toRotationMatrix();
+    if (g.parent < 0) {
+      G[s] = L;
+      joint[s] = root;
+    } else {
+      const size_t p = size_t(g.parent);
+      G[s] = G[p] * L;
+      joint[s] = joint[p] + G[p] * (g.joint - spec.segments[p].joint);
+    }
+  }
+}
+}  // namespace
+
+std::vector<Eigen::Vector3d> pose_joint_positions(const HumanoidSpec& spec,
+                                                  const std::vector<Eigen::Quaterniond>& local,
+                                                  const Eigen::Vector3d& root_position) {
+  if (local.size() != spec.segments.size())
+    throw std::invalid_argument("humanoid: pose_joint_positions needs one rotation per segment");
+  std::vector<Eigen::Matrix3d> G;
+  std::vector<Eigen::Vector3d> joint;
+  forward(spec, local, root_position, G, joint);
+  return joint;
+}
+
 void Humanoid::set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position) {
   set_targets(local, root_position);
   Impl& h = *impl_;
   const size_t S = h.bodies.size();
-  std::vector<Eigen::Matrix3d> G(S);
-  std::vector<Eigen::Vector3d> joint(S);
+  std::vector<Eigen::Matrix3d> G;
+  std::vector<Eigen::Vector3d> joint;
+  forward(h.spec, h.target, root_position, G, joint);
   for (size_t s = 0; s < S; ++s) {
     const SegmentSpec& g = h.spec.segments[s];
-    const Eigen::Matrix3d L = h.target[s].toRotationMatrix();
-    if (g.parent < 0) {
-      G[s] = L;
-      joint[s] = root_position;
-    } else {
-      const size_t p = size_t(g.parent);
-      G[s] = G[p] * L;
-      joint[s] = joint[p] + G[p] * (g.joint - h.spec.segments[p].joint);
-    }
     const Eigen::Vector3d centre = joint[s] + G[s] * (h.rest_centre[s] - (g.joint + h.offset));
     set_body_pose(h.bodies[s], centre, G[s] * h.rest_rotation[s]);
     dBodySetLinearVel(h.bodies[s], 0, 0, 0);
@@ -171,8 +198,30 @@ void Humanoid::set_pose(const std::vector<Eigen::Quaterniond>& local, const Eige
   }
 }
 
+void Humanoid::set_limp(bool limp) {
+  Impl& h = *impl_;
+  if (limp == h.limp) return;
+  h.limp = limp;
+  const int fmax[3] = {dParamFMax1, dParamFMax2, dParamFMax3}, vel[3] = {dParamVel1, dParamVel2, dParamVel3};
+  for (size_t s = 1; s < h.bodies.size(); ++s)
+    for (int i = 0; i < 3; ++i) {
+      dJointSetAMotorParam(h.motors[s], fmax[i], limp ? 0.0 : 4.0 * h.spec.segments[s].kp);
+      dJointSetAMotorParam(h.motors[s], vel[i], 0.0);
+    }
+  if (h.kinematic_root) {
+    if (limp)
+      dBodySetDynamic(h.bodies[0]);
+    else
+      dBodySetKinematic(h.bodies[0]);
+  }
+  h.power = 0;
+}
+
+double Humanoid::control_power() const { return impl_->power; }
+
 void Humanoid::apply_control() {
   Impl& h = *impl_;
+  if (h.limp) return;  // nothing drives a limp body
   const SegmentSpec& root = h.spec.segments[0];
   if (h.kinematic_root) {
     const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
@@ -185,13 +234,18 @@ void Humanoid::apply_control() {
   std::vector<Eigen::Matrix3d> G(h.bodies.size());
   for (size_t s = 0; s < h.bodies.size(); ++s) G[s] = h.global(int(s));
   const int vel[3] = {dParamVel1, dParamVel2, dParamVel3};
+  h.power = 0;
   for (size_t s = 1; s < h.bodies.size(); ++s) {
     const SegmentSpec& g = h.spec.segments[s];
+    const dBodyID parent = h.bodies[size_t(g.parent)];
     const Eigen::Matrix3d wanted = G[size_t(g.parent)] * h.target[s].toRotationMatrix();
     const Eigen::Vector3d e_world = rotation_vector(wanted * G[s].transpose());
-    const Eigen::Vector3d e = body_rotation(h.bodies[size_t(g.parent)]).transpose() * e_world;  // the motor's axes
+    const Eigen::Vector3d e = body_rotation(parent).transpose() * e_world;  // the motor's axes
     const double gain = g.kp / (dt * g.kp + g.kd);
     for (int i = 0; i < 3; ++i) dJointSetAMotorParam(h.motors[s], vel[i], -gain * e[i]);
+    const dReal *wc = dBodyGetAngularVel(h.bodies[s]), *wp = dBodyGetAngularVel(parent);
+    const Eigen::Vector3d relative(wc[0] - wp[0], wc[1] - wp[1], wc[2] - wp[2]);
+    h.power += std::abs((g.kp * e_world - g.kd * relative).dot(relative));
   }
 }
 

@@ -56,6 +56,12 @@ class Humanoid {
   void set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
   // Before each World::step(): moves a kinematic root to its target and sets every joint motor from the state.
   void apply_control();
+  // Limp: every joint motor off and a kinematic root let go (it falls with the rest), as the release's look-ahead;
+  // set_limp(false) restores the motors and the kinematic root.
+  void set_limp(bool limp);
+  // The mechanical power of the joints' PD in the last apply_control(), estimated from the state
+  // (Σ_joints |τ·ω_rel| with τ = kp·e − kd·ω_rel), W.
+  double control_power() const;
   std::vector<Eigen::Quaterniond> local_rotations() const;  // the current ones
   Eigen::Quaterniond global_rotation(int segment) const;
   Eigen::Vector3d joint_position(int segment) const;  // where the segment's joint is now
@@ -65,5 +71,10 @@ class Humanoid {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Where every segment's joint is in a pose (local rotations, root joint position) of `spec`: forward kinematics.
+std::vector<Eigen::Vector3d> pose_joint_positions(const HumanoidSpec& spec,
+                                                  const std::vector<Eigen::Quaterniond>& local,
+                                                  const Eigen::Vector3d& root_position);
 
 }  // namespace stacom::physics

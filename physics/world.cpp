@@ -3,6 +3,7 @@
 
 #include <ode/ode.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <stdexcept>
@@ -145,16 +146,20 @@ void World::step() {
   for (const dJointFeedback* fb : w.ground_watched)
     f += Eigen::Vector3d(fb->f1[0] + fb->f2[0], fb->f1[1] + fb->f2[1], fb->f1[2] + fb->f2[2]);
   w.last_ground_force = f;
-  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  Eigen::Vector3d g = Eigen::Vector3d::Zero(), torque = Eigen::Vector3d::Zero();
+  const auto vec = [](const dVector3 v) { return Eigen::Vector3d(v[0], v[1], v[2]); };
   for (const Impl::Watched& x : w.watched_feedback) {
-    if (x.side == 0)
-      g += Eigen::Vector3d(x.feedback.f1[0] + x.feedback.f2[0], x.feedback.f1[1] + x.feedback.f2[1],
-                           x.feedback.f1[2] + x.feedback.f2[2]);
-    else
-      g += x.side == 2 ? Eigen::Vector3d(x.feedback.f2[0], x.feedback.f2[1], x.feedback.f2[2])
-                       : Eigen::Vector3d(x.feedback.f1[0], x.feedback.f1[1], x.feedback.f1[2]);
+    const dJointFeedback& fb = x.feedback;
+    if (x.side == 0) {
+      g += vec(fb.f1) + vec(fb.f2);
+      torque += vec(fb.t1) + vec(fb.t2);
+    } else {
+      g += x.side == 2 ? vec(fb.f2) : vec(fb.f1);
+      torque += x.side == 2 ? vec(fb.t2) : vec(fb.t1);
+    }
   }
   w.last_watched_force = g;
+  w.last_watched_torque = torque;
   dJointGroupEmpty(w.contacts);
 }
 
@@ -212,6 +217,23 @@ void World::watch(int index) {
 }
 Eigen::Vector3d World::watched_force() const { return impl_->last_watched_force; }
 double World::watched_depth() const { return impl_->watched_depth; }
+Eigen::Vector3d World::watched_torque() const { return impl_->last_watched_torque; }
+
+double World::penetration(int index) const {
+  const Impl& w = *impl_;
+  if (index < 0 || index >= int(w.bodies.size())) throw std::out_of_range("physics: no such body");
+  const dGeomID mine = w.geoms[size_t(index)];
+  std::vector<dContactGeom> contact(static_cast<size_t>(w.options.max_contacts));
+  double total = 0;
+  for (size_t i = 0; i < w.geoms.size(); ++i) {
+    if (int(i) == index) continue;
+    const int n = dCollide(mine, w.geoms[i], w.options.max_contacts, contact.data(), sizeof(dContactGeom));
+    double deepest = 0;
+    for (int k = 0; k < n; ++k) deepest = std::max(deepest, double(contact[size_t(k)].depth));
+    total += deepest;
+  }
+  return total;
+}
 
 bool World::finite() const {
   for (const BodyState& s : save())

@@ -70,6 +70,11 @@ class World {
   void watch(int body);
   Eigen::Vector3d watched_force() const;
   double watched_depth() const;
+  // The torque the watched body's contacts exerted about its centre of mass during the last step (N·m, world axes).
+  Eigen::Vector3d watched_torque() const;
+  // How deep other bodies are in `body` now (m): the sum over every other geometry (the ground's not) of its deepest
+  // contact with it — the release's per-link penetration, summed over the links.
+  double penetration(int body) const;
   bool finite() const;  // every body's state is finite
   // A rollout's health: finite, no body faster than max_speed (m/s) or spinning faster than max_spin (rad/s), and
   // none (its frame origin) further than max_depth below the ground. Returns the first problem, or empty.

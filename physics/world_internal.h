@@ -41,6 +41,7 @@ struct World::Impl {
   double watched_depth = 0;  // the deepest contact of the watched body with another body in the last step, m
   Eigen::Vector3d last_ground_force = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_watched_force = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_watched_torque = Eigen::Vector3d::Zero();
 
   static void near(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide(a, b); }
 

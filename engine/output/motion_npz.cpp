@@ -77,6 +77,7 @@ std::string make_motion_meta(const MotionMeta& meta) {
     j["contact_weights_provenance"] = g->contact_weights_provenance;
     j["guidance"] = {{"contact", g->contact_guidance}, {"smooth", g->smooth_guidance}, {"prior", g->prior_guidance}};
     j["physics"] = g->physics;
+    if (!g->physics_warnings.empty()) j["physics_warnings"] = g->physics_warnings;
     j["trained_weights"] = g->trained_weights;
     j["source_frames"] = g->source_frames;
     j["mask_padded_frames"] = g->mask_padded_frames;

@@ -48,9 +48,10 @@ struct GenerationRecord {
   int64_t samples = 0;
   nlohmann::json contact_weights_provenance = nlohmann::json::object();  // the contact weights' manifest provenance
   float contact_guidance = 0.f, smooth_guidance = 0.f, prior_guidance = 0.f;  // the weights used
-  std::string physics = "off";   // what the stage at K−2 was asked and did
-  bool trained_weights = false;  // false when any network runs random test weights
-  int64_t source_frames = 0;     // frames of the input trajectory (before windowing)
+  std::string physics = "off";                // what the stage at K−2 was asked and did
+  std::vector<std::string> physics_warnings;  // frames the stage kept unrefined, rollouts that blew up
+  bool trained_weights = false;               // false when any network runs random test weights
+  int64_t source_frames = 0;                  // frames of the input trajectory (before windowing)
   bool mask_padded_frames = false;
   double contact_valid_threshold = 0.5;  // contact_valid = probability > this
   // The body's defaults for the joints motion.npz does not hold (22..54) and the expression folded into its

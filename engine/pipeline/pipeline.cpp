@@ -23,8 +23,8 @@ Engine Engine::load(const EngineOptions& options) {
 Generation Engine::generate(const ObjectInput& object, const GenerateOptions& options) const {
   const pipeline::Models& models = impl_->models;
   Generation g;
-  const pipeline::ProgressFn progress = [&](const char* stage, int step, int steps) {
-    if (options.progress) options.progress(Progress{stage, step, steps});
+  const pipeline::ProgressFn progress = [&](const Progress& p) {
+    if (options.progress) options.progress(p);
   };
   const pipeline::LogFn log = [&](const std::string& line) {
     g.log.push_back(line);
@@ -42,10 +42,10 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
     log("inject: " + options.inject);
   }
 
-  progress("geometry", 0, 0);
+  progress({"geometry", 0, 0, {}});
   const pipeline::ObjectFeatures features =
       pipeline::object_features(models, object, overrides, options.mask_padded_frames, log);
-  progress("contacts", 0, 0);
+  progress({"contacts", 0, 0, {}});
   const pipeline::Contacts contacts =
       pipeline::hand_contacts(models, object, features, overrides, options.mask_padded_frames, log);
   const pipeline::SamplingSetup setup =
@@ -53,9 +53,9 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   sampling::SampleResult result =
       pipeline::run_sampler(models, object, features, contacts, setup, options, progress, log);
 
-  progress("decoding", 0, 0);
+  progress({"decoding", 0, 0, {}});
   pipeline::decode_generation(models, features, contacts, result, g);
-  g.meta = pipeline::generation_record(models, request, setup, features, options);
+  g.meta = pipeline::generation_record(models, request, setup, features, options, result);
   g.motion.meta_json = output::make_motion_meta(g.meta);
 
   if (!options.dump.empty()) {

@@ -3,15 +3,18 @@
 #include "engine/pipeline/stages.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "engine/features/affordance_heuristic.h"
 #include "engine/geometry/bps.h"
+#include "engine/geometry/nearest_rotation.h"
 #include "engine/geometry/sampling.h"
 #include "engine/pipeline/pipeline.h"
 #include "engine/random.h"
 #include "engine/sampling/velocity_vjp.h"
+#include "engine/stability/stage.h"
 
 namespace stacom::pipeline {
 
@@ -194,13 +197,146 @@ SamplingSetup setup_sampling(const Models& models, const ObjectFeatures& f, cons
   return s;
 }
 
-sampling::StageHook stage_hook_for(const GenerateOptions& options) {
-  const sampling::StageHook identity = sampling::identity_stage_hook();
-  if (!options.physics) return identity;
-  return [identity](const sampling::StageInput& in, Tensor& x) {
-    sampling::StageResult r = identity(in, x);
-    r.warnings.push_back("--physics: the stability stage is not built; the state is left as it is");
+namespace {
+
+// The stability stage on the sampler's normalised state x (S, T, 2, 235), in place.
+sampling::StageResult physics_stage(const stability::StageOptions& options, double object_mass,
+                                    features::HandOrder order, const sampling::StageInput& in, Tensor& x) {
+  sampling::StageResult r;
+  r.name = std::string("physics (") + stability::preset_name(options.preset) + ")";
+  const sampling::GuidanceContext& context = *in.context;
+  if (!in.object_mesh || !in.obj_pose || !context.body || !context.contact_points || !context.contact_valid) {
+    r.warnings.push_back("physics: no object mesh, trajectory or contacts reached the stage; it is skipped");
     return r;
+  }
+  const int64_t S = x.dim(0), T = x.dim(1);
+  int64_t frames = 0;
+  while (frames < T && (context.frame_valid.empty() || context.frame_valid[size_t(frames)])) ++frames;
+  if (frames < 2) {
+    r.warnings.push_back("physics: fewer than 2 valid frames; the stage is skipped");
+    return r;
+  }
+  stability::StageObject object;
+  try {
+    object.body = stability::object_body(*in.object_mesh, object_mass);
+  } catch (const std::exception& e) {
+    r.warnings.push_back(std::string("physics: the object has no physics body (") + e.what() + "); skipped");
+    return r;
+  }
+  for (int64_t t = 0; t < frames; ++t) {
+    double block[9], rotation[9];
+    for (int i = 0; i < 3; ++i)
+      for (int c = 0; c < 3; ++c) block[i * 3 + c] = in.obj_pose->at(t, i, c);
+    geometry::nearest_rotation(block, rotation);
+    object.position.emplace_back(in.obj_pose->at(t, 0, 3), in.obj_pose->at(t, 1, 3), in.obj_pose->at(t, 2, 3));
+    object.orientation.emplace_back(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rotation));
+  }
+
+  std::vector<std::vector<features::PersonParams>> decoded = sampling::decode_state(in, x);
+  std::vector<stability::StageSample> samples(static_cast<size_t>(S));
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t p = 0; p < 2; ++p) {
+      const features::PersonParams& params = decoded[size_t(s)][size_t(p)];
+      stability::StagePerson& person = samples[size_t(s)][size_t(p)];
+      person.betas.assign(features::kNumBetas, 0.f);
+      for (int b = 0; b < features::kNumBetas; ++b) {
+        double sum = 0;
+        for (int64_t t = 0; t < frames; ++t) sum += params.betas.at(t, b);
+        person.betas[size_t(b)] = float(sum / double(frames));
+      }
+      for (int64_t t = 0; t < frames; ++t) {
+        std::vector<Eigen::Quaterniond> local;
+        for (int j = 0; j < body::kSmplxBodyJoints; ++j) {
+          const float* R = params.rotations.data() + (t * features::kPoseJoints + j) * 9;
+          Eigen::Matrix3d M;
+          for (int i = 0; i < 9; ++i) M(i / 3, i % 3) = R[i];
+          local.emplace_back(M);
+        }
+        person.local.push_back(std::move(local));
+        person.transl.emplace_back(params.transl.at(t, 0), params.transl.at(t, 1), params.transl.at(t, 2));
+        std::array<Eigen::Vector3d, 2> points;
+        std::array<float, 2> valid{};
+        for (int h = 0; h < 2; ++h) {
+          for (int c = 0; c < 3; ++c) points[size_t(h)][c] = context.contact_points->at(t, p, h, c);
+          valid[size_t(h)] = context.contact_valid->at(t, p, h);
+        }
+        person.contact_point.push_back(points);
+        person.contact_valid.push_back(valid);
+      }
+      // The side each slot's wrist is on, as the guidance pulls it (features::halpe_keypoint_for_slot).
+      for (int h = 0; h < 2; ++h)
+        person.slot_wrist[size_t(h)] = features::halpe_keypoint_for_slot(h, order) == features::kHalpeLeftWrist
+                                           ? stability::kLeftWrist
+                                           : stability::kRightWrist;
+    }
+  const stability::StageReport report =
+      stability::run_stability_stage(*context.body, samples, object, frames, in.seed, in.first_sample, options);
+
+  // Write back: the refined frames' 6D (all 24 joints re-encoded, as the release) and transl, normalised.
+  constexpr int64_t F = features::kFeatureDim;
+  for (const stability::StageFrame& frame : report.frames) {
+    if (!frame.refined) continue;
+    const int64_t s = frame.sample - in.first_sample, t = frame.frame;
+    for (int64_t p = 0; p < 2; ++p) {
+      features::PersonParams& params = decoded[size_t(s)][size_t(p)];
+      const stability::StagePerson& person = samples[size_t(s)][size_t(p)];
+      for (int j = 0; j < body::kSmplxBodyJoints; ++j) {
+        const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> M = person.local[size_t(t)][size_t(j)].toRotationMatrix();
+        for (int i = 0; i < 9; ++i)
+          params.rotations.data()[(t * features::kPoseJoints + j) * 9 + i] = float(M.data()[i]);
+      }
+      for (int c = 0; c < 3; ++c) params.transl.at(t, c) = float(person.transl[size_t(t)][c]);
+      const Tensor row = params.rotations.slice(0, t, t + 1).contiguous();
+      Tensor encoded = features::encode_person(row, Tensor(), params.transl.slice(0, t, t + 1).contiguous(), Tensor());
+      features::normalise(encoded, *context.mean, *context.std);
+      float* dst = x.data() + ((s * T + t) * 2 + p) * F;
+      for (int64_t i = 0; i < features::kTranslBegin + 3; ++i)
+        if (i < features::kBetasBegin || i >= features::kTranslBegin) dst[i] = encoded.data()[i];
+    }
+  }
+  if (options.smoothing_sigma > 0)
+    for (int64_t s = 0; s < S; ++s)
+      for (int64_t p = 0; p < 2; ++p)
+        for (int j : stability::kSmoothedJoints)
+          for (int k = 0; k < 6; ++k)
+            stability::gaussian_filter_1d(x.data() + (s * T * 2 + p) * F + 6 * j + k, frames, 2 * F,
+                                          options.smoothing_sigma);
+  r.changed = report.refined > 0 || options.smoothing_sigma > 0;
+  r.log.push_back(r.name + ": " + report.summary());
+  if (report.frames.empty())
+    r.warnings.push_back("physics: no frame has a contact valid above " + std::to_string(options.contact_threshold) +
+                         "; nothing was refined");
+  constexpr size_t kListed = 12;
+  for (size_t i = 0; i < report.warnings.size() && i < kListed; ++i) r.warnings.push_back(report.warnings[i]);
+  if (report.warnings.size() > kListed)
+    r.warnings.push_back("physics: " + std::to_string(report.warnings.size() - kListed) + " more warnings like these");
+  return r;
+}
+
+}  // namespace
+
+sampling::StageHook stage_hook_for(const GenerateOptions& options, const ProgressFn& progress) {
+  if (options.physics.preset.empty()) return sampling::identity_stage_hook();
+  stability::StageOptions stage;
+  try {
+    stage = stability::stage_options_from(options.physics);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+  if (progress) {
+    const auto start = std::chrono::steady_clock::now();
+    stage.progress = [progress, start](int done, int total, int64_t rollouts) {
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      char rate[48];
+      std::snprintf(rate, sizeof rate, "%.0f rollouts/s", seconds > 0 ? double(rollouts) / seconds : 0.0);
+      progress({"physics", done, total, rate});
+    };
+  }
+  const double mass = options.physics.object_mass;
+  const features::HandOrder order =
+      options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;
+  return [stage, mass, order](const sampling::StageInput& in, Tensor& x) {
+    return physics_stage(stage, mass, order, in, x);
   };
 }
 
@@ -224,14 +360,14 @@ sampling::SampleResult run_sampler(const Models& models, const ObjectInput& obje
   int calls = 0;
   Arena arena;
   const sampling::VelocityFn velocity = [&](const Tensor& x, float t, Tensor& v) {
-    progress("sampling", calls++, so.steps);
+    progress({"sampling", calls++, so.steps, {}});
     net.velocity(setup.cond, x, t, v, arena);
   };
   if (so.guidance_target == sampling::GuidanceTarget::PredictedClean) {
     const sampling::VelocityVjpFn vjp = sampling::tape_velocity_vjp(
         [&](Tape& tape, Var x, float t) { return net.velocity_tape(tape, setup.cond, x, t); });
     context.velocity_vjp = [&, vjp](const Tensor& x, float t) {
-      progress("sampling", calls++, so.steps);
+      progress({"sampling", calls++, so.steps, {}});
       return vjp(x, t);
     };
     log("guidance: on the predicted clean sample x1_hat (the weights' manifest asks for it)");
@@ -248,8 +384,8 @@ sampling::SampleResult run_sampler(const Models& models, const ObjectInput& obje
   stage.obj_pose = &f.window.obj_pose;
   stage.object_mesh = &object.mesh;
   sampling::SampleResult result =
-      sampling::guided_sample(velocity, setup.x0, context, so, stage_hook_for(options), stage);
-  progress("sampling", so.steps, so.steps);
+      sampling::guided_sample(velocity, setup.x0, context, so, stage_hook_for(options, progress), stage);
+  progress({"sampling", so.steps, so.steps, {}});
   for (const std::string& l : result.log) log(l);
   return result;
 }
@@ -331,7 +467,8 @@ void decode_generation(const Models& models, const ObjectFeatures& f, const Cont
 // The record and the dump
 // ---------------------------------------------------------------------------------------------------------
 output::MotionMeta generation_record(const Models& models, const Request& request, const SamplingSetup& setup,
-                                     const ObjectFeatures& f, const GenerateOptions& options) {
+                                     const ObjectFeatures& f, const GenerateOptions& options,
+                                     const sampling::SampleResult& result) {
   output::MotionMeta meta{options.seed, request.steps, "release", models.motion_provenance, std::nullopt};
   output::GenerationRecord& r = meta.generation.emplace();
   r.samples = request.samples;
@@ -339,7 +476,12 @@ output::MotionMeta generation_record(const Models& models, const Request& reques
   r.contact_guidance = setup.options.contact_weight;
   r.smooth_guidance = setup.options.smooth_weight;
   r.prior_guidance = setup.options.prior_weight;
-  r.physics = options.physics ? "asked; stability stage not built yet (identity)" : "off";
+  r.physics = "off";
+  for (const sampling::StageResult& stage : result.stages) {
+    if (stage.name == "identity") continue;
+    r.physics = stage.log.empty() ? stage.name : stage.log.front();
+    r.physics_warnings.insert(r.physics_warnings.end(), stage.warnings.begin(), stage.warnings.end());
+  }
   r.trained_weights = !models.untrained;
   r.source_frames = f.source_frames;
   r.mask_padded_frames = options.mask_padded_frames;

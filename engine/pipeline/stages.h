@@ -46,7 +46,7 @@ Models load_models(const EngineOptions& options);
 
 // Called with each line a stage logs, in order.
 using LogFn = std::function<void(const std::string&)>;
-using ProgressFn = std::function<void(const char* stage, int step, int steps)>;
+using ProgressFn = std::function<void(const Progress& progress)>;
 
 // Values given instead of computed (`--inject`); an empty tensor means "compute it".
 struct Overrides {
@@ -93,8 +93,12 @@ struct SamplingSetup {
 SamplingSetup setup_sampling(const Models& models, const ObjectFeatures& features, const Contacts& contacts,
                              const Overrides& overrides, const Request& request, const GenerateOptions& options);
 
-// The stage that runs at step K−2 for these options (the identity: the stability stage is not built).
-sampling::StageHook stage_hook_for(const GenerateOptions& options);
+// The stage that runs at step K−2 for these options: the identity, or the stability stage
+// (engine/stability/stage.h) on the decoded state, written back into the normalised state as the release does
+// (the refined frames' pose 6D and transl; then the preset's smoothing of the state's spine, neck, collar,
+// shoulder and elbow 6D dims over the valid frames). `progress` sees "physics" steps: frames done of all.
+// Throws InputError for physics options that do not resolve.
+sampling::StageHook stage_hook_for(const GenerateOptions& options, const ProgressFn& progress = {});
 
 // The guided flow sampler over the setup; `progress` sees one "sampling" step per network evaluation.
 sampling::SampleResult run_sampler(const Models& models, const ObjectInput& object, const ObjectFeatures& features,
@@ -110,9 +114,10 @@ void decode_motion(const body::BodyModel& body, const Tensor& out, const std::ve
 void decode_generation(const Models& models, const ObjectFeatures& features, const Contacts& contacts,
                        const sampling::SampleResult& result, Generation& g);
 
-// The metadata record of motion.npz for this generation.
+// The metadata record of motion.npz for this generation (what the stage hooks did from `result`).
 output::MotionMeta generation_record(const Models& models, const Request& request, const SamplingSetup& setup,
-                                     const ObjectFeatures& features, const GenerateOptions& options);
+                                     const ObjectFeatures& features, const GenerateOptions& options,
+                                     const sampling::SampleResult& result);
 
 // `--dump`: the intermediates of the run (and the probe velocity the overrides ask for). Throws OutputError.
 void write_intermediates(const std::string& path, const Models& models, const Contacts& contacts,

@@ -90,7 +90,7 @@ TEST_CASE("stacom generate --help lists the flags") {
 TEST_CASE("stacom generate on the embedded default: three outputs, --json summary, zero glTF validator errors") {
   const std::string dir = test::temp_dir("cli_default");
   const Run r =
-      run_stacom("generate --steps 3 --batch 2 --physics --json --output-dir " + dir + "/out" + reduced_weights(), dir);
+      run_stacom("generate --steps 3 --batch 2 --physics --physics-generations 2 --json --output-dir " + dir + "/out" + reduced_weights(), dir);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(entries(dir + "/out") == std::vector<std::string>{"motion.npz", "preview.png", "scene.glb"});
@@ -102,10 +102,13 @@ TEST_CASE("stacom generate on the embedded default: three outputs, --json summar
   // The log says plainly what it used.
   CHECK(r.err.find("embedded default") != std::string::npos);
   CHECK(r.err.find("random weights (seeded test weights), not a trained model") != std::string::npos);
-  CHECK(r.err.find("the stability stage is not built") != std::string::npos);
+  // --physics alone runs the default preset's stage at step K−2 and records it.
+  CHECK(r.err.find("physics (release)") != std::string::npos);
   const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
   CHECK(m.samples == 2);
   CHECK(m.frames == 128);
+  const nlohmann::json meta = nlohmann::json::parse(m.meta_json);
+  CHECK(meta["physics"].get<std::string>().rfind("physics (release): ", 0) == 0);
   const auto run = test::run_gltf_validator(dir + "/out/scene.glb");
   if (run.ran) {
     test::print_validator_issues("stacom generate (embedded default)", run.report);

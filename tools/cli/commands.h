@@ -12,5 +12,6 @@ void add_make_test_weights_command(CLI::App& app);  // make-test-weights (make_t
 void add_generate_command(CLI::App& app);           // generate (generate.cpp)
 void add_eval_command(CLI::App& app);               // eval (eval.cpp)
 void add_synth_command(CLI::App& app);              // synth (synth.cpp)
+void add_stabilize_command(CLI::App& app);          // stabilize (stabilize.cpp)
 
 }  // namespace stacom::cli

@@ -21,6 +21,7 @@
 #include "engine/stacom.h"
 #include "tools/cli/commands.h"
 #include "tools/cli/input_checks.h"
+#include "tools/cli/physics_options.h"
 #include "tools/cli/progress.h"
 #include "weights_format/npy.h"
 
@@ -34,6 +35,7 @@ struct GenerateArgs {
   ObjectFiles files;
   EngineOptions engine;
   GenerateOptions gen;
+  PhysicsArgs physics;
   std::string contacts = "model";
   std::string output_dir = "stacom-output";
   int threads = 0;
@@ -47,6 +49,7 @@ void run_generate(GenerateArgs& a) {
   a.gen.log = [&reporter](const std::string& line) { reporter.log(line); };
 
   // --- what can be checked quickly -------------------------------------------------------------------------
+  a.gen.physics = physics_options(a.physics);
   if (a.contacts == "file" && a.files.contacts.empty()) throw InputError("--contacts file needs --contacts-file FILE");
   if (a.contacts == "model" && !a.files.contacts.empty())
     throw InputError("--contacts-file is given but --contacts is model (say --contacts file)");
@@ -134,8 +137,7 @@ void add_generate_command(CLI::App& app) {
   c->add_option("--halpe-regressor", a->engine.halpe_regressor,
                 "Halpe-26 regressor .npy for --body-model (default: J_regressor_halpe_smplx.npy beside it)");
   c->add_option("--output-dir", a->output_dir, "where motion.npz, scene.glb and preview.png go")->capture_default_str();
-  c->add_flag("--physics", a->gen.physics,
-              "the stability stage (not built yet: accepted, and the identity hook runs and says so)");
+  add_physics_options(c, a->physics, true);
   c->add_option("--seed", a->gen.seed, "noise seed")->capture_default_str();
   c->add_option("--steps", a->gen.steps, "Euler steps (default: the weights' manifest, the release's 30)");
   c->add_option("--threads", a->threads, "worker threads (0 = all cores; results do not depend on it)")

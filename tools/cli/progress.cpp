@@ -58,8 +58,9 @@ void ProgressReporter::update(const Progress& p) {
       bar = " [" + std::string(size_t(filled), '#') + std::string(size_t(kBarWidth - filled), '.') + "] " +
             std::to_string(p.step) + "/" + std::to_string(p.steps);
     }
-    std::fprintf(out_, "\r\033[K%-9s%s  elapsed %s  ETA %s", p.stage.c_str(), bar.c_str(),
-                 format_duration(elapsed).c_str(), p.steps > 0 ? format_duration(eta).c_str() : "-");
+    std::fprintf(out_, "\r\033[K%-9s%s  elapsed %s  ETA %s%s%s", p.stage.c_str(), bar.c_str(),
+                 format_duration(elapsed).c_str(), p.steps > 0 ? format_duration(eta).c_str() : "-",
+                 p.detail.empty() ? "" : "  ", p.detail.c_str());
     std::fflush(out_);
     bar_drawn_ = true;
     return;
@@ -69,8 +70,9 @@ void ProgressReporter::update(const Progress& p) {
   if (!new_stage && tenth == last_tenth_) return;
   last_tenth_ = tenth;
   if (p.steps > 0)
-    std::fprintf(out_, "stacom: %s step %d/%d, elapsed %s, ETA %s\n", p.stage.c_str(), p.step, p.steps,
-                 format_duration(elapsed).c_str(), format_duration(eta).c_str());
+    std::fprintf(out_, "stacom: %s step %d/%d, elapsed %s, ETA %s%s%s\n", p.stage.c_str(), p.step, p.steps,
+                 format_duration(elapsed).c_str(), format_duration(eta).c_str(), p.detail.empty() ? "" : ", ",
+                 p.detail.c_str());
   else
     std::fprintf(out_, "stacom: %s, elapsed %s\n", p.stage.c_str(), format_duration(elapsed).c_str());
   std::fflush(out_);
