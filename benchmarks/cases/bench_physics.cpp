@@ -3,12 +3,20 @@
 //                             stand-in humanoids of 22 capsules under PD, roots kinematic, and a 5 kg box between
 //                             them), then 8 control steps + 12 look-ahead steps at 240 Hz (20 QuickSteps);
 //                             1 / median = rollouts per second per core;
-//   cmaes_generation_60       one CMA-ES generation (ask + tell) in the release's 60 free dimensions, λ = 12.
+//   cmaes_generation_60       one CMA-ES generation (ask + tell) in the release's 60 free dimensions, λ = 12;
+//   stability_stage_128       the whole stability stage (engine/stability/stage.h, release preset and budget) on a
+//                             128-frame procedural sequence (`stacom synth` seed 1's first written candidate), every
+//                             frame taken as a contact frame as the release's demo does (its sigmoid validities are
+//                             all > 0): every 3rd of 128 = 43 frames × 240 rollouts = 10,320 rollouts, on the run's
+//                             threads (the figure: 2 threads, ≤ 10 s).
 #include <memory>
 
 #include "benchmarks/harness.h"
 #include "engine/body/synthetic_body.h"
 #include "engine/stability/humanoid_spec.h"
+#include "engine/stability/motion_stage.h"
+#include "engine/stability/stage.h"
+#include "engine/synth/dataset.h"
 #include "physics/cmaes.h"
 #include "physics/humanoid.h"
 #include "physics/world.h"
@@ -77,6 +85,43 @@ STACOM_BENCH_CASE(cmaes_generation_60) {
         f[k] = s;
       }
       es->tell(f);
+    });
+  };
+  return c;
+}
+
+STACOM_BENCH_CASE(stability_stage_128) {
+  Case c;
+  c.name = "stability_stage_128";
+  c.description = "the stability stage, release preset: 43 of 128 frames x 240 rollouts, on the run's threads";
+  c.max_reps = 3;
+  c.setup = [](const Context& context) {
+    synth::DatasetJob job;
+    job.count = 8;
+    synth::Sequence q;
+    for (const synth::Candidate& k : synth::job_candidates(job)) {
+      q = synth::make_sequence(body::default_body_model(), synth::catalogue_object(job.seed, k.object_index), k.type,
+                               job.seed, k.number);
+      if (q.rejected.empty()) break;
+    }
+    struct State {
+      std::vector<stability::StageSample> samples;
+      stability::StageObject object;
+      stability::StageOptions options;
+      int64_t frames = 0;
+    };
+    auto st = std::make_shared<State>();
+    st->frames = stability::motion_valid_frames(q.motion);
+    st->samples = {stability::stage_sample_from_motion(q.motion, 0)};
+    st->object = stability::stage_object_from_motion(q.motion, q.object.mesh, stability::kDefaultObjectMass, 0);
+    st->options = stability::stage_options_for(stability::PhysicsPreset::Release);
+    st->options.contact_threshold = -1.0;  // every frame, as the release's "> 0" on sigmoid probabilities
+    st->options.threads = context.threads;
+    return Work([st] {
+      std::vector<stability::StageSample> samples = st->samples;
+      const stability::StageReport r = stability::run_stability_stage(body::default_body_model(), samples, st->object,
+                                                                      st->frames, 1, 0, st->options);
+      do_not_optimise(&r);
     });
   };
   return c;

@@ -269,31 +269,43 @@ sampling::StageResult physics_stage(const stability::StageOptions& options, doub
                                            ? stability::kLeftWrist
                                            : stability::kRightWrist;
     }
+  const std::vector<stability::StageSample> unrefined = samples;
   const stability::StageReport report =
       stability::run_stability_stage(*context.body, samples, object, frames, in.seed, in.first_sample, options);
 
-  // Write back: the refined frames' 6D (all 24 joints re-encoded, as the release) and transl, normalised.
+  // Write back every frame the stage changed (the refined ones, and those its corrections spread to): the 6D of all
+  // 24 joints re-encoded (as the release does for its refined frames) and transl, normalised.
   constexpr int64_t F = features::kFeatureDim;
-  for (const stability::StageFrame& frame : report.frames) {
-    if (!frame.refined) continue;
-    const int64_t s = frame.sample - in.first_sample, t = frame.frame;
-    for (int64_t p = 0; p < 2; ++p) {
-      features::PersonParams& params = decoded[size_t(s)][size_t(p)];
-      const stability::StagePerson& person = samples[size_t(s)][size_t(p)];
-      for (int j = 0; j < body::kSmplxBodyJoints; ++j) {
-        const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> M = person.local[size_t(t)][size_t(j)].toRotationMatrix();
-        for (int i = 0; i < 9; ++i)
-          params.rotations.data()[(t * features::kPoseJoints + j) * 9 + i] = float(M.data()[i]);
-      }
-      for (int c = 0; c < 3; ++c) params.transl.at(t, c) = float(person.transl[size_t(t)][c]);
-      const Tensor row = params.rotations.slice(0, t, t + 1).contiguous();
-      Tensor encoded = features::encode_person(row, Tensor(), params.transl.slice(0, t, t + 1).contiguous(), Tensor());
-      features::normalise(encoded, *context.mean, *context.std);
-      float* dst = x.data() + ((s * T + t) * 2 + p) * F;
-      for (int64_t i = 0; i < features::kTranslBegin + 3; ++i)
-        if (i < features::kBetasBegin || i >= features::kTranslBegin) dst[i] = encoded.data()[i];
+  const auto changed = [&](int64_t s, int64_t t) {
+    for (size_t p = 0; p < 2; ++p) {
+      const stability::StagePerson &a = samples[size_t(s)][p], &b = unrefined[size_t(s)][p];
+      if (a.transl[size_t(t)] != b.transl[size_t(t)]) return true;
+      for (size_t j = 0; j < a.local[size_t(t)].size(); ++j)
+        if (a.local[size_t(t)][j].coeffs() != b.local[size_t(t)][j].coeffs()) return true;
     }
-  }
+    return false;
+  };
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t t = 0; t < frames; ++t) {
+      if (!changed(s, t)) continue;
+      for (int64_t p = 0; p < 2; ++p) {
+        features::PersonParams& params = decoded[size_t(s)][size_t(p)];
+        const stability::StagePerson& person = samples[size_t(s)][size_t(p)];
+        for (int j = 0; j < body::kSmplxBodyJoints; ++j) {
+          const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> M = person.local[size_t(t)][size_t(j)].toRotationMatrix();
+          for (int i = 0; i < 9; ++i)
+            params.rotations.data()[(t * features::kPoseJoints + j) * 9 + i] = float(M.data()[i]);
+        }
+        for (int c = 0; c < 3; ++c) params.transl.at(t, c) = float(person.transl[size_t(t)][c]);
+        const Tensor row = params.rotations.slice(0, t, t + 1).contiguous();
+        Tensor encoded =
+            features::encode_person(row, Tensor(), params.transl.slice(0, t, t + 1).contiguous(), Tensor());
+        features::normalise(encoded, *context.mean, *context.std);
+        float* dst = x.data() + ((s * T + t) * 2 + p) * F;
+        for (int64_t i = 0; i < features::kTranslBegin + 3; ++i)
+          if (i < features::kBetasBegin || i >= features::kTranslBegin) dst[i] = encoded.data()[i];
+      }
+    }
   if (options.smoothing_sigma > 0)
     for (int64_t s = 0; s < S; ++s)
       for (int64_t p = 0; p < 2; ++p)

@@ -115,6 +115,7 @@ StageOptions stage_options_from(const PhysicsOptions& p) {
   if (p.frame_stride > 0) o.frame_stride = p.frame_stride;
   if (p.smoothing_sigma >= 0) o.smoothing_sigma = p.smoothing_sigma;
   o.threads = p.threads;
+  o.spread = p.spread;
   for (const auto& [name, value] : p.weights) set_cost_weight(o.search.weights, name, value);
   return o;
 }
@@ -219,6 +220,14 @@ StageReport run_stability_stage(const body::BodyModel& model, std::vector<StageS
   }
 
   // Write back after every search: each frame's search read the unrefined frames f−1 and f.
+  struct Correction {  // what a refined frame's write-back changed: rotations left-multiplied, transl added
+    int frame = 0;
+    std::array<std::vector<Eigen::Quaterniond>, 2> rotation;  // per written joint (the root first)
+    std::array<Eigen::Vector3d, 2> transl;
+  };
+  std::vector<int> written = {0};
+  written.insert(written.end(), kWrittenBackJoints.begin(), kWrittenBackJoints.end());
+  std::vector<std::vector<Correction>> corrections(samples.size());
   for (size_t k = 0; k < tasks.size(); ++k) {
     const Task& task = tasks[k];
     const physics::StabilityFrameResult& r = results[k];
@@ -243,16 +252,65 @@ StageReport run_stability_stage(const body::BodyModel& model, std::vector<StageS
         report.warnings.push_back("physics: " + where + ": " + std::to_string(r.failed) + " of " +
                                   std::to_string(r.rollouts) + " rollouts blew up (" + r.failure + ")");
       StageSample& sample = samples[task.sample];
+      Correction c;
+      c.frame = task.frame;
       for (size_t p = 0; p < 2; ++p) {
         StagePerson& person = sample[p];
         std::vector<Eigen::Quaterniond>& local = person.local[size_t(task.frame)];
-        local[0] = r.local[p][0];
-        for (int j : kWrittenBackJoints) local[size_t(j)] = r.local[p][size_t(j)];
-        person.transl[size_t(task.frame)] = r.root[p] - specs[task.sample][p].segments[0].joint;
+        for (int j : written) {
+          c.rotation[p].push_back((r.local[p][size_t(j)] * local[size_t(j)].conjugate()).normalized());
+          local[size_t(j)] = r.local[p][size_t(j)];
+        }
+        const Eigen::Vector3d transl = r.root[p] - specs[task.sample][p].segments[0].joint;
+        c.transl[p] = transl - person.transl[size_t(task.frame)];
+        person.transl[size_t(task.frame)] = transl;
       }
+      corrections[task.sample].push_back(std::move(c));
     }
     report.frames.push_back(frame);
   }
+  // Spread: the frames between two refined ones take the corrections interpolated (slerp, lerp); a frame within a
+  // stride of one refined frame only takes its correction faded out linearly with the distance.
+  if (options.spread)
+    for (size_t s = 0; s < samples.size(); ++s) {
+      const std::vector<Correction>& cs = corrections[s];
+      size_t next = 0;
+      for (int t = 0; t < int(frames); ++t) {
+        while (next < cs.size() && cs[next].frame < t) ++next;
+        if (next < cs.size() && cs[next].frame == t) continue;  // refined itself
+        const Correction* before = next > 0 ? &cs[next - 1] : nullptr;
+        const Correction* after = next < cs.size() ? &cs[next] : nullptr;
+        const int reach = options.frame_stride;
+        if (before && t - before->frame > reach) before = nullptr;
+        if (after && after->frame - t > reach) after = nullptr;
+        if (!before && !after) continue;
+        // Weights of the two corrections (one of them faded towards identity when the other is missing).
+        double wa = 0, wb = 0;
+        if (before && after) {
+          wb = double(after->frame - t) / double(after->frame - before->frame);
+          wa = 1.0 - wb;
+        } else if (before) {
+          wb = 1.0 - double(t - before->frame) / double(reach + 1);
+        } else {
+          wa = 1.0 - double(after->frame - t) / double(reach + 1);
+        }
+        for (size_t p = 0; p < 2; ++p) {
+          StagePerson& person = samples[s][p];
+          for (size_t i = 0; i < written.size(); ++i) {
+            const Eigen::Quaterniond I = Eigen::Quaterniond::Identity();
+            const Eigen::Quaterniond qb = before ? before->rotation[p][i] : I, qa = after ? after->rotation[p][i] : I;
+            // Blend the two corrections (normalised weights), then scale the blend by their total weight.
+            const double total = wa + wb;
+            const Eigen::Quaterniond blend = qb.slerp(total > 0 ? wa / total : 0.0, qa);
+            const Eigen::Quaterniond corr = I.slerp(std::min(1.0, total), blend);
+            Eigen::Quaterniond& q = person.local[size_t(t)][size_t(written[i])];
+            q = (corr * q).normalized();
+          }
+          if (before) person.transl[size_t(t)] += wb * before->transl[p];
+          if (after) person.transl[size_t(t)] += wa * after->transl[p];
+        }
+      }
+    }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

@@ -49,7 +49,12 @@ struct StageOptions {
   int frame_stride = 3;            // every n-th frame of the list of frames with a valid contact
   double contact_threshold = 0.5;  // a contact slot is valid above this
   double smoothing_sigma = 2.0;    // frames; 0 = none
-  int threads = 0;                 // 0: OpenMP's default
+  // The frames between refined ones take the refined frames' corrections interpolated (within a stride of one
+  // refined frame, faded out). Off (the default): only the searched frames change, as the release, whose last
+  // flow step follows. Measured on the demo and 4 procedural cases (docs/STABILITY.md): spreading raised the hand
+  // drift in all five and changed no object-held share, so it is an option.
+  bool spread = false;
+  int threads = 0;  // 0: OpenMP's default
   physics::StabilitySearchOptions search;
   // Called after each frame (from one thread at a time): frames done, frames in all, rollouts so far.
   std::function<void(int done, int total, int64_t rollouts)> progress;
@@ -57,7 +62,7 @@ struct StageOptions {
 // The preset's defaults (the searched joints and bounds filled in).
 StageOptions stage_options_for(PhysicsPreset preset);
 // The preset `--physics` alone picks (docs/STABILITY.md says why).
-inline constexpr PhysicsPreset kDefaultPreset = PhysicsPreset::Release;
+inline constexpr PhysicsPreset kDefaultPreset = PhysicsPreset::Paper;
 // The engine's options (engine/stacom.h) resolved over their preset: "auto" is kDefaultPreset. Throws
 // std::invalid_argument for an unknown preset or weight, or a value out of range.
 StageOptions stage_options_from(const PhysicsOptions& options);

@@ -103,12 +103,12 @@ TEST_CASE("stacom generate on the embedded default: three outputs, --json summar
   CHECK(r.err.find("embedded default") != std::string::npos);
   CHECK(r.err.find("random weights (seeded test weights), not a trained model") != std::string::npos);
   // --physics alone runs the default preset's stage at step K−2 and records it.
-  CHECK(r.err.find("physics (release)") != std::string::npos);
+  CHECK(r.err.find("physics (paper)") != std::string::npos);
   const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
   CHECK(m.samples == 2);
   CHECK(m.frames == 128);
   const nlohmann::json meta = nlohmann::json::parse(m.meta_json);
-  CHECK(meta["physics"].get<std::string>().rfind("physics (release): ", 0) == 0);
+  CHECK(meta["physics"].get<std::string>().rfind("physics (paper): ", 0) == 0);
   const auto run = test::run_gltf_validator(dir + "/out/scene.glb");
   if (run.ran) {
     test::print_validator_issues("stacom generate (embedded default)", run.report);

@@ -119,6 +119,35 @@ TEST_CASE("stage: the demo case — every 3rd contact frame, 1 and 2 threads the
   }
 }
 
+TEST_CASE("stage: spread — the frames between refined ones take interpolated corrections, far ones none") {
+  const auto& motion = demo_motion();
+  if (!motion) return;
+  const int64_t frames = stability::motion_valid_frames(*motion);
+  const stability::StageObject object = stability::stage_object_from_motion(*motion, demo_mesh(), 5.0, 0);
+  const stability::StageSample original = stability::stage_sample_from_motion(*motion, 0);
+  std::vector<stability::StageSample> samples = {original};
+  stability::StageOptions o = quick_release(2);
+  o.spread = true;
+  const stability::StageReport r =
+      stability::run_stability_stage(body::default_body_model(), samples, object, frames, 7, 0, o);
+  std::vector<int> distance(size_t(frames), 1 << 20);  // to the nearest refined frame
+  for (const stability::StageFrame& f : r.frames)
+    if (f.refined)
+      for (int64_t t = 0; t < frames; ++t)
+        distance[size_t(t)] = std::min(distance[size_t(t)], std::abs(int(t) - f.frame));
+  int between = 0;
+  for (int64_t t = 0; t < frames; ++t) {
+    if (distance[size_t(t)] > o.frame_stride) CHECK(same(samples[0], original, t));
+    if (distance[size_t(t)] == 1) between += same(samples[0], original, t) ? 0 : 1;
+    for (size_t p = 0; p < 2; ++p) {
+      CHECK(samples[0][p].transl[size_t(t)].allFinite());
+      for (int j : {10, 11, 20, 21})  // feet and wrists keep their pose here too
+        CHECK(samples[0][p].local[size_t(t)][size_t(j)].coeffs() == original[p].local[size_t(t)][size_t(j)].coeffs());
+    }
+  }
+  CHECK(between > 0);
+}
+
 TEST_CASE("stage: a non-finite pose keeps its frame with a warning; the other frames are refined, nothing is NaN") {
   const auto& motion = demo_motion();
   if (!motion) return;
@@ -133,8 +162,8 @@ TEST_CASE("stage: a non-finite pose keeps its frame with a warning; the other fr
   const int bad = probe.frames[1].frame;
   samples = {stability::stage_sample_from_motion(*motion, 0)};
   samples[0][1].local[size_t(bad)][4].coeffs().setConstant(std::numeric_limits<double>::quiet_NaN());
-  const stability::StageReport r = stability::run_stability_stage(body::default_body_model(), samples, object, frames, 3,
-                                                                  0, o);
+  const stability::StageReport r =
+      stability::run_stability_stage(body::default_body_model(), samples, object, frames, 3, 0, o);
   CHECK(r.kept >= 1);
   CHECK_FALSE(r.frames[1].refined);
   bool said = false;

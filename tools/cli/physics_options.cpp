@@ -32,6 +32,9 @@ void add_physics_options(CLI::App* cmd, PhysicsArgs& a, bool preset_optional) {
   cmd->add_option("--physics-smoothing", a.options.smoothing_sigma,
                   "temporal smoothing sigma in frames after the stage (default: release 2, paper 0)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--physics-spread", a.options.spread,
+                "the frames between refined ones take their corrections interpolated (default: only the searched "
+                "frames change, as the release)");
   cmd->add_option("--physics-threads", a.options.threads, "threads of the stage (0 = all; results do not depend on it)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--physics-weight", a.weights,
