@@ -52,6 +52,8 @@ struct Humanoid::Impl {
   std::vector<Eigen::Matrix3d> rest_rotation;  // R0: the body's orientation at rest (capsule axis along its z)
   std::vector<Eigen::Vector3d> rest_centre;    // the body's centre at rest (offset included)
   std::vector<Eigen::Quaterniond> target;      // local targets
+  std::vector<Eigen::Vector3d> target_omega;   // their local angular velocities (parent rest frame; root: world)
+  Eigen::Vector3d root_velocity = Eigen::Vector3d::Zero();
   Eigen::Vector3d root_target;                 // the root joint's target position
   Eigen::Vector3d offset;
   bool limp = false;
@@ -82,15 +84,24 @@ Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, 
     const Eigen::Vector3d axis = g.b - g.a;
     if (!(g.radius > 0) || !(g.mass > 0) || !axis.allFinite() || !(g.kp >= 0) || !(g.kd >= 0))
       throw std::invalid_argument("humanoid: segment " + g.name + " needs a positive radius and mass, finite ends");
+    const bool box = g.box_size.squaredNorm() > 0;
+    if (box && (!(g.box_size.minCoeff() > 0) || !g.box_centre.allFinite() ||
+                !(std::abs(g.box_axes.determinant() - 1) < 1e-6)))
+      throw std::invalid_argument("humanoid: segment " + g.name + "'s box needs positive sizes and rotation axes");
     const double length = axis.norm();
     const Eigen::Vector3d z = length > 1e-9 ? Eigen::Vector3d(axis / length) : Eigen::Vector3d::UnitY();
-    const Eigen::Matrix3d R0 = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), z).toRotationMatrix();
-    const Eigen::Vector3d centre = 0.5 * (g.a + g.b) + offset;
+    const Eigen::Matrix3d R0 =
+        box ? g.box_axes : Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), z).toRotationMatrix();
+    const Eigen::Vector3d centre = (box ? g.box_centre : Eigen::Vector3d(0.5 * (g.a + g.b))) + offset;
     dBodyID body = dBodyCreate(w.world);
     dMass m;
-    dMassSetCapsuleTotal(&m, g.mass, 3, g.radius, std::max(length, 1e-6));
+    if (box)
+      dMassSetBoxTotal(&m, g.mass, g.box_size.x(), g.box_size.y(), g.box_size.z());
+    else
+      dMassSetCapsuleTotal(&m, g.mass, 3, g.radius, std::max(length, 1e-6));
     dBodySetMass(body, &m);
-    dGeomID geom = dCreateCapsule(w.space, g.radius, std::max(length, 1e-6));
+    dGeomID geom = box ? dCreateBox(w.space, g.box_size.x(), g.box_size.y(), g.box_size.z())
+                       : dCreateCapsule(w.space, g.radius, std::max(length, 1e-6));
     dGeomSetBody(geom, body);
     dGeomSetData(geom, group);
     set_body_pose(body, centre, R0);
@@ -131,6 +142,7 @@ Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, 
     w.centre.push_back(Eigen::Vector3d::Zero());  // a capsule's body origin is its centre
   }
   h.target.assign(size_t(S), Eigen::Quaterniond::Identity());
+  h.target_omega.assign(size_t(S), Eigen::Vector3d::Zero());
   h.root_target = spec.segments[0].joint + offset;
 }
 
@@ -171,6 +183,15 @@ void forward(const HumanoidSpec& spec, const std::vector<Eigen::Quaterniond>& lo
 }
 }  // namespace
 
+std::vector<Eigen::Vector3d> local_angular_velocities(const std::vector<Eigen::Quaterniond>& from,
+                                                      const std::vector<Eigen::Quaterniond>& to, double fps) {
+  if (from.size() != to.size()) throw std::invalid_argument("humanoid: two poses of different sizes");
+  std::vector<Eigen::Vector3d> w(from.size());
+  for (size_t s = 0; s < from.size(); ++s)
+    w[s] = rotation_vector((to[s].normalized() * from[s].normalized().conjugate()).toRotationMatrix()) * fps;
+  return w;
+}
+
 std::vector<Eigen::Vector3d> pose_joint_positions(const HumanoidSpec& spec,
                                                   const std::vector<Eigen::Quaterniond>& local,
                                                   const Eigen::Vector3d& root_position) {
@@ -182,9 +203,22 @@ std::vector<Eigen::Vector3d> pose_joint_positions(const HumanoidSpec& spec,
   return joint;
 }
 
+void Humanoid::set_target_velocities(const std::vector<Eigen::Vector3d>& local_angular,
+                                     const Eigen::Vector3d& root_linear) {
+  if (local_angular.size() != impl_->bodies.size())
+    throw std::invalid_argument("humanoid: set_target_velocities needs one angular velocity per segment");
+  for (const Eigen::Vector3d& w : local_angular)
+    if (!w.allFinite()) throw std::invalid_argument("humanoid: a target velocity is not finite");
+  if (!root_linear.allFinite()) throw std::invalid_argument("humanoid: the root's target velocity is not finite");
+  impl_->target_omega = local_angular;
+  impl_->root_velocity = root_linear;
+}
+
 void Humanoid::set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position) {
   set_targets(local, root_position);
   Impl& h = *impl_;
+  h.target_omega.assign(h.bodies.size(), Eigen::Vector3d::Zero());
+  h.root_velocity.setZero();
   const size_t S = h.bodies.size();
   std::vector<Eigen::Matrix3d> G;
   std::vector<Eigen::Vector3d> joint;
@@ -225,10 +259,14 @@ void Humanoid::apply_control() {
   const SegmentSpec& root = h.spec.segments[0];
   if (h.kinematic_root) {
     const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
-    const Eigen::Vector3d centre = h.root_target + G * (0.5 * (root.a + root.b) - root.joint);
+    const Eigen::Vector3d centre = h.root_target + G * (h.rest_centre[0] - (root.joint + h.offset));
     set_body_pose(h.bodies[0], centre, G * h.rest_rotation[0]);
-    dBodySetLinearVel(h.bodies[0], 0, 0, 0);
-    dBodySetAngularVel(h.bodies[0], 0, 0, 0);
+    // Moving with the target's velocity (zero unless set): the capsule's centre moves as the root joint plus the
+    // rotation's sweep of the offset between them.
+    const Eigen::Vector3d& w = h.target_omega[0];
+    const Eigen::Vector3d v = h.root_velocity + w.cross(centre - h.root_target);
+    dBodySetLinearVel(h.bodies[0], v.x(), v.y(), v.z());
+    dBodySetAngularVel(h.bodies[0], w.x(), w.y(), w.z());
   }
   const double dt = h.world->options().dt;
   std::vector<Eigen::Matrix3d> G(h.bodies.size());
@@ -241,8 +279,10 @@ void Humanoid::apply_control() {
     const Eigen::Matrix3d wanted = G[size_t(g.parent)] * h.target[s].toRotationMatrix();
     const Eigen::Vector3d e_world = rotation_vector(wanted * G[s].transpose());
     const Eigen::Vector3d e = body_rotation(parent).transpose() * e_world;  // the motor's axes
-    const double gain = g.kp / (dt * g.kp + g.kd);
-    for (int i = 0; i < 3; ++i) dJointSetAMotorParam(h.motors[s], vel[i], -gain * e[i]);
+    const double denominator = dt * g.kp + g.kd;
+    // ω* in the motor's axes: the parent's body axes are its rest frame turned by R0 (rest_rotation).
+    const Eigen::Vector3d w = h.rest_rotation[size_t(g.parent)].transpose() * h.target_omega[s];
+    for (int i = 0; i < 3; ++i) dJointSetAMotorParam(h.motors[s], vel[i], -(g.kp * e[i] + g.kd * w[i]) / denominator);
     const dReal *wc = dBodyGetAngularVel(h.bodies[s]), *wp = dBodyGetAngularVel(parent);
     const Eigen::Vector3d relative(wc[0] - wp[0], wc[1] - wp[1], wc[2] - wp[2]);
     h.power += std::abs((g.kp * e_world - g.kd * relative).dot(relative));

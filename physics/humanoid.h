@@ -1,10 +1,11 @@
-// physics/humanoid.h — a person in a World, from plain data: one capsule per segment (the bone tree of the body
+// physics/humanoid.h — a person in a World, from plain data: one capsule (or box) per segment (the bone tree of the body
 // model, fitted by the engine to each bone's skinned vertices: engine/stability/humanoid_spec.h), ball joints at
 // the rest joints, and PD control of every joint towards target local rotations.
 //
 // PD is implicit, through one user-mode angular motor (3 axes fixed to the parent's body) per ball joint: a motor
-// of constraint-force mixing CFM = 1 / (h·kp + kd) and target velocity kp / (h·kp + kd) · e (e: the rotation vector
-// from the child's orientation to its target, in the parent's frame) applies kp·e − (kp·h + kd)·ω and stays
+// of constraint-force mixing CFM = 1 / (h·kp + kd) and target velocity (kp·e + kd·ω*) / (h·kp + kd) (e: the rotation
+// vector from the child's orientation to its target, in the parent's frame; ω*: the target's own relative angular
+// velocity) applies kp·e + kd·ω* − (kp·h + kd)·ω and stays
 // stable at full gains where explicit torques diverge on light segments (DESIGN.md §7, measured); the force is
 // capped at 4·kp per axis. The root is kinematic (it follows a given pose, as the release's base does) unless
 // built free. The segments of one humanoid do not collide with each other.
@@ -30,6 +31,12 @@ struct SegmentSpec {
   Eigen::Vector3d joint;         // rest position of the joint where the segment hangs from its parent, world m
   Eigen::Vector3d a, b;          // rest capsule axis ends, world m
   double radius = 0.05;          // capsule radius, m
+  // A box instead of the capsule (the hands: a flat palm meets a flat face over an area, where a capsule rests
+  // on a line and rolls): its full edge lengths along the columns of `box_axes` (a rotation, rest world frame),
+  // centred at `box_centre`. Off when box_size is zero.
+  Eigen::Vector3d box_size = Eigen::Vector3d::Zero();
+  Eigen::Vector3d box_centre = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d box_axes = Eigen::Matrix3d::Identity();
   double mass = 1.0;             // kg
   double kp = 300.0, kd = 30.0;  // PD gains of its joint (N·m/rad, N·m·s/rad)
 };
@@ -51,6 +58,11 @@ class Humanoid {
   int segments() const;
   // Targets: local rotations (one per segment; the root's is its global rotation) and the root joint's position.
   void set_targets(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
+  // The targets' velocities (the motion's, so that PD follows a moving target instead of lagging kd/kp s behind
+  // it): per segment the local angular velocity (rad/s) of the segment against its parent in the parent's rest
+  // frame (the root's: its world angular velocity), and the root joint's linear velocity (m/s). A kinematic root
+  // then moves with these velocities between its target poses. Zero until set; set_pose zeroes them.
+  void set_target_velocities(const std::vector<Eigen::Vector3d>& local_angular, const Eigen::Vector3d& root_linear);
   // Places every segment at the pose (local rotations, root joint position) at rest, velocities zero, and makes it
   // the target: a rollout starts from the motion's first frame instead of the T-pose.
   void set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
@@ -71,6 +83,11 @@ class Humanoid {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// The local angular velocities (set_target_velocities' convention) of a motion from one pose to the next 1/fps s
+// later: rotvec(to · from⁻¹) · fps per segment.
+std::vector<Eigen::Vector3d> local_angular_velocities(const std::vector<Eigen::Quaterniond>& from,
+                                                      const std::vector<Eigen::Quaterniond>& to, double fps);
 
 // Where every segment's joint is in a pose (local rotations, root joint position) of `spec`: forward kinematics.
 std::vector<Eigen::Vector3d> pose_joint_positions(const HumanoidSpec& spec,

@@ -89,6 +89,10 @@ class FrameWorld {
       obj.linear.setZero();
       obj.angular.setZero();
     }
+    for (size_t p = 0; p < 2; ++p) {  // the motion's own velocities from f−1 to f: PD follows them
+      target_omega_[p] = local_angular_velocities(people[p].start_local, people[p].target_local, o.fps);
+      target_velocity_[p] = (people[p].target_root - people[p].start_root) * o.fps;
+    }
     for (int p = 0; p < 2; ++p)
       reference_joints_[size_t(p)] =
           pose_joint_positions(*people[size_t(p)].spec, people[size_t(p)].target_local, people[size_t(p)].target_root);
@@ -105,7 +109,8 @@ class FrameWorld {
   struct Outcome {
     double cost = std::numeric_limits<double>::infinity();
     std::string failure;
-    std::array<std::vector<Eigen::Quaterniond>, 2> local;
+    std::array<std::vector<Eigen::Quaterniond>, 2> local, target_local;
+    std::array<Eigen::Vector3d, 2> target_root;
     std::array<Eigen::Vector3d, 2> root;
   };
 
@@ -114,6 +119,7 @@ class FrameWorld {
     Outcome out;
     for (auto& h : humans_) h->set_limp(false);
     world_.restore(start_);
+    for (size_t p = 0; p < 2; ++p) humans_[p]->set_target_velocities(target_omega_[p], target_velocity_[p]);
     const size_t per_person = 3 + 3 * o_.joints.size();
     std::array<std::vector<Eigen::Quaterniond>, 2> target, halfway;
     std::array<Eigen::Vector3d, 2> root, root_halfway;
@@ -153,6 +159,8 @@ class FrameWorld {
     for (size_t p = 0; p < 2; ++p) {
       out.local[p] = humans_[p]->local_rotations();
       out.root[p] = humans_[p]->joint_position(0);
+      out.target_local[p] = target[p];
+      out.target_root[p] = root[p];
     }
     const StabilityWeights& w = o_.weights;
     if (o_.cost == StabilityCost::Release) {
@@ -212,6 +220,8 @@ class FrameWorld {
   std::array<std::unique_ptr<Humanoid>, 2> humans_;
   WorldState start_;
   std::array<std::vector<Eigen::Vector3d>, 2> reference_joints_;
+  std::array<std::vector<Eigen::Vector3d>, 2> target_omega_;
+  std::array<Eigen::Vector3d, 2> target_velocity_;
   Eigen::Vector3d a_ = Eigen::Vector3d::Zero(), alpha_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d inertia_world_ = Eigen::Matrix3d::Identity();
   int64_t steps_ = 0;
@@ -281,6 +291,8 @@ StabilityFrameResult optimise_frame(const std::array<StabilityPerson, 2>& people
     r.search_improved = best.cost < r.unrefined_cost;
     r.local = best.local;
     r.root = best.root;
+    r.target_local = best.target_local;
+    r.target_root = best.target_root;
   } else {
     r.best_cost = std::numeric_limits<double>::infinity();
     r.failure = "no rollout finished: " + r.failure;

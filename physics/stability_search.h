@@ -89,8 +89,11 @@ struct StabilityFrameResult {
   bool refined = false;  // a finite rollout was found; the pose below is its simulated state
   std::array<std::vector<Eigen::Quaterniond>, 2> local;  // at the control window's end
   std::array<Eigen::Vector3d, 2> root{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
-  double unrefined_cost = 0;  // the rollout with Δ = 0 (+∞ when it blew up)
-  double best_cost = 0;       // ≤ unrefined_cost: the Δ = 0 rollout is a candidate
+  // The best rollout's PD targets (frame f + Δ) and root target: what the simulated state was driven towards.
+  std::array<std::vector<Eigen::Quaterniond>, 2> target_local;
+  std::array<Eigen::Vector3d, 2> target_root{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
+  double unrefined_cost = 0;     // the rollout with Δ = 0 (+∞ when it blew up)
+  double best_cost = 0;          // ≤ unrefined_cost: the Δ = 0 rollout is a candidate
   bool search_improved = false;  // a searched rollout beat the Δ = 0 one
   int rollouts = 0, failed = 0;  // the search's (the Δ = 0 rollout not counted)
   int64_t world_steps = 0;       // every rollout's, the Δ = 0 one's too

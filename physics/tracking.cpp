@@ -18,7 +18,8 @@ TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const
   for (size_t t = 0; t < T; ++t)
     if (!object.position[t].allFinite() || !object.orientation[t].coeffs().allFinite())
       throw std::invalid_argument("tracking: a non-finite object pose at frame " + std::to_string(t));
-  if (options.substeps < 1 || !(options.fps > 0)) throw std::invalid_argument("tracking: bad fps or substeps");
+  if (options.substeps < 1 || !(options.fps > 0) || !(options.gain_scale > 0))
+    throw std::invalid_argument("tracking: bad fps, substeps or gain scale");
 
   WorldOptions wo = options.world;
   wo.dt = 1.0 / (options.fps * options.substeps);
@@ -28,7 +29,9 @@ TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const
   world.watch(obj);
   std::vector<std::unique_ptr<Humanoid>> humans;
   for (const TrackedPerson& p : people) {
-    humans.push_back(std::make_unique<Humanoid>(world, p.spec, true));
+    HumanoidSpec spec = p.spec;
+    for (SegmentSpec& g : spec.segments) g.kp *= options.gain_scale, g.kd *= options.gain_scale;
+    humans.push_back(std::make_unique<Humanoid>(world, spec, true));
     humans.back()->set_pose(p.local[0], p.root[0]);
   }
 
@@ -39,6 +42,10 @@ TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const
   for (size_t t = 1; t < T; ++t) {
     Eigen::Vector3d contact = Eigen::Vector3d::Zero();
     TrackingFrame frame;
+    for (size_t p = 0; p < people.size(); ++p)  // PD towards a moving target: the motion's velocities over the frame
+      humans[p]->set_target_velocities(
+          local_angular_velocities(people[p].local[t - 1], people[p].local[t], options.fps),
+          (people[p].root[t] - people[p].root[t - 1]) * options.fps);
     for (int k = 1; k <= options.substeps && r.failure.empty(); ++k) {
       const double u = double(k) / options.substeps;  // the targets move from frame t − 1 to frame t
       for (size_t p = 0; p < people.size(); ++p) {

@@ -34,7 +34,12 @@ struct TrackedObject {
 };
 struct TrackingOptions {
   double fps = 30.0;
-  int substeps = 8;              // world steps per frame (240 Hz at 30 fps)
+  // World steps per frame and a factor on every segment's PD gains: a check tracks the motion closely, so that what
+  // it reports is the motion's physics and not the humanoid's sag. Measured on a procedural lift (train-000008 of
+  // `stacom synth --seed 1`), the wrists' worst tracking error in the grasp and lift: 8 steps (240 Hz) and the
+  // spec's gains 26–31 cm; 32 steps and ×4 5–6 cm; 32 and ×16 2.4–3.7 cm; 64 and ×16 1–3 cm (0.9–3 s a sequence).
+  int substeps = 32;
+  double gain_scale = 16.0;
   double held_distance = 0.05;   // m: held while within this of the trajectory …
   double held_angle = 0.174533;  // … and this (10°)
   WorldOptions world;

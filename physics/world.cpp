@@ -38,8 +38,10 @@ World::World(const WorldOptions& options) : impl_(std::make_unique<Impl>()) {
   ensure_thread_data();
   Impl& w = *impl_;
   w.options = options;
-  if (!(options.dt > 0) || options.solver_iterations < 1 || options.max_contacts < 1)
-    throw std::invalid_argument("physics: the world needs dt > 0, >= 1 solver iteration and >= 1 contact");
+  if (!(options.dt > 0) || options.solver_iterations < 1 || options.max_contacts < 1 ||
+      !(options.max_correcting_velocity > 0))
+    throw std::invalid_argument(
+        "physics: the world needs dt > 0, >= 1 solver iteration, >= 1 contact and a positive correcting velocity");
   w.world = dWorldCreate();
   w.space = dSimpleSpaceCreate(nullptr);  // collides in the order geometries were added: repeatable
   w.contacts = dJointGroupCreate(0);
@@ -50,6 +52,7 @@ World::World(const WorldOptions& options) : impl_(std::make_unique<Impl>()) {
   dWorldSetERP(w.world, 0.2);
   dWorldSetCFM(w.world, 1e-5);
   dWorldSetContactSurfaceLayer(w.world, 0.0005);
+  dWorldSetContactMaxCorrectingVel(w.world, options.max_correcting_velocity);
   w.ground = dCreatePlane(w.space, 0, 1, 0, options.ground_height);
 }
 

@@ -27,6 +27,9 @@ struct WorldOptions {
   double ground_height = 0.0;                    // the ground plane y = ground_height
   double friction = 1.0;                         // Coulomb μ of every contact (ODE's friction pyramid)
   double contact_erp = 0.2, contact_cfm = 1e-5;  // contact softness
+  // The fastest a contact pushes overlapping bodies apart (m/s; ODE's default is unbounded, and its push grows as
+  // ERP·depth/dt: at 960 Hz an object given 2.6 cm inside the ground was launched 0.3 m).
+  double max_correcting_velocity = 1.0;
   int max_contacts = 8;                          // per pair of geometries
   int solver_iterations = 8;                     // QuickStep SOR iterations (≤ 8: no use of ODE's global seed)
 };

@@ -53,6 +53,29 @@ double quantile(std::vector<double> v, double q) {
   return v[k];
 }
 
+constexpr int kLeftWristJoint = 20, kRightWristJoint = 21;
+
+// The box of a hand: its vertices' principal axes, and along each the span between the q and 1 − q quantiles.
+void fit_box(const std::vector<Eigen::Vector3d>& P, double q, physics::SegmentSpec& s) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : P) mean += p;
+  mean /= double(P.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : P) cov += (p - mean) * (p - mean).transpose();
+  Eigen::Matrix3d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
+  if (axes.determinant() < 0) axes.col(0) = -axes.col(0);
+  Eigen::Vector3d centre = mean;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> t;
+    for (const auto& p : P) t.push_back((p - mean).dot(axes.col(k)));
+    const double lo = quantile(t, q), hi = quantile(t, 1 - q);
+    s.box_size[k] = std::max(0.01, hi - lo);
+    centre += 0.5 * (lo + hi) * axes.col(k);
+  }
+  s.box_axes = axes;
+  s.box_centre = centre;
+}
+
 }  // namespace
 
 physics::HumanoidSpec humanoid_spec(const body::BodyModel& model, const float* betas, int num_betas,
@@ -113,6 +136,10 @@ physics::HumanoidSpec humanoid_spec(const body::BodyModel& model, const float* b
     }
     const double length = (s.b - s.a).norm();
     s.mass = fit.density * 3.14159265358979323846 * s.radius * s.radius * (length + 4.0 / 3.0 * s.radius);
+    if ((j == kLeftWristJoint || j == kRightWristJoint) && fit.box_hands && P.size() >= 4) {
+      fit_box(P, fit.box_quantile, s);
+      s.mass = fit.density * s.box_size.prod();
+    }
     spec.segments.push_back(s);
   }
   // The capsules cover the body only roughly (they leave out what lies beyond their radius): the masses are scaled

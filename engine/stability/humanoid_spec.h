@@ -14,6 +14,8 @@ inline constexpr double kBodyDensity = 1010.0;  // kg/m³, the human body's mean
 struct HumanoidFit {
   double density = kBodyDensity;
   double radius_quantile = 0.5;  // the capsule radius: this quantile of the vertices' distances to the axis
+  bool box_hands = true;         // the wrists' segments (hand and wrist vertices) as boxes, not capsules
+  double box_quantile = 0.05;    // a box spans its vertices' q … 1 − q quantiles along each principal axis
 };
 
 // The 22 body joints of SMPL-X (pelvis … wrists) as segments, the hands' and face's vertices with the wrists' and

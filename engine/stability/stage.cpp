@@ -116,6 +116,10 @@ StageOptions stage_options_from(const PhysicsOptions& p) {
   if (p.smoothing_sigma >= 0) o.smoothing_sigma = p.smoothing_sigma;
   o.threads = p.threads;
   o.spread = p.spread;
+  if (p.write_back == "targets")
+    o.write_back = WriteBack::Targets;
+  else if (p.write_back != "simulated")
+    throw std::invalid_argument("physics write-back '" + p.write_back + "' (choose simulated or targets)");
   for (const auto& [name, value] : p.weights) set_cost_weight(o.search.weights, name, value);
   return o;
 }
@@ -257,11 +261,14 @@ StageReport run_stability_stage(const body::BodyModel& model, std::vector<StageS
       for (size_t p = 0; p < 2; ++p) {
         StagePerson& person = sample[p];
         std::vector<Eigen::Quaterniond>& local = person.local[size_t(task.frame)];
+        const bool targets = options.write_back == WriteBack::Targets;
+        const std::vector<Eigen::Quaterniond>& pose = targets ? r.target_local[p] : r.local[p];
         for (int j : written) {
-          c.rotation[p].push_back((r.local[p][size_t(j)] * local[size_t(j)].conjugate()).normalized());
-          local[size_t(j)] = r.local[p][size_t(j)];
+          c.rotation[p].push_back((pose[size_t(j)] * local[size_t(j)].conjugate()).normalized());
+          local[size_t(j)] = pose[size_t(j)];
         }
-        const Eigen::Vector3d transl = r.root[p] - specs[task.sample][p].segments[0].joint;
+        const Eigen::Vector3d transl =
+            (targets ? r.target_root[p] : r.root[p]) - specs[task.sample][p].segments[0].joint;
         c.transl[p] = transl - person.transl[size_t(task.frame)];
         person.transl[size_t(task.frame)] = transl;
       }

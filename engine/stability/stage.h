@@ -44,6 +44,10 @@ inline constexpr std::array<int, 17> kWrittenBackJoints = {1, 4, 7, 2, 5, 8, 3, 
 inline constexpr std::array<int, 10> kSmoothedJoints = {3, 6, 9, 12, 13, 14, 16, 17, 18, 19};
 inline constexpr int kLeftWrist = 20, kRightWrist = 21;  // SMPL-X
 
+// What a refined frame takes: the best rollout's simulated state at the control window's end (the release and the
+// paper), or the PD targets that drove it (frame f + Δ: hands pressing where the simulation met the object).
+enum class WriteBack { Simulated, Targets };
+
 struct StageOptions {
   PhysicsPreset preset = PhysicsPreset::Release;
   int frame_stride = 3;            // every n-th frame of the list of frames with a valid contact
@@ -54,6 +58,7 @@ struct StageOptions {
   // flow step follows. Measured on the demo and 4 procedural cases (docs/STABILITY.md): spreading raised the hand
   // drift in all five and changed no object-held share, so it is an option.
   bool spread = false;
+  WriteBack write_back = WriteBack::Simulated;
   int threads = 0;  // 0: OpenMP's default
   physics::StabilitySearchOptions search;
   // Called after each frame (from one thread at a time): frames done, frames in all, rollouts so far.

@@ -37,8 +37,9 @@ struct EvalArgs {
 };
 
 // The physical check's figures as metrics of the report (sample 0).
-void add_physical_check(const EvalArgs& a, const body::BodyModel& model, const output::MotionFile& motion,
-                        const geometry::TriMesh& object, metrics::EvalReport& report) {
+physics::TrackingReport add_physical_check(const EvalArgs& a, const body::BodyModel& model,
+                                           const output::MotionFile& motion, const geometry::TriMesh& object,
+                                           metrics::EvalReport& report) {
   stability::PhysicalCheckOptions options;
   options.object_mass = a.object_mass;
   const physics::TrackingReport r = stability::physical_check(model, motion, object, options);
@@ -58,6 +59,7 @@ void add_physical_check(const EvalArgs& a, const body::BodyModel& model, const o
   if (!r.failure.empty()) report.notes.push_back("physics: the simulation blew up at " + r.failure);
   report.notes.push_back("physics: humanoids from the body model, PD-tracked with kinematic roots; object " +
                          std::to_string(options.object_mass) + " kg, free");
+  return r;
 }
 
 void require_npz(const std::string& path, const char* option) {
@@ -70,7 +72,7 @@ void require_npz(const std::string& path, const char* option) {
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 void print_json(const EvalArgs& a, const std::string& truth_kind, const std::string& body_name,
-                const metrics::EvalReport& r) {
+                const metrics::EvalReport& r, const physics::TrackingReport* physical) {
   nlohmann::json j;
   j["generated"] = a.generated;
   j["ground_truth"] = a.ground_truth.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.ground_truth);
@@ -91,6 +93,19 @@ void print_json(const EvalArgs& a, const std::string& truth_kind, const std::str
   j["metrics"] = values;
   j["units"] = units;
   j["details"] = details;
+  if (physical) {  // the physical check per frame (frames 1 … T − 1 of sample 0)
+    nlohmann::json frames = nlohmann::json::array();
+    for (size_t k = 0; k < physical->frames.size(); ++k) {
+      const physics::TrackingFrame& f = physical->frames[k];
+      frames.push_back({{"frame", k + 1},
+                        {"position_error", f.position_error},
+                        {"rotation_error", f.angle_error},
+                        {"held", f.held},
+                        {"penetration", f.depth},
+                        {"force_balance", number_or_null(f.force_balance)}});
+    }
+    j["physics_frames"] = frames;
+  }
   if (r.find("contact_accuracy"))
     j["contact_counts"] = {{"true_positive", r.contact.true_positive},
                            {"false_positive", r.contact.false_positive},
@@ -181,10 +196,11 @@ void run_eval(const EvalArgs& a) {
   metrics::EvalReport report = metrics::evaluate(in, options);
   if (object)
     for (const std::string& w : object->warnings) report.notes.push_back(w);
-  if (a.physics) add_physical_check(a, *in.body, generated, object->mesh, report);
+  std::optional<physics::TrackingReport> physical;
+  if (a.physics) physical = add_physical_check(a, *in.body, generated, object->mesh, report);
 
   if (a.json)
-    print_json(a, truth_kind, body_name, report);
+    print_json(a, truth_kind, body_name, report, physical ? &*physical : nullptr);
   else
     print_table(a, truth_kind, body_name, report);
 }
@@ -206,7 +222,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--body-model", a->body_model,
                   "SMPL-X .npz used to pose the bodies (default: the synthetic stand-in body)");
   cmd->add_option("--floor-height", a->floor_height, "floor height (world Y) for foot sliding, metres (default 0)");
-  cmd->add_flag("--json", a->json, "print one JSON object instead of the table");
+  cmd->add_flag("--json", a->json, "print one JSON object instead of the table (with --physics: per frame too)");
   cmd->add_flag("--physics", a->physics,
                 "also simulate the motion: people tracking it under PD, the object free; report whether it stays "
                 "held (needs --object)");

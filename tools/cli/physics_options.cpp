@@ -32,6 +32,11 @@ void add_physics_options(CLI::App* cmd, PhysicsArgs& a, bool preset_optional) {
   cmd->add_option("--physics-smoothing", a.options.smoothing_sigma,
                   "temporal smoothing sigma in frames after the stage (default: release 2, paper 0)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--physics-write-back", a.options.write_back,
+                  "what a refined frame takes: simulated (the best rollout's simulated state, as the release and "
+                  "the paper) or targets (the PD targets that drove it)")
+      ->check(CLI::IsMember({"simulated", "targets"}))
+      ->capture_default_str();
   cmd->add_flag("--physics-spread", a.options.spread,
                 "the frames between refined ones take their corrections interpolated (default: only the searched "
                 "frames change, as the release)");
