@@ -142,6 +142,49 @@ TEST_CASE("stacom generate on the release demo's inputs (stacom_test01) with its
   if (run.ran) CHECK(run.report["issues"]["numErrors"].get<int>() == 0);
 }
 
+TEST_CASE("stacom generate --physics on the demo's inputs: the stage at K-2 recorded, 1 and 2 stage threads the same bits") {
+  const auto mesh = test::shared_data("stacom_test01/box001.obj");
+  const auto traj = test::shared_data("stacom_test01/trajectory.npy");
+  const auto contacts = test::shared_data("stacom_test01/gt_contact.npz");
+  if (!mesh || !traj || !contacts) return;
+  const std::string dir = test::temp_dir("cli_physics");
+  std::vector<output::MotionFile> runs;
+  for (const char* threads : {"1", "2"}) {
+    const Run r = run_stacom("generate --steps 3 --json --obj-mesh " + *mesh + " --obj-traj " + *traj +
+                                 " --contacts file --contacts-file " + *contacts +
+                                 " --physics release --physics-generations 2 --physics-threads " + threads +
+                                 " --output-dir " + dir + "/out" + threads + reduced_weights(),
+                             dir);
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    CHECK(r.err.find("physics (release): ") != std::string::npos);
+    runs.push_back(output::read_motion_npz(dir + "/out" + threads + "/motion.npz"));
+  }
+  const nlohmann::json meta = nlohmann::json::parse(runs[0].meta_json);
+  const std::string record = meta["physics"].get<std::string>();
+  INFO(record);
+  CHECK(record.rfind("physics (release): 23 frame(s) searched: ", 0) == 0);  // every 3rd of 69 contact frames
+  // Random test weights decode to poses whose frame-to-frame velocities are tens of m/s: their rollouts blow up and
+  // the frames keep their unrefined poses, each with a warning in the record (the refinement itself is measured on
+  // real motion in tests/physics/test_stage.cpp).
+  if (record.find(" 0 kept") == std::string::npos) {
+    REQUIRE(meta["physics_warnings"].is_array());
+    CHECK(meta["physics_warnings"][0].get<std::string>().find("keeps its unrefined pose") != std::string::npos);
+  }
+  CHECK(runs[0].transl == runs[1].transl);
+  CHECK(runs[0].joints == runs[1].joints);
+  CHECK(runs[0].body_pose == runs[1].body_pose);
+  for (float v : runs[0].joints) REQUIRE(std::isfinite(v));
+
+  // A bad physics option is one line and exit 3, before any work.
+  const Run bad = run_stacom("generate --steps 3 --physics paper --physics-weight grip=2 --output-dir " + dir +
+                                 "/bad" + reduced_weights(),
+                             dir);
+  CHECK(bad.exit_code == 3);
+  CHECK(bad.err.find("unknown physics weight 'grip'") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/bad/motion.npz"));
+}
+
 TEST_CASE("stacom generate: bad inputs exit with their documented code, one line, no output") {
   const std::string dir = test::temp_dir("cli_inputs");
   const std::string box = dir + "/box.obj";
