@@ -11,6 +11,8 @@ namespace stacom::physics {
 
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 Eigen::Matrix3d body_rotation(dBodyID b) {
   const dReal* q = dBodyGetQuaternion(b);  // (w, x, y, z)
   return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
@@ -30,7 +32,7 @@ Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);
   double angle = aa.angle();
   Eigen::Vector3d axis = aa.axis();
-  if (angle > 3.14159265358979323846) angle -= 2 * 3.14159265358979323846;
+  if (angle > kPi) angle -= 2 * kPi;
   return angle * axis;
 }
 
@@ -54,10 +56,11 @@ struct Humanoid::Impl {
   std::vector<Eigen::Quaterniond> target;      // local targets
   std::vector<Eigen::Vector3d> target_omega;   // their local angular velocities (parent rest frame; root: world)
   Eigen::Vector3d root_velocity = Eigen::Vector3d::Zero();
-  Eigen::Vector3d root_target;                 // the root joint's target position
+  Eigen::Vector3d root_target;  // the root joint's target position
   Eigen::Vector3d offset;
   bool limp = false;
-  double power = 0;  // of the last apply_control()
+  std::vector<bool> limited;  // per segment: its motor has stops (and needs its angles each step)
+  double power = 0;           // of the last apply_control()
 
   Eigen::Matrix3d global(int s) const {
     return body_rotation(bodies[size_t(s)]) * rest_rotation[size_t(s)].transpose();
@@ -85,8 +88,8 @@ Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, 
     if (!(g.radius > 0) || !(g.mass > 0) || !axis.allFinite() || !(g.kp >= 0) || !(g.kd >= 0))
       throw std::invalid_argument("humanoid: segment " + g.name + " needs a positive radius and mass, finite ends");
     const bool box = g.box_size.squaredNorm() > 0;
-    if (box && (!(g.box_size.minCoeff() > 0) || !g.box_centre.allFinite() ||
-                !(std::abs(g.box_axes.determinant() - 1) < 1e-6)))
+    if (box &&
+        (!(g.box_size.minCoeff() > 0) || !g.box_centre.allFinite() || !(std::abs(g.box_axes.determinant() - 1) < 1e-6)))
       throw std::invalid_argument("humanoid: segment " + g.name + "'s box needs positive sizes and rotation axes");
     const double length = axis.norm();
     const Eigen::Vector3d z = length > 1e-9 ? Eigen::Vector3d(axis / length) : Eigen::Vector3d::UnitY();
@@ -113,6 +116,7 @@ Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, 
     h.motors.push_back(nullptr);
     if (s == 0) {
       if (kinematic_root) dBodySetKinematic(body);
+      h.limited.push_back(false);
       continue;
     }
     dBodyID parent = h.bodies[size_t(g.parent)];
@@ -124,14 +128,24 @@ Humanoid::Humanoid(World& world, const HumanoidSpec& spec, bool kinematic_root, 
     dJointAttach(motor, parent, body);
     dJointSetAMotorMode(motor, dAMotorUser);
     dJointSetAMotorNumAxes(motor, 3);
-    const Eigen::Matrix3d Rp = h.rest_rotation[size_t(g.parent)];
-    for (int i = 0; i < 3; ++i) dJointSetAMotorAxis(motor, i, 1, Rp(0, i), Rp(1, i), Rp(2, i));  // the parent's axes
+    // The world's axes at rest, fixed to the parent: its rest frame as it moves (the frame of local rotations).
+    for (int i = 0; i < 3; ++i) dJointSetAMotorAxis(motor, i, 1, i == 0, i == 1, i == 2);
     const double dt = world.options().dt, denominator = dt * g.kp + g.kd;
     const int cfm[3] = {dParamCFM1, dParamCFM2, dParamCFM3}, fmax[3] = {dParamFMax1, dParamFMax2, dParamFMax3};
+    const int lo[3] = {dParamLoStop1, dParamLoStop2, dParamLoStop3},
+              hi[3] = {dParamHiStop1, dParamHiStop2, dParamHiStop3};
     for (int i = 0; i < 3; ++i) {
       dJointSetAMotorParam(motor, cfm[i], denominator > 0 ? 1.0 / denominator : 1e9);
       dJointSetAMotorParam(motor, fmax[i], 4.0 * g.kp);
+      if (!(g.limit_lo[i] <= g.limit_hi[i]))
+        throw std::invalid_argument("humanoid: segment " + g.name + "'s limits must be ordered");
+      // ODE measures a motor's angle as the first body's (the parent's) rotation against the second's: the child's
+      // local rotation negated, so its stops are the limits negated. Stops inside (−π, π) only: beyond, the
+      // rotation vector wraps and a stop would hold the joint at the wrap.
+      if (g.limit_lo[i] > -kPi) dJointSetAMotorParam(motor, hi[i], -g.limit_lo[i]);
+      if (g.limit_hi[i] < kPi) dJointSetAMotorParam(motor, lo[i], -g.limit_hi[i]);
     }
+    h.limited.push_back(g.limit_lo.minCoeff() > -kPi || g.limit_hi.maxCoeff() < kPi);
     h.balls.back() = ball;
     h.motors.back() = motor;
   }
@@ -156,8 +170,21 @@ void Humanoid::set_targets(const std::vector<Eigen::Quaterniond>& local, const E
   for (const Eigen::Quaterniond& q : local)
     if (!q.coeffs().allFinite()) throw std::invalid_argument("humanoid: a target rotation is not finite");
   if (!root_position.allFinite()) throw std::invalid_argument("humanoid: the root target is not finite");
-  impl_->target = local;
-  for (Eigen::Quaterniond& q : impl_->target) q.normalize();
+  Impl& h = *impl_;
+  h.target = local;
+  for (size_t s = 0; s < h.target.size(); ++s) {
+    h.target[s].normalize();
+    if (!h.limited[s]) continue;
+    // A target past a limit is moved onto it: the motor then never pushes a joint against its stop.
+    const Eigen::Vector3d v = rotation_vector(h.target[s].toRotationMatrix());
+    const SegmentSpec& g = h.spec.segments[s];
+    const Eigen::Vector3d clamped = v.cwiseMax(g.limit_lo).cwiseMin(g.limit_hi);
+    if (clamped != v) {
+      const double angle = clamped.norm();
+      h.target[s] = angle > 1e-12 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, clamped / angle))
+                                  : Eigen::Quaterniond::Identity();
+    }
+  }
   impl_->root_target = root_position;
 }
 
@@ -255,6 +282,12 @@ double Humanoid::control_power() const { return impl_->power; }
 
 void Humanoid::apply_control() {
   Impl& h = *impl_;
+  // The joint angles the stops compare with: the local rotation's rotation vector in the parent's rest frame.
+  for (size_t s = 1; s < h.bodies.size(); ++s) {
+    if (!h.limited[s]) continue;
+    const Eigen::Vector3d angle = rotation_vector(h.global(h.spec.segments[s].parent).transpose() * h.global(int(s)));
+    for (int i = 0; i < 3; ++i) dJointSetAMotorAngle(h.motors[s], i, -angle[i]);  // ODE's sign: see the stops
+  }
   if (h.limp) return;  // nothing drives a limp body
   const SegmentSpec& root = h.spec.segments[0];
   if (h.kinematic_root) {
@@ -278,10 +311,9 @@ void Humanoid::apply_control() {
     const dBodyID parent = h.bodies[size_t(g.parent)];
     const Eigen::Matrix3d wanted = G[size_t(g.parent)] * h.target[s].toRotationMatrix();
     const Eigen::Vector3d e_world = rotation_vector(wanted * G[s].transpose());
-    const Eigen::Vector3d e = body_rotation(parent).transpose() * e_world;  // the motor's axes
+    const Eigen::Vector3d e = G[size_t(g.parent)].transpose() * e_world;  // the motor's axes: the parent's rest frame
     const double denominator = dt * g.kp + g.kd;
-    // ω* in the motor's axes: the parent's body axes are its rest frame turned by R0 (rest_rotation).
-    const Eigen::Vector3d w = h.rest_rotation[size_t(g.parent)].transpose() * h.target_omega[s];
+    const Eigen::Vector3d& w = h.target_omega[s];  // ω*, in the same frame
     for (int i = 0; i < 3; ++i) dJointSetAMotorParam(h.motors[s], vel[i], -(g.kp * e[i] + g.kd * w[i]) / denominator);
     const dReal *wc = dBodyGetAngularVel(h.bodies[s]), *wp = dBodyGetAngularVel(parent);
     const Eigen::Vector3d relative(wc[0] - wp[0], wc[1] - wp[1], wc[2] - wp[2]);

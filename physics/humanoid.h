@@ -2,7 +2,8 @@
 // model, fitted by the engine to each bone's skinned vertices: engine/stability/humanoid_spec.h), ball joints at
 // the rest joints, and PD control of every joint towards target local rotations.
 //
-// PD is implicit, through one user-mode angular motor (3 axes fixed to the parent's body) per ball joint: a motor
+// PD is implicit, through one user-mode angular motor (3 axes: the parent's rest frame, moving with it) per ball
+// joint, whose stops are the joint's limits: a motor
 // of constraint-force mixing CFM = 1 / (h·kp + kd) and target velocity (kp·e + kd·ω*) / (h·kp + kd) (e: the rotation
 // vector from the child's orientation to its target, in the parent's frame; ω*: the target's own relative angular
 // velocity) applies kp·e + kd·ω* − (kp·h + kd)·ω and stays
@@ -27,10 +28,10 @@ namespace stacom::physics {
 
 struct SegmentSpec {
   std::string name;
-  int parent = -1;               // index of the parent segment (−1: the root, which must be segment 0)
-  Eigen::Vector3d joint;         // rest position of the joint where the segment hangs from its parent, world m
-  Eigen::Vector3d a, b;          // rest capsule axis ends, world m
-  double radius = 0.05;          // capsule radius, m
+  int parent = -1;        // index of the parent segment (−1: the root, which must be segment 0)
+  Eigen::Vector3d joint;  // rest position of the joint where the segment hangs from its parent, world m
+  Eigen::Vector3d a, b;   // rest capsule axis ends, world m
+  double radius = 0.05;   // capsule radius, m
   // A box instead of the capsule (the hands: a flat palm meets a flat face over an area, where a capsule rests
   // on a line and rolls): its full edge lengths along the columns of `box_axes` (a rotation, rest world frame),
   // centred at `box_centre`. Off when box_size is zero.
@@ -39,6 +40,9 @@ struct SegmentSpec {
   Eigen::Matrix3d box_axes = Eigen::Matrix3d::Identity();
   double mass = 1.0;             // kg
   double kp = 300.0, kd = 30.0;  // PD gains of its joint (N·m/rad, N·m·s/rad)
+  // Joint limits: bounds of the local rotation's rotation vector, per component in the parent's rest frame (rad);
+  // a bound of ±π or beyond is no limit. Enforced by the joint motor's stops.
+  Eigen::Vector3d limit_lo = Eigen::Vector3d::Constant(-4.0), limit_hi = Eigen::Vector3d::Constant(4.0);
 };
 struct HumanoidSpec {
   std::vector<SegmentSpec> segments;  // parents before children
@@ -56,7 +60,8 @@ class Humanoid {
   Humanoid& operator=(const Humanoid&) = delete;
 
   int segments() const;
-  // Targets: local rotations (one per segment; the root's is its global rotation) and the root joint's position.
+  // Targets: local rotations (one per segment; the root's is its global rotation; a rotation past a joint's limits
+  // is moved onto them) and the root joint's position.
   void set_targets(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
   // The targets' velocities (the motion's, so that PD follows a moving target instead of lagging kd/kp s behind
   // it): per segment the local angular velocity (rad/s) of the segment against its parent in the parent's rest
@@ -66,7 +71,8 @@ class Humanoid {
   // Places every segment at the pose (local rotations, root joint position) at rest, velocities zero, and makes it
   // the target: a rollout starts from the motion's first frame instead of the T-pose.
   void set_pose(const std::vector<Eigen::Quaterniond>& local, const Eigen::Vector3d& root_position);
-  // Before each World::step(): moves a kinematic root to its target and sets every joint motor from the state.
+  // Before each World::step(): moves a kinematic root to its target and sets every joint motor from the state (a
+  // limp humanoid: only the joint angles its limits need).
   void apply_control();
   // Limp: every joint motor off and a kinematic root let go (it falls with the rest), as the release's look-ahead;
   // set_limp(false) restores the motors and the kinematic root.

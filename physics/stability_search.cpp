@@ -174,6 +174,7 @@ class FrameWorld {
       cost += w.penetration * world_.penetration(object_index_);
       for (auto& h : humans_) h->set_limp(true);
       for (int k = 0; k < o_.lookahead_steps; ++k) {
+        for (auto& h : humans_) h->apply_control();  // limp: only the joint limits' angles
         world_.step();
         ++steps_;
         out.failure = world_.blow_up(o_.max_speed, o_.max_spin, o_.max_depth);

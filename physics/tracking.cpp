@@ -85,7 +85,8 @@ TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const
     r.max_position_error = std::max(r.max_position_error, f.position_error);
     r.max_depth = std::max(r.max_depth, f.depth);
   }
-  r.held_share = r.frames.empty() ? 0 : double(held) / double(r.frames.size());
+  // Over every frame of the motion: those after a blow-up are not held (the object's state is unknown).
+  r.held_share = double(held) / double(T - 1);
   r.mean_force_balance = balance_count ? balance_sum / balance_count : std::numeric_limits<double>::quiet_NaN();
   return r;
 }

@@ -52,6 +52,7 @@ struct TrackingFrame {
 };
 struct TrackingReport {
   std::vector<TrackingFrame> frames;  // (T − 1): frames 1 … T − 1
+  // held_share: of all T − 1 frames (none after a blow-up); the errors: over the frames simulated.
   double held_share = 0, mean_position_error = 0, max_position_error = 0, mean_angle_error = 0;
   double max_depth = 0, mean_force_balance = 0;
   std::string failure;  // a blow-up (the frames after it are not simulated), or empty

@@ -30,8 +30,8 @@ struct WorldOptions {
   // The fastest a contact pushes overlapping bodies apart (m/s; ODE's default is unbounded, and its push grows as
   // ERP·depth/dt: at 960 Hz an object given 2.6 cm inside the ground was launched 0.3 m).
   double max_correcting_velocity = 1.0;
-  int max_contacts = 8;                          // per pair of geometries
-  int solver_iterations = 8;                     // QuickStep SOR iterations (≤ 8: no use of ODE's global seed)
+  int max_contacts = 8;       // per pair of geometries
+  int solver_iterations = 8;  // QuickStep SOR iterations (≤ 8: no use of ODE's global seed)
 };
 
 struct BodyState {

@@ -46,6 +46,45 @@ double gain_of(int joint) {
   }
 }
 
+// Joint limits: symmetric bounds of the local rotation vector on each axis of the rest frame. The rotation vector
+// mixes a joint's axes (an elbow flexed with the arm down shows on y and z), so each joint gets its widest human
+// range on all three: they stop a limp or wildly driven limb from folding through itself, not a motion's poses
+// (procedural motions reach 1.6 rad at the hips, 2.4 at the elbows, 0.9 at the feet).
+double limit_of(int joint) {
+  switch (joint) {
+    case 1:
+    case 2:
+      return 2.5;  // hips
+    case 4:
+    case 5:
+      return 2.7;  // knees
+    case 7:
+    case 8:
+      return 1.2;  // ankles
+    case 10:
+    case 11:
+      return 1.0;  // feet
+    case 3:
+    case 6:
+    case 9:
+      return 1.0;  // spine
+    case 12:
+    case 15:
+      return 1.2;  // neck, head
+    case 13:
+    case 14:
+      return 0.8;  // collars
+    case 16:
+    case 17:
+      return 3.0;  // shoulders
+    case 18:
+    case 19:
+      return 2.8;  // elbows
+    default:
+      return 1.8;  // wrists
+  }
+}
+
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const size_t k = std::min(v.size() - 1, size_t(q * double(v.size() - 1) + 0.5));
@@ -107,6 +146,10 @@ physics::HumanoidSpec humanoid_spec(const body::BodyModel& model, const float* b
     s.joint = {rest.joints.at(0, j, 0), rest.joints.at(0, j, 1), rest.joints.at(0, j, 2)};
     s.kp = gain_of(j);
     s.kd = s.kp / 10;
+    if (j > 0 && fit.joint_limits) {
+      s.limit_hi.setConstant(limit_of(j));
+      s.limit_lo = -s.limit_hi;
+    }
     const std::vector<Eigen::Vector3d>& P = points[size_t(j)];
     if (P.size() < 4) {  // too few vertices to fit: a small sphere at the joint
       s.a = s.b = s.joint;

@@ -117,6 +117,42 @@ TEST_CASE("humanoid: PD tracks a bent pose") {
   }
 }
 
+TEST_CASE("humanoid: joint limits stop a joint driven past them; without limits it goes there") {
+  // The left knee and elbow driven to 3.1 rad (past their limits, 2.7 and 2.8): they stop at their limits; the same
+  // targets without limits are reached.
+  for (bool limited : {true, false}) {
+    float betas[10] = {};
+    stability::HumanoidFit fit;
+    fit.joint_limits = limited;
+    const physics::HumanoidSpec spec = stability::humanoid_spec(body::default_body_model(), betas, 10, fit);
+    physics::World world;
+    physics::Humanoid person(world, spec, true, Eigen::Vector3d(0, -lowest_point(spec) + 0.8, 0));  // in the air
+    std::vector<Eigen::Quaterniond> target(size_t(person.segments()), Eigen::Quaterniond::Identity());
+    target[4] = Eigen::AngleAxisd(3.1, Eigen::Vector3d::UnitX());
+    target[18] = Eigen::AngleAxisd(3.1, Eigen::Vector3d::UnitY());
+    person.set_targets(target, person.joint_position(0));
+    for (int step = 0; step < 2 * 240; ++step) {
+      person.apply_control();
+      world.step();
+    }
+    REQUIRE(world.blow_up().empty());
+    const std::vector<Eigen::Quaterniond> now = person.local_rotations();
+    const Eigen::AngleAxisd knee(now[4]), elbow(now[18]);
+    const double knee_x = (knee.angle() * knee.axis()).x(), elbow_y = (elbow.angle() * elbow.axis()).y();
+    MESSAGE(std::string(limited ? "limited" : "unlimited")
+            << ": knee " << knee_x << " rad about x, elbow " << elbow_y << " rad about y");
+    if (limited) {
+      CHECK(knee_x < spec.segments[4].limit_hi.x() + 0.05);
+      CHECK(knee_x > spec.segments[4].limit_hi.x() - 0.15);
+      CHECK(elbow_y < spec.segments[18].limit_hi.y() + 0.05);
+      CHECK(elbow_y > spec.segments[18].limit_hi.y() - 0.15);
+    } else {
+      CHECK(knee_x > 2.9);
+      CHECK(elbow_y > 2.9);
+    }
+  }
+}
+
 TEST_CASE("humanoid: an exploding gain or a NaN target is caught, never a crash") {
   physics::HumanoidSpec spec = spec_for(0.f);
   for (auto& g : spec.segments) g.kp = 1e13, g.kd = 0;  // far past what 240 Hz can integrate

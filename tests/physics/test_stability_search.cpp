@@ -76,12 +76,13 @@ bool same_pose(const physics::StabilityFrameResult& a, const physics::StabilityF
 
 }  // namespace
 
-TEST_CASE("stability search: CMA-ES lowers the release cost of a hand asked 12 cm higher; the same seed, the same bits") {
+TEST_CASE(
+    "stability search: CMA-ES lowers the release cost of a hand asked 12 cm higher; the same seed, the same bits") {
   const Scene s = standing_scene(0.12);
   const physics::StabilitySearchOptions o = release_search(10);
   const physics::StabilityFrameResult a = physics::optimise_frame(s.people, s.object, o);
-  MESSAGE("unrefined cost " << a.unrefined_cost << ", best " << a.best_cost << " after " << a.rollouts
-                            << " rollouts (" << a.failed << " failed, " << a.world_steps << " world steps)");
+  MESSAGE("unrefined cost " << a.unrefined_cost << ", best " << a.best_cost << " after " << a.rollouts << " rollouts ("
+                            << a.failed << " failed, " << a.world_steps << " world steps)");
   REQUIRE(a.refined);
   CHECK(a.rollouts == 10 * o.population);
   CHECK(a.world_steps == int64_t(a.rollouts + 1) * (o.control_steps + o.lookahead_steps));
