@@ -17,7 +17,7 @@ struct HumanoidFit {
   bool box_hands = true;         // the wrists' segments (hand and wrist vertices) as boxes, not capsules
   // Joint limits (below) on the humanoid's joints. Off: measured with them on, the physical check (gains ×16 at
   // 960 Hz) blew up on a procedural baseline (train-000002 of `stacom synth --seed 1`, frame 59) and on three of
-  // three stage outputs of it, none with them off; the stops against stiff motors need softer stops first.
+  // three stage outputs of it, none with them off (docs/STABILITY.md §8).
   bool joint_limits = false;
   double box_quantile = 0.05;  // a box spans its vertices' q … 1 − q quantiles along each principal axis
 };
