@@ -94,6 +94,7 @@ struct PhysicsOptions {
   int frame_stride = 0;                  // every n-th contact frame; 0: the preset's (3)
   double smoothing_sigma = -1;           // frames; < 0: the preset's (release 2, paper 0)
   double object_mass = 5.0;              // kg
+  std::string collision = "hull";         // or "trimesh": the object's collision shape in the simulation
   std::string write_back = "simulated";  // or "targets": what a refined frame takes (engine/stability/stage.h)
   bool spread = false;                   // the frames between refined ones take their corrections interpolated
   int threads = 0;                       // 0: OpenMP's default

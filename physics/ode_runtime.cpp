@@ -24,7 +24,6 @@ bool ode_configuration_supported(std::string* why) {
   std::string missing;
   if (!has("ODE_double_precision")) missing += " ODE_double_precision";
   if (!has("ODE_EXT_trimesh")) missing += " ODE_EXT_trimesh";
-  if (has("ODE_EXT_ou")) missing += " (ODE_EXT_ou present: thread-unsafe collision)";
   if (why) *why = missing.empty() ? std::string() : "ODE lacks:" + missing;
   return missing.empty();
 }

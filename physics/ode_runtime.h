@@ -11,8 +11,10 @@ namespace stacom::physics {
 bool ensure_ode_initialised();
 // dGetConfiguration(), e.g. "ODE ODE_EXT_trimesh ... ODE_double_precision".
 std::string ode_configuration();
-// True when the linked ODE has the features the stability stage relies on: double precision,
-// trimesh collision, and no OU (which makes collision in several threads at once safe).
+// True when the linked ODE has the features the stability stage relies on: double precision and trimesh collision.
+// Without OU (its thread-local caches; Debian's build has none) the trimesh collider's caches are process-wide, so
+// trimesh collisions run in one thread at a time (engine/stability/stage.cpp); the other shapes keep no such cache
+// and collide in several threads at once (tests/physics/test_world.cpp).
 bool ode_configuration_supported(std::string* why = nullptr);
 
 }  // namespace stacom::physics

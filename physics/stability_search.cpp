@@ -58,8 +58,7 @@ class FrameWorld {
  public:
   FrameWorld(const std::array<StabilityPerson, 2>& people, const TrackedObject& object, const StabilitySearchOptions& o)
       : people_(people), object_(object), o_(o), world_(world_options(o)) {
-    object_index_ = world_.add_convex(object.hull_vertices, object.hull_triangles, object.mass, object.centre_of_mass,
-                                      object.inertia, object.position[1], object.orientation[1]);
+    object_index_ = add_object(world_, object, object.position[1], object.orientation[1]);
     world_.watch(object_index_);
     for (int p = 0; p < 2; ++p) humans_[size_t(p)] = std::make_unique<Humanoid>(world_, *people[size_t(p)].spec, true);
     // The people at f−1 moving as the motion does to f; the object at f at rest, or at f−1 moving as its trajectory.

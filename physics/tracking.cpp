@@ -8,6 +8,15 @@
 
 namespace stacom::physics {
 
+int add_object(World& world, const TrackedObject& object, const Eigen::Vector3d& position,
+               const Eigen::Quaterniond& orientation) {
+  if (object.trimesh)
+    return world.add_trimesh(object.mesh_vertices, object.mesh_triangles, object.mass, object.centre_of_mass,
+                             object.inertia, position, orientation);
+  return world.add_convex(object.hull_vertices, object.hull_triangles, object.mass, object.centre_of_mass,
+                          object.inertia, position, orientation);
+}
+
 TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const TrackedObject& object,
                                  const TrackingOptions& options) {
   const size_t T = object.position.size();
@@ -24,8 +33,7 @@ TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const
   WorldOptions wo = options.world;
   wo.dt = 1.0 / (options.fps * options.substeps);
   World world(wo);
-  const int obj = world.add_convex(object.hull_vertices, object.hull_triangles, object.mass, object.centre_of_mass,
-                                   object.inertia, object.position[0], object.orientation[0]);
+  const int obj = add_object(world, object, object.position[0], object.orientation[0]);
   world.watch(obj);
   std::vector<std::unique_ptr<Humanoid>> humans;
   for (const TrackedPerson& p : people) {

@@ -26,6 +26,10 @@ struct TrackedPerson {
 struct TrackedObject {
   std::vector<Eigen::Vector3d> hull_vertices;  // object frame
   std::vector<std::array<int, 3>> hull_triangles;
+  // Collide with the mesh itself (World::add_trimesh) instead of the hull: set `trimesh` and give the mesh.
+  bool trimesh = false;
+  std::vector<Eigen::Vector3d> mesh_vertices;
+  std::vector<std::array<int, 3>> mesh_triangles;
   double mass = 5.0;
   Eigen::Vector3d centre_of_mass = Eigen::Vector3d::Zero();
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Identity();
@@ -57,6 +61,10 @@ struct TrackingReport {
   double max_depth = 0, mean_force_balance = 0;
   std::string failure;  // a blow-up (the frames after it are not simulated), or empty
 };
+
+// The object's body in `world` at a pose: its hull, or its mesh when object.trimesh. Returns its index.
+int add_object(World& world, const TrackedObject& object, const Eigen::Vector3d& position,
+               const Eigen::Quaterniond& orientation);
 
 // Throws std::invalid_argument when the arrays disagree in length or hold non-finite values.
 TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const TrackedObject& object,

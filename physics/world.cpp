@@ -60,6 +60,7 @@ World::~World() {
   Impl& w = *impl_;
   dJointGroupDestroy(w.contacts);
   dSpaceDestroy(w.space);  // destroys the geometries it holds
+  for (Impl::TriMesh& t : w.trimeshes) dGeomTriMeshDataDestroy(t.data);
   dWorldSetStepThreadingImplementation(w.world, nullptr, nullptr);
   dWorldDestroy(w.world);
   dThreadingFreeImplementation(w.threading);
@@ -121,6 +122,46 @@ int World::add_convex(const std::vector<Eigen::Vector3d>& vertices, const std::v
   dMassSetParameters(&m, mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
                      inertia(1, 2));
   if (!dMassCheck(&m)) throw std::invalid_argument("physics: the inertia is not that of a rigid body");
+  dBodySetMass(body, &m);
+  dGeomSetBody(geom, body);
+  w.bodies.push_back(body);
+  w.geoms.push_back(geom);
+  w.centre.push_back(centre_of_mass);
+  WorldState all = save();
+  all.back().position = position;
+  all.back().orientation = orientation.normalized();
+  restore(all);
+  return int(w.bodies.size()) - 1;
+}
+
+int World::add_trimesh(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
+                       double mass, const Eigen::Vector3d& centre_of_mass, const Eigen::Matrix3d& inertia,
+                       const Eigen::Vector3d& position, const Eigen::Quaterniond& orientation) {
+  if (vertices.size() < 3 || triangles.empty() || !(mass > 0) || !centre_of_mass.allFinite() || !inertia.allFinite() ||
+      !position.allFinite())
+    throw std::invalid_argument("physics: a trimesh body needs triangles, a positive mass and finite properties");
+  Impl& w = *impl_;
+  Impl::TriMesh mesh;
+  for (const Eigen::Vector3d& v : vertices) {
+    if (!v.allFinite()) throw std::invalid_argument("physics: a mesh vertex is not finite");
+    for (int c = 0; c < 3; ++c) mesh.points.push_back(v[c] - centre_of_mass[c]);  // ODE's origin: the centre of mass
+  }
+  for (const auto& t : triangles)
+    for (int k : t) {
+      if (k < 0 || k >= int(vertices.size())) throw std::invalid_argument("physics: a mesh index is out of range");
+      mesh.indices.push_back(dTriIndex(k));
+    }
+  dMass m;
+  dMassSetParameters(&m, mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
+                     inertia(1, 2));
+  if (!dMassCheck(&m)) throw std::invalid_argument("physics: the inertia is not that of a rigid body");
+  w.trimeshes.push_back(std::move(mesh));
+  Impl::TriMesh& stored = w.trimeshes.back();
+  stored.data = dGeomTriMeshDataCreate();
+  dGeomTriMeshDataBuildDouble(stored.data, stored.points.data(), 3 * sizeof(dReal), int(stored.points.size() / 3),
+                              stored.indices.data(), int(stored.indices.size()), 3 * sizeof(dTriIndex));
+  dGeomID geom = dCreateTriMesh(w.space, stored.data, nullptr, nullptr, nullptr);
+  dBodyID body = dBodyCreate(w.world);
   dBodySetMass(body, &m);
   dGeomSetBody(geom, body);
   w.bodies.push_back(body);

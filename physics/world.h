@@ -60,6 +60,13 @@ class World {
                  const Eigen::Vector3d& position,
                  const Eigen::Quaterniond& orientation = Eigen::Quaterniond::Identity());
 
+  // The same body colliding with the triangle mesh itself (ODE's trimesh: concave and open meshes too) instead of a
+  // convex hull; `vertices` and `triangles` in the body's own frame. Returns its index.
+  int add_trimesh(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
+                  double mass, const Eigen::Vector3d& centre_of_mass, const Eigen::Matrix3d& inertia,
+                  const Eigen::Vector3d& position,
+                  const Eigen::Quaterniond& orientation = Eigen::Quaterniond::Identity());
+
   void step();                            // one dt: collisions, then QuickStep
   void steps(int count);                  // `count` steps
   WorldState save() const;                // the state of every body

@@ -30,6 +30,12 @@ struct World::Impl {
     std::vector<unsigned int> polygons;
   };
   std::deque<Convex> convex;
+  struct TriMesh {  // the triangle data ODE reads for the geometry's lifetime
+    std::vector<dReal> points;
+    std::vector<dTriIndex> indices;
+    dTriMeshDataID data = nullptr;
+  };
+  std::deque<TriMesh> trimeshes;
   std::deque<dJointFeedback> ground_feedback;  // a deque: the joints keep pointers into it while it grows
   dBodyID watched = nullptr;                   // the body whose contact forces are summed (the carried object)
   struct Watched {

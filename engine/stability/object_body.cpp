@@ -21,6 +21,8 @@ ObjectBody object_body(const geometry::TriMesh& mesh, double mass, double densit
   const geometry::TriMesh hull = geometry::convex_hull(mesh.vertices);
   for (const auto& v : hull.vertices) o.hull_vertices.emplace_back(v.x, v.y, v.z);
   for (const auto& f : hull.faces) o.hull_triangles.push_back({f[0], f[1], f[2]});
+  for (const auto& v : mesh.vertices) o.mesh_vertices.emplace_back(v.x, v.y, v.z);
+  for (const auto& f : mesh.faces) o.mesh_triangles.push_back({f[0], f[1], f[2]});
   return o;
 }
 

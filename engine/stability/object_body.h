@@ -18,7 +18,9 @@ inline constexpr double kDefaultObjectMass = 5.0;  // kg, the release's
 struct ObjectBody {
   std::vector<Eigen::Vector3d> hull_vertices;      // object frame, m
   std::vector<std::array<int, 3>> hull_triangles;  // outward
-  double mass = 0;                                 // kg
+  std::vector<Eigen::Vector3d> mesh_vertices;      // the mesh itself (for trimesh collision), object frame
+  std::vector<std::array<int, 3>> mesh_triangles;
+  double mass = 0;  // kg
   Eigen::Vector3d centre_of_mass = Eigen::Vector3d::Zero();
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the centre of mass, object axes
   std::vector<std::string> warnings;                  // e.g. "not watertight: mass properties of its convex hull"

@@ -15,6 +15,8 @@ physics::TrackedObject tracked_object(const ObjectBody& body) {
   object.mass = body.mass;
   object.centre_of_mass = body.centre_of_mass;
   object.inertia = body.inertia;
+  object.mesh_vertices = body.mesh_vertices;
+  object.mesh_triangles = body.mesh_triangles;
   return object;
 }
 
@@ -38,6 +40,7 @@ physics::TrackingReport physical_check(const body::BodyModel& model, const outpu
   }
 
   physics::TrackedObject object = tracked_object(object_body(mesh, options.object_mass, options.object_density));
+  object.trimesh = options.trimesh;
   object.position.resize(size_t(frames));
   object.orientation.resize(size_t(frames));
   for (int64_t t = 0; t < frames; ++t)

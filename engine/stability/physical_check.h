@@ -15,6 +15,7 @@ struct PhysicalCheckOptions {
   int64_t sample = 0;
   double object_mass = 5.0;  // kg (the release's), or ≤ 0 with density
   double object_density = 0;
+  bool trimesh = false;  // the object collides with its mesh, not its convex hull
   physics::TrackingOptions tracking;
 };
 

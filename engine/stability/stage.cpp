@@ -116,6 +116,10 @@ StageOptions stage_options_from(const PhysicsOptions& p) {
   if (p.smoothing_sigma >= 0) o.smoothing_sigma = p.smoothing_sigma;
   o.threads = p.threads;
   o.spread = p.spread;
+  if (p.collision == "trimesh")
+    o.trimesh = true;
+  else if (p.collision != "hull")
+    throw std::invalid_argument("physics collision '" + p.collision + "' (choose hull or trimesh)");
   if (p.write_back == "targets")
     o.write_back = WriteBack::Targets;
   else if (p.write_back != "simulated")
@@ -172,13 +176,16 @@ StageReport run_stability_stage(const body::BodyModel& model, std::vector<StageS
       if (contact && listed++ % options.frame_stride == 0) tasks.push_back({s, int(t)});
     }
   }
-  const physics::TrackedObject body = tracked_object(object.body);
+  physics::TrackedObject body = tracked_object(object.body);
+  body.trimesh = options.trimesh;
 
   std::vector<physics::StabilityFrameResult> results(tasks.size());
   std::vector<std::string> errors(tasks.size());
   std::atomic<int> done{0};
   std::atomic<int64_t> rollouts{0};
-  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  // ODE's trimesh collider keeps process-wide caches in a build without its thread-local storage (Debian's, as
+  // physics/ode_runtime.h requires): trimesh worlds step one at a time (the results are the same bits either way).
+  const int threads = options.trimesh ? 1 : options.threads > 0 ? options.threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (size_t k = 0; k < tasks.size(); ++k) {
     const Task& task = tasks[k];

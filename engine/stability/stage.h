@@ -59,6 +59,8 @@ struct StageOptions {
   // drift in all five and changed no object-held share, so it is an option.
   bool spread = false;
   WriteBack write_back = WriteBack::Simulated;
+  // The object collides with its mesh (ODE trimesh), not its convex hull (the release's); runs on one thread.
+  bool trimesh = false;
   int threads = 0;  // 0: OpenMP's default
   physics::StabilitySearchOptions search;
   // Called after each frame (from one thread at a time): frames done, frames in all, rollouts so far.

@@ -7,6 +7,7 @@
 #include "engine/geometry/mesh.h"
 #include "engine/geometry/primitives.h"
 #include "engine/stability/object_body.h"
+#include "engine/stability/physical_check.h"
 #include "physics/world.h"
 #include "tests/test_support.h"
 
@@ -14,15 +15,17 @@ using namespace stacom;
 
 namespace {
 
-void drop_and_rest(const geometry::TriMesh& mesh, const std::string& what) {
+// Dropped 0.2 m, tilted: the object (as its hull, or as its mesh with `trimesh`) settles on the ground.
+void drop_and_rest(const geometry::TriMesh& mesh, const std::string& what, bool trimesh = false) {
   const stability::ObjectBody body = stability::object_body(mesh);
   CHECK(body.mass == doctest::Approx(stability::kDefaultObjectMass));
   double lowest = 1e9;
   for (const auto& v : body.hull_vertices) lowest = std::min(lowest, v.y());
   physics::World world;
   const Eigen::Quaterniond tilt(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()));
-  world.add_convex(body.hull_vertices, body.hull_triangles, body.mass, body.centre_of_mass, body.inertia,
-                   Eigen::Vector3d(0.3, 0.2 - lowest, -0.1), tilt);
+  physics::TrackedObject object = stability::tracked_object(body);
+  object.trimesh = trimesh;
+  physics::add_object(world, object, Eigen::Vector3d(0.3, 0.2 - lowest, -0.1), tilt);
   world.steps(480);  // falls 0.2 m, settles
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int i = 0; i < 120; ++i) {
@@ -49,6 +52,13 @@ TEST_CASE("object body: a procedural box and the release's box001 rest on the gr
   const stability::ObjectBody body = stability::object_body(box001.mesh);
   CHECK_FALSE(body.warnings.empty());  // not watertight: its hull's mass properties
   drop_and_rest(box001.mesh, "box001");
+}
+
+TEST_CASE("object body: as a trimesh (the mesh itself, open ones too) it rests held by m·g as well") {
+  drop_and_rest(geometry::box_mesh({0.6, 0.45, 0.4}), "box as trimesh", true);
+  const auto path = test::shared_data("stacom_test01/box001.obj");
+  if (!path) return;
+  drop_and_rest(geometry::load_mesh(*path).mesh, "box001 as trimesh", true);
 }
 
 TEST_CASE("object body: mass by density, and bad input refused") {

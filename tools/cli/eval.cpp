@@ -34,6 +34,7 @@ struct EvalArgs {
   bool json = false;
   bool physics = false;      // the physical check (engine/stability/physical_check.h)
   double object_mass = 5.0;  // kg, for --physics
+  std::string physics_collision = "hull";
 };
 
 // The physical check's figures as metrics of the report (sample 0).
@@ -42,6 +43,7 @@ physics::TrackingReport add_physical_check(const EvalArgs& a, const body::BodyMo
                                            metrics::EvalReport& report) {
   stability::PhysicalCheckOptions options;
   options.object_mass = a.object_mass;
+  options.trimesh = a.physics_collision == "trimesh";
   const physics::TrackingReport r = stability::physical_check(model, motion, object, options);
   const std::string frames = std::to_string(r.frames.size()) + " frames simulated (sample 0)";
   char held[96];
@@ -58,7 +60,8 @@ physics::TrackingReport add_physical_check(const EvalArgs& a, const body::BodyMo
                            "|f_contacts + M g - M a| / (M |g|), mean"});
   if (!r.failure.empty()) report.notes.push_back("physics: the simulation blew up at " + r.failure);
   report.notes.push_back("physics: humanoids from the body model, PD-tracked with kinematic roots; object " +
-                         std::to_string(options.object_mass) + " kg, free");
+                         std::to_string(options.object_mass) + " kg, free, colliding with its " +
+                         (options.trimesh ? "mesh" : "convex hull"));
   return r;
 }
 
@@ -226,6 +229,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--physics", a->physics,
                 "also simulate the motion: people tracking it under PD, the object free; report whether it stays "
                 "held (needs --object)");
+  cmd->add_option("--physics-collision", a->physics_collision,
+                  "the object's collision shape for --physics: hull (its convex hull) or trimesh (the mesh itself)")
+      ->check(CLI::IsMember({"hull", "trimesh"}))
+      ->capture_default_str();
   cmd->add_option("--object-mass", a->object_mass, "the object's mass for --physics, kg")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

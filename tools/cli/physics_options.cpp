@@ -37,6 +37,10 @@ void add_physics_options(CLI::App* cmd, PhysicsArgs& a, bool preset_optional) {
                   "the paper) or targets (the PD targets that drove it)")
       ->check(CLI::IsMember({"simulated", "targets"}))
       ->capture_default_str();
+  cmd->add_option("--physics-collision", a.options.collision,
+                  "the object's collision shape: hull (its convex hull, as the release) or trimesh (the mesh itself)")
+      ->check(CLI::IsMember({"hull", "trimesh"}))
+      ->capture_default_str();
   cmd->add_flag("--physics-spread", a.options.spread,
                 "the frames between refined ones take their corrections interpolated (default: only the searched "
                 "frames change, as the release)");
