@@ -87,14 +87,15 @@ struct Progress {
 
 // The stability stage (docs/STABILITY.md, engine/stability/stage.h): a preset and what to change of it.
 struct PhysicsOptions {
-  std::string preset;                    // "" off; "release" or "paper"
-  int generations = 0;                   // CMA-ES generations per frame; 0: the preset's (20)
-  int population = 0;                    // rollouts per generation; 0: the preset's (12)
-  double sigma = 0;                      // CMA-ES σ₀; 0: the preset's (0.3)
-  int frame_stride = 0;                  // every n-th contact frame; 0: the preset's (3)
-  double smoothing_sigma = -1;           // frames; < 0: the preset's (release 2, paper 0)
-  double object_mass = 5.0;              // kg
-  std::string collision = "hull";         // or "trimesh": the object's collision shape in the simulation
+  std::string preset;              // "" off; "release" or "paper"
+  int generations = 0;             // CMA-ES generations per frame; 0: the preset's (20)
+  int population = 0;              // rollouts per generation; 0: the preset's (12)
+  double sigma = 0;                // CMA-ES σ₀; 0: the preset's (0.3)
+  int frame_stride = 0;            // every n-th contact frame; 0: the preset's (3)
+  double smoothing_sigma = -1;     // frames; < 0: the preset's (release 2, paper 0)
+  double object_mass = 5.0;        // kg
+  std::string root = "kinematic";  // or "residual": free roots held by a residual root force (2e4 N/m, 2e3 N·s/m)
+  std::string collision = "hull";  // or "trimesh": the object's collision shape in the simulation
   std::string write_back = "simulated";  // or "targets": what a refined frame takes (engine/stability/stage.h)
   bool spread = false;                   // the frames between refined ones take their corrections interpolated
   int threads = 0;                       // 0: OpenMP's default

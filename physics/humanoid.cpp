@@ -59,8 +59,10 @@ struct Humanoid::Impl {
   Eigen::Vector3d root_target;  // the root joint's target position
   Eigen::Vector3d offset;
   bool limp = false;
-  std::vector<bool> limited;  // per segment: its motor has stops (and needs its angles each step)
-  double power = 0;           // of the last apply_control()
+  dBodyID anchor = nullptr;     // a free root's residual: a kinematic body at the root's target …
+  dJointID residual = nullptr;  // … and a soft fixed joint from it to the root
+  std::vector<bool> limited;    // per segment: its motor has stops (and needs its angles each step)
+  double power = 0;             // of the last apply_control()
 
   Eigen::Matrix3d global(int s) const {
     return body_rotation(bodies[size_t(s)]) * rest_rotation[size_t(s)].transpose();
@@ -275,7 +277,35 @@ void Humanoid::set_limp(bool limp) {
     else
       dBodySetKinematic(h.bodies[0]);
   }
+  if (h.residual) {
+    if (limp)
+      dJointDisable(h.residual);
+    else
+      dJointEnable(h.residual);
+  }
   h.power = 0;
+}
+
+void Humanoid::set_residual_root(double stiffness, double damping) {
+  Impl& h = *impl_;
+  if (h.kinematic_root) throw std::invalid_argument("humanoid: a residual root force needs a free root");
+  if (!(stiffness > 0) || !(damping >= 0)) throw std::invalid_argument("humanoid: bad residual root gains");
+  World::Impl& w = *h.world->impl_;
+  if (!h.anchor) {
+    h.anchor = dBodyCreate(w.world);
+    dBodySetKinematic(h.anchor);
+    const dReal* p = dBodyGetPosition(h.bodies[0]);
+    dBodySetPosition(h.anchor, p[0], p[1], p[2]);
+    dBodySetQuaternion(h.anchor, dBodyGetQuaternion(h.bodies[0]));
+    h.residual = dJointCreateFixed(w.world, nullptr);
+    dJointAttach(h.residual, h.anchor, h.bodies[0]);
+    dJointSetFixed(h.residual);  // holds the root at the anchor's pose as it is now: the two coincide
+  }
+  // A spring-damper in ODE's implicit form (as the joint motors): ERP = h·k / (h·k + c), CFM = 1 / (h·k + c), the same
+  // numbers on the linear (N/m, N·s/m) and the angular rows (N·m/rad, N·m·s/rad).
+  const double dt = h.world->options().dt, denominator = dt * stiffness + damping;
+  dJointSetFixedParam(h.residual, dParamERP, dt * stiffness / denominator);
+  dJointSetFixedParam(h.residual, dParamCFM, 1.0 / denominator);
 }
 
 double Humanoid::control_power() const { return impl_->power; }
@@ -290,6 +320,15 @@ void Humanoid::apply_control() {
   }
   if (h.limp) return;  // nothing drives a limp body
   const SegmentSpec& root = h.spec.segments[0];
+  if (h.anchor) {  // the residual's anchor where a kinematic root would be, moving as its target
+    const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
+    const Eigen::Vector3d centre = h.root_target + G * (h.rest_centre[0] - (root.joint + h.offset));
+    set_body_pose(h.anchor, centre, G * h.rest_rotation[0]);
+    const Eigen::Vector3d& w = h.target_omega[0];
+    const Eigen::Vector3d v = h.root_velocity + w.cross(centre - h.root_target);
+    dBodySetLinearVel(h.anchor, v.x(), v.y(), v.z());
+    dBodySetAngularVel(h.anchor, w.x(), w.y(), w.z());
+  }
   if (h.kinematic_root) {
     const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
     const Eigen::Vector3d centre = h.root_target + G * (h.rest_centre[0] - (root.joint + h.offset));

@@ -74,6 +74,10 @@ class Humanoid {
   // Before each World::step(): moves a kinematic root to its target and sets every joint motor from the state (a
   // limp humanoid: only the joint angles its limits need).
   void apply_control();
+  // A free root (kinematic_root false) held towards its target by a residual wrench: a soft fixed joint to a
+  // kinematic anchor moved to the root's target each apply_control(), a spring-damper of `stiffness` (N/m and
+  // N·m/rad) and `damping` in implicit form. Off while limp. Throws std::invalid_argument for a kinematic root.
+  void set_residual_root(double stiffness, double damping);
   // Limp: every joint motor off and a kinematic root let go (it falls with the rest), as the release's look-ahead;
   // set_limp(false) restores the motors and the kinematic root.
   void set_limp(bool limp);

@@ -60,7 +60,10 @@ class FrameWorld {
       : people_(people), object_(object), o_(o), world_(world_options(o)) {
     object_index_ = add_object(world_, object, object.position[1], object.orientation[1]);
     world_.watch(object_index_);
-    for (int p = 0; p < 2; ++p) humans_[size_t(p)] = std::make_unique<Humanoid>(world_, *people[size_t(p)].spec, true);
+    for (int p = 0; p < 2; ++p) {
+      humans_[size_t(p)] = std::make_unique<Humanoid>(world_, *people[size_t(p)].spec, !(o.residual_root > 0));
+      if (o.residual_root > 0) humans_[size_t(p)]->set_residual_root(o.residual_root, o.residual_damping);
+    }
     // The people at f−1 moving as the motion does to f; the object at f at rest, or at f−1 moving as its trajectory.
     for (int p = 0; p < 2; ++p)
       humans_[size_t(p)]->set_pose(people[size_t(p)].target_local, people[size_t(p)].target_root);

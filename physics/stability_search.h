@@ -81,6 +81,9 @@ struct StabilitySearchOptions {
   int control_steps = 8;     // world steps of the control window (dt = 1 / (fps · control_steps))
   int lookahead_steps = 12;  // limp steps after it before the drift is measured (Release)
   double max_speed = 50.0, max_spin = 200.0, max_depth = 0.5;  // blow-up thresholds (World::blow_up)
+  // > 0: free roots held towards their targets by a residual root force of this stiffness (Humanoid::
+  // set_residual_root, damping residual_damping); 0: kinematic roots (the release's).
+  double residual_root = 0, residual_damping = 0;
   StabilityWeights weights;
   WorldOptions world;  // dt is set from fps and control_steps
 };

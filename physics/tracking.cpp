@@ -39,7 +39,9 @@ TrackingReport simulate_tracking(const std::vector<TrackedPerson>& people, const
   for (const TrackedPerson& p : people) {
     HumanoidSpec spec = p.spec;
     for (SegmentSpec& g : spec.segments) g.kp *= options.gain_scale, g.kd *= options.gain_scale;
-    humans.push_back(std::make_unique<Humanoid>(world, spec, true));
+    const bool free_root = options.residual_root > 0;
+    humans.push_back(std::make_unique<Humanoid>(world, spec, !free_root));
+    if (free_root) humans.back()->set_residual_root(options.residual_root, options.residual_damping);
     humans.back()->set_pose(p.local[0], p.root[0]);
   }
 

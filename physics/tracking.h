@@ -44,6 +44,9 @@ struct TrackingOptions {
   // spec's gains 26–31 cm; 32 steps and ×4 5–6 cm; 32 and ×16 2.4–3.7 cm; 64 and ×16 1–3 cm (0.9–3 s a sequence).
   int substeps = 32;
   double gain_scale = 16.0;
+  // > 0: the roots are free, held towards the motion by a residual root force of this stiffness (N/m and N·m/rad;
+  // damping residual_damping), Humanoid::set_residual_root; 0: the roots are kinematic (the release's).
+  double residual_root = 0, residual_damping = 0;
   double held_distance = 0.05;   // m: held while within this of the trajectory …
   double held_angle = 0.174533;  // … and this (10°)
   WorldOptions world;

@@ -116,6 +116,12 @@ StageOptions stage_options_from(const PhysicsOptions& p) {
   if (p.smoothing_sigma >= 0) o.smoothing_sigma = p.smoothing_sigma;
   o.threads = p.threads;
   o.spread = p.spread;
+  if (p.root == "residual") {
+    o.search.residual_root = kResidualRootStiffness;
+    o.search.residual_damping = kResidualRootDamping;
+  } else if (p.root != "kinematic") {
+    throw std::invalid_argument("physics root '" + p.root + "' (choose kinematic or residual)");
+  }
   if (p.collision == "trimesh")
     o.trimesh = true;
   else if (p.collision != "hull")

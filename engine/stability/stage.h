@@ -66,6 +66,10 @@ struct StageOptions {
   // Called after each frame (from one thread at a time): frames done, frames in all, rollouts so far.
   std::function<void(int done, int total, int64_t rollouts)> progress;
 };
+// The residual root force of `--physics-root residual` (Humanoid::set_residual_root): a 70 kg body on it has a natural
+// frequency of 17 rad/s, damped at 0.85 of critical; a standing stand-in stays within 2 cm (tests/physics).
+inline constexpr double kResidualRootStiffness = 2e4, kResidualRootDamping = 2e3;
+
 // The preset's defaults (the searched joints and bounds filled in).
 StageOptions stage_options_for(PhysicsPreset preset);
 // The preset `--physics` alone picks (docs/STABILITY.md says why).

@@ -95,6 +95,39 @@ TEST_CASE("humanoid: under PD with the root kinematic, a standing pose holds for
   MESSAGE("the joints hold their targets within " << worst_angle << " rad");
 }
 
+TEST_CASE("humanoid: a free root held by the residual root force stands; without it the humanoid does not") {
+  for (bool residual : {true, false}) {
+    const physics::HumanoidSpec spec = spec_for(0.f);
+    physics::World world;
+    physics::Humanoid person(world, spec, false, Eigen::Vector3d(0, -lowest_point(spec) + 0.002, 0));
+    std::vector<Eigen::Quaterniond> pose(size_t(person.segments()), Eigen::Quaterniond::Identity());
+    pose[16] = Eigen::AngleAxisd(-1.3, Eigen::Vector3d::UnitZ());
+    pose[17] = Eigen::AngleAxisd(1.3, Eigen::Vector3d::UnitZ());
+    const Eigen::Vector3d root = person.joint_position(0);
+    person.set_pose(pose, root);
+    if (residual) person.set_residual_root(2e4, 2e3);
+    std::string failure;
+    for (int step = 0; step < 3 * 240 && failure.empty(); ++step) {
+      person.apply_control();
+      world.step();
+      failure = world.blow_up();
+    }
+    const double drift = failure.empty() ? (person.joint_position(0) - root).norm() : -1.0;
+    MESSAGE(std::string(residual ? "residual" : "free")
+            << ": after 3 s " << (failure.empty() ? "the root is " : failure)
+            << (failure.empty() ? std::to_string(drift) + " m from its target" : ""));
+    if (residual) {
+      CHECK(failure.empty());
+      CHECK(drift < 0.03);  // the stand-in's weight on a 2e4 N/m spring, partly carried by the legs
+    } else {
+      CHECK((!failure.empty() || drift > 0.1));  // it falls or spins up
+    }
+  }
+  physics::World world;
+  physics::Humanoid kinematic(world, spec_for(0.f), true);
+  CHECK_THROWS_AS(kinematic.set_residual_root(1e4, 1e3), std::invalid_argument);
+}
+
 TEST_CASE("humanoid: PD tracks a bent pose") {
   const physics::HumanoidSpec spec = spec_for(0.f);
   physics::World world;

@@ -18,6 +18,7 @@
 #include "engine/metrics/evaluate.h"
 #include "engine/output/motion_npz.h"
 #include "engine/stability/physical_check.h"
+#include "engine/stability/stage.h"
 #include "tools/cli/commands.h"
 #include "weights_format/npy.h"
 
@@ -35,6 +36,7 @@ struct EvalArgs {
   bool physics = false;      // the physical check (engine/stability/physical_check.h)
   double object_mass = 5.0;  // kg, for --physics
   std::string physics_collision = "hull";
+  std::string physics_root = "kinematic";
 };
 
 // The physical check's figures as metrics of the report (sample 0).
@@ -44,6 +46,10 @@ physics::TrackingReport add_physical_check(const EvalArgs& a, const body::BodyMo
   stability::PhysicalCheckOptions options;
   options.object_mass = a.object_mass;
   options.trimesh = a.physics_collision == "trimesh";
+  if (a.physics_root == "residual") {
+    options.tracking.residual_root = stability::kResidualRootStiffness * options.tracking.gain_scale;
+    options.tracking.residual_damping = stability::kResidualRootDamping * options.tracking.gain_scale;
+  }
   const physics::TrackingReport r = stability::physical_check(model, motion, object, options);
   const std::string frames = std::to_string(r.frames.size()) + " frames simulated (sample 0)";
   char held[96];
@@ -229,6 +235,11 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--physics", a->physics,
                 "also simulate the motion: people tracking it under PD, the object free; report whether it stays "
                 "held (needs --object)");
+  cmd->add_option("--physics-root", a->physics_root,
+                  "the humanoids' roots for --physics: kinematic (following the motion) or residual (free, held by a "
+                  "residual root force as stiff as the check's PD)")
+      ->check(CLI::IsMember({"kinematic", "residual"}))
+      ->capture_default_str();
   cmd->add_option("--physics-collision", a->physics_collision,
                   "the object's collision shape for --physics: hull (its convex hull) or trimesh (the mesh itself)")
       ->check(CLI::IsMember({"hull", "trimesh"}))

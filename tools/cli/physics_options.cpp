@@ -37,6 +37,11 @@ void add_physics_options(CLI::App* cmd, PhysicsArgs& a, bool preset_optional) {
                   "the paper) or targets (the PD targets that drove it)")
       ->check(CLI::IsMember({"simulated", "targets"}))
       ->capture_default_str();
+  cmd->add_option("--physics-root", a.options.root,
+                  "the humanoids' roots: kinematic (at their targets, as the release) or residual (free, held by a "
+                  "residual root force)")
+      ->check(CLI::IsMember({"kinematic", "residual"}))
+      ->capture_default_str();
   cmd->add_option("--physics-collision", a.options.collision,
                   "the object's collision shape: hull (its convex hull, as the release) or trimesh (the mesh itself)")
       ->check(CLI::IsMember({"hull", "trimesh"}))
