@@ -315,8 +315,16 @@ void Humanoid::apply_control() {
   // The joint angles the stops compare with: the local rotation's rotation vector in the parent's rest frame.
   for (size_t s = 1; s < h.bodies.size(); ++s) {
     if (!h.limited[s]) continue;
-    const Eigen::Vector3d angle = rotation_vector(h.global(h.spec.segments[s].parent).transpose() * h.global(int(s)));
-    for (int i = 0; i < 3; ++i) dJointSetAMotorAngle(h.motors[s], i, -angle[i]);  // ODE's sign: see the stops
+    const SegmentSpec& g = h.spec.segments[s];
+    const Eigen::Vector3d angle = rotation_vector(h.global(g.parent).transpose() * h.global(int(s)));
+    const int fmax[3] = {dParamFMax1, dParamFMax2, dParamFMax3};
+    for (int i = 0; i < 3; ++i) {
+      dJointSetAMotorAngle(h.motors[s], i, -angle[i]);  // ODE's sign: see the stops
+      // At a stop ODE applies a powered axis's whole force cap as an explicit torque (joint.cpp, addLimot), which
+      // light segments do not survive: the motor is off on an axis at its limit, and the stop holds it there.
+      const bool at_stop = angle[i] >= g.limit_hi[i] || angle[i] <= g.limit_lo[i];
+      if (!h.limp) dJointSetAMotorParam(h.motors[s], fmax[i], at_stop ? 0.0 : 4.0 * g.kp);
+    }
   }
   if (h.limp) return;  // nothing drives a limp body
   const SegmentSpec& root = h.spec.segments[0];

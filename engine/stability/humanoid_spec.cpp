@@ -49,7 +49,9 @@ double gain_of(int joint) {
 // Joint limits: symmetric bounds of the local rotation vector on each axis of the rest frame. The rotation vector
 // mixes a joint's axes (an elbow flexed with the arm down shows on y and z), so each joint gets its widest human
 // range on all three: they stop a limp or wildly driven limb from folding through itself, not a motion's poses
-// (procedural motions reach 1.6 rad at the hips, 2.4 at the elbows, 0.9 at the feet).
+// (procedural motions reach 1.6 rad at the hips, 2.4 at the elbows, 0.9 at the feet). The feet have none: limited,
+// the light feet in ground contact spun up past 200 rad/s in the physical check (3 of 10 runs of docs/STABILITY.md
+// §6), unlimited none did.
 double limit_of(int joint) {
   switch (joint) {
     case 1:
@@ -61,9 +63,6 @@ double limit_of(int joint) {
     case 7:
     case 8:
       return 1.2;  // ankles
-    case 10:
-    case 11:
-      return 1.0;  // feet
     case 3:
     case 6:
     case 9:
@@ -146,7 +145,7 @@ physics::HumanoidSpec humanoid_spec(const body::BodyModel& model, const float* b
     s.joint = {rest.joints.at(0, j, 0), rest.joints.at(0, j, 1), rest.joints.at(0, j, 2)};
     s.kp = gain_of(j);
     s.kd = s.kp / 10;
-    if (j > 0 && fit.joint_limits) {
+    if (j > 0 && fit.joint_limits && j != 10 && j != 11) {  // the feet: see limit_of
       s.limit_hi.setConstant(limit_of(j));
       s.limit_lo = -s.limit_hi;
     }

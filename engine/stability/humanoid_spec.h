@@ -15,11 +15,8 @@ struct HumanoidFit {
   double density = kBodyDensity;
   double radius_quantile = 0.5;  // the capsule radius: this quantile of the vertices' distances to the axis
   bool box_hands = true;         // the wrists' segments (hand and wrist vertices) as boxes, not capsules
-  // Joint limits (below) on the humanoid's joints. Off: measured with them on, the physical check (gains ×16 at
-  // 960 Hz) blew up on a procedural baseline (train-000002 of `stacom synth --seed 1`, frame 59) and on three of
-  // three stage outputs of it, none with them off (docs/STABILITY.md §8).
-  bool joint_limits = false;
-  double box_quantile = 0.05;  // a box spans its vertices' q … 1 − q quantiles along each principal axis
+  bool joint_limits = true;      // the limits below on the humanoid's joints (motor stops)
+  double box_quantile = 0.05;    // a box spans its vertices' q … 1 − q quantiles along each principal axis
 };
 
 // The 22 body joints of SMPL-X (pelvis … wrists) as segments, the hands' and face's vertices with the wrists' and
@@ -27,7 +24,7 @@ struct HumanoidFit {
 // projections, shortened by the radius at both ends. Rest pose for `betas` (num_betas floats), world metres.
 // Gains (kp N·m/rad, kd = kp / 10): hips and spine 500, knees and collars 400, ankles and shoulders 200, neck
 // 150, elbows 120, head 80, feet and wrists 50. Joint limits with HumanoidFit::joint_limits (± rad on each component
-// of the local rotation vector): hips 2.5, knees 2.7, ankles 1.2, feet and spine 1.0, neck and head 1.2, collars 0.8, shoulders 3.0,
+// of the local rotation vector): hips 2.5, knees 2.7, ankles 1.2, spine 1.0, neck and head 1.2, collars 0.8, shoulders 3.0,
 // elbows 2.8, wrists 1.8.
 physics::HumanoidSpec humanoid_spec(const body::BodyModel& model, const float* betas, int num_betas,
                                     const HumanoidFit& fit = {});
