@@ -312,12 +312,30 @@ double Humanoid::control_power() const { return impl_->power; }
 
 void Humanoid::apply_control() {
   Impl& h = *impl_;
+  const SegmentSpec& root = h.spec.segments[0];
+  // A kinematic root, or a free root's residual anchor, goes where the root's target is, moving as the target: the
+  // capsule's centre moves as the root joint plus the rotation's sweep of the offset between them.
+  const auto place_at_target = [&](dBodyID body) {
+    const Eigen::Matrix3d R = h.target[0].toRotationMatrix();
+    const Eigen::Vector3d centre = h.root_target + R * (h.rest_centre[0] - (root.joint + h.offset));
+    set_body_pose(body, centre, R * h.rest_rotation[0]);
+    const Eigen::Vector3d& w = h.target_omega[0];
+    const Eigen::Vector3d v = h.root_velocity + w.cross(centre - h.root_target);
+    dBodySetLinearVel(body, v.x(), v.y(), v.z());
+    dBodySetAngularVel(body, w.x(), w.y(), w.z());
+  };
+  if (!h.limp) {  // nothing drives a limp body
+    if (h.anchor) place_at_target(h.anchor);
+    if (h.kinematic_root) place_at_target(h.bodies[0]);
+  }
+  std::vector<Eigen::Matrix3d> G(h.bodies.size());
+  for (size_t s = 0; s < h.bodies.size(); ++s) G[s] = h.global(int(s));
   // The joint angles the stops compare with: the local rotation's rotation vector in the parent's rest frame.
+  const int fmax[3] = {dParamFMax1, dParamFMax2, dParamFMax3};
   for (size_t s = 1; s < h.bodies.size(); ++s) {
     if (!h.limited[s]) continue;
     const SegmentSpec& g = h.spec.segments[s];
-    const Eigen::Vector3d angle = rotation_vector(h.global(g.parent).transpose() * h.global(int(s)));
-    const int fmax[3] = {dParamFMax1, dParamFMax2, dParamFMax3};
+    const Eigen::Vector3d angle = rotation_vector(G[size_t(g.parent)].transpose() * G[s]);
     for (int i = 0; i < 3; ++i) {
       dJointSetAMotorAngle(h.motors[s], i, -angle[i]);  // ODE's sign: see the stops
       // At a stop ODE applies a powered axis's whole force cap as an explicit torque (joint.cpp, addLimot), which
@@ -326,31 +344,8 @@ void Humanoid::apply_control() {
       if (!h.limp) dJointSetAMotorParam(h.motors[s], fmax[i], at_stop ? 0.0 : 4.0 * g.kp);
     }
   }
-  if (h.limp) return;  // nothing drives a limp body
-  const SegmentSpec& root = h.spec.segments[0];
-  if (h.anchor) {  // the residual's anchor where a kinematic root would be, moving as its target
-    const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
-    const Eigen::Vector3d centre = h.root_target + G * (h.rest_centre[0] - (root.joint + h.offset));
-    set_body_pose(h.anchor, centre, G * h.rest_rotation[0]);
-    const Eigen::Vector3d& w = h.target_omega[0];
-    const Eigen::Vector3d v = h.root_velocity + w.cross(centre - h.root_target);
-    dBodySetLinearVel(h.anchor, v.x(), v.y(), v.z());
-    dBodySetAngularVel(h.anchor, w.x(), w.y(), w.z());
-  }
-  if (h.kinematic_root) {
-    const Eigen::Matrix3d G = h.target[0].toRotationMatrix();
-    const Eigen::Vector3d centre = h.root_target + G * (h.rest_centre[0] - (root.joint + h.offset));
-    set_body_pose(h.bodies[0], centre, G * h.rest_rotation[0]);
-    // Moving with the target's velocity (zero unless set): the capsule's centre moves as the root joint plus the
-    // rotation's sweep of the offset between them.
-    const Eigen::Vector3d& w = h.target_omega[0];
-    const Eigen::Vector3d v = h.root_velocity + w.cross(centre - h.root_target);
-    dBodySetLinearVel(h.bodies[0], v.x(), v.y(), v.z());
-    dBodySetAngularVel(h.bodies[0], w.x(), w.y(), w.z());
-  }
+  if (h.limp) return;
   const double dt = h.world->options().dt;
-  std::vector<Eigen::Matrix3d> G(h.bodies.size());
-  for (size_t s = 0; s < h.bodies.size(); ++s) G[s] = h.global(int(s));
   const int vel[3] = {dParamVel1, dParamVel2, dParamVel3};
   h.power = 0;
   for (size_t s = 1; s < h.bodies.size(); ++s) {
