@@ -1,7 +1,7 @@
 // engine/stability/humanoid_spec.h — the engine's side of the stability stage's humanoids: a person of the body
 // model with given betas as the plain data physics/humanoid.h builds (one capsule per body joint's bone, fitted to
-// the vertices that bone skins most, masses from the body mesh's volume at body density shared as the capsules'
-// volumes are, PD gains per joint group).
+// the vertices that bone skins most, the hands boxes; masses from the body mesh's volume at body density shared as
+// the segments' volumes are; PD gains and joint limits per joint group).
 #pragma once
 
 #include "engine/body/body_model.h"
