@@ -189,8 +189,8 @@ StageReport run_stability_stage(const body::BodyModel& model, std::vector<StageS
   std::vector<std::string> errors(tasks.size());
   std::atomic<int> done{0};
   std::atomic<int64_t> rollouts{0};
-  // ODE's trimesh collider keeps process-wide caches in a build without its thread-local storage (Debian's, as
-  // physics/ode_runtime.h requires): trimesh worlds step one at a time (the results are the same bits either way).
+  // ODE's trimesh collider keeps process-wide caches in a build without its thread-local storage (OU; Debian's has
+  // none, physics/ode_runtime.h): trimesh worlds step one at a time (the results are the same bits either way).
   const int threads = options.trimesh ? 1 : options.threads > 0 ? options.threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (size_t k = 0; k < tasks.size(); ++k) {
