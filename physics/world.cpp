@@ -66,27 +66,43 @@ World::~World() {
   dThreadingFreeImplementation(w.threading);
 }
 
+namespace {
+
+// A rigid body's mass of `mass` kg with `inertia` about its centre of mass. Throws for an inertia no body has.
+dMass rigid_mass(double mass, const Eigen::Matrix3d& inertia) {
+  dMass m;
+  dMassSetParameters(&m, mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
+                     inertia(1, 2));
+  if (!dMassCheck(&m)) throw std::invalid_argument("physics: the inertia is not that of a rigid body");
+  return m;
+}
+
+}  // namespace
+
+int World::Impl::attach(World& world, dGeomID geom, const dMass& m, const Eigen::Vector3d& centre,
+                        const Eigen::Vector3d& position, const Eigen::Quaterniond& orientation) {
+  dBodyID body = dBodyCreate(this->world);
+  dBodySetMass(body, &m);
+  dGeomSetBody(geom, body);
+  bodies.push_back(body);
+  geoms.push_back(geom);
+  this->centre.push_back(centre);
+  WorldState all = world.save();
+  all.back().position = position;
+  all.back().orientation = orientation.normalized();
+  world.restore(all);
+  return int(bodies.size()) - 1;
+}
+
 int World::add_box(const Eigen::Vector3d& size, double mass, const Eigen::Vector3d& position,
                    const Eigen::Quaterniond& orientation) {
   if (!(size.minCoeff() > 0) || !(mass > 0) || !position.allFinite())
     throw std::invalid_argument("physics: a box needs positive sizes and mass and a finite position");
   Impl& w = *impl_;
-  dBodyID body = dBodyCreate(w.world);
   dMass m;
   dMassSetBoxTotal(&m, mass, size.x(), size.y(), size.z());
-  dBodySetMass(body, &m);
-  dGeomID geom = dCreateBox(w.space, size.x(), size.y(), size.z());
-  dGeomSetBody(geom, body);
-  w.bodies.push_back(body);
-  w.geoms.push_back(geom);
-  w.centre.push_back(Eigen::Vector3d::Zero());
-  BodyState s;
-  s.position = position;
-  s.orientation = orientation.normalized();
-  WorldState all = save();
-  all.back() = s;
-  restore(all);
-  return int(w.bodies.size()) - 1;
+  return w.attach(*this, dCreateBox(w.space, size.x(), size.y(), size.z()), m, Eigen::Vector3d::Zero(), position,
+                  orientation);
 }
 
 int World::add_convex(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
@@ -95,6 +111,7 @@ int World::add_convex(const std::vector<Eigen::Vector3d>& vertices, const std::v
   if (vertices.size() < 4 || triangles.size() < 4 || !(mass > 0) || !centre_of_mass.allFinite() ||
       !inertia.allFinite() || !position.allFinite())
     throw std::invalid_argument("physics: a convex body needs a closed hull, a positive mass and finite properties");
+  const dMass m = rigid_mass(mass, inertia);  // checked before any geometry enters the space
   Impl& w = *impl_;
   // ODE puts a body's origin at its centre of mass: the hull is given relative to it.
   Impl::Convex hull;
@@ -117,21 +134,7 @@ int World::add_convex(const std::vector<Eigen::Vector3d>& vertices, const std::v
   Impl::Convex& stored = w.convex.back();
   dGeomID geom = dCreateConvex(w.space, stored.planes.data(), unsigned(stored.planes.size() / 4), stored.points.data(),
                                unsigned(stored.points.size() / 3), stored.polygons.data());
-  dBodyID body = dBodyCreate(w.world);
-  dMass m;
-  dMassSetParameters(&m, mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
-                     inertia(1, 2));
-  if (!dMassCheck(&m)) throw std::invalid_argument("physics: the inertia is not that of a rigid body");
-  dBodySetMass(body, &m);
-  dGeomSetBody(geom, body);
-  w.bodies.push_back(body);
-  w.geoms.push_back(geom);
-  w.centre.push_back(centre_of_mass);
-  WorldState all = save();
-  all.back().position = position;
-  all.back().orientation = orientation.normalized();
-  restore(all);
-  return int(w.bodies.size()) - 1;
+  return w.attach(*this, geom, m, centre_of_mass, position, orientation);
 }
 
 int World::add_trimesh(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
@@ -140,6 +143,7 @@ int World::add_trimesh(const std::vector<Eigen::Vector3d>& vertices, const std::
   if (vertices.size() < 3 || triangles.empty() || !(mass > 0) || !centre_of_mass.allFinite() || !inertia.allFinite() ||
       !position.allFinite())
     throw std::invalid_argument("physics: a trimesh body needs triangles, a positive mass and finite properties");
+  const dMass m = rigid_mass(mass, inertia);
   Impl& w = *impl_;
   Impl::TriMesh mesh;
   for (const Eigen::Vector3d& v : vertices) {
@@ -151,27 +155,13 @@ int World::add_trimesh(const std::vector<Eigen::Vector3d>& vertices, const std::
       if (k < 0 || k >= int(vertices.size())) throw std::invalid_argument("physics: a mesh index is out of range");
       mesh.indices.push_back(dTriIndex(k));
     }
-  dMass m;
-  dMassSetParameters(&m, mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
-                     inertia(1, 2));
-  if (!dMassCheck(&m)) throw std::invalid_argument("physics: the inertia is not that of a rigid body");
   w.trimeshes.push_back(std::move(mesh));
   Impl::TriMesh& stored = w.trimeshes.back();
   stored.data = dGeomTriMeshDataCreate();
   dGeomTriMeshDataBuildDouble(stored.data, stored.points.data(), 3 * sizeof(dReal), int(stored.points.size() / 3),
                               stored.indices.data(), int(stored.indices.size()), 3 * sizeof(dTriIndex));
-  dGeomID geom = dCreateTriMesh(w.space, stored.data, nullptr, nullptr, nullptr);
-  dBodyID body = dBodyCreate(w.world);
-  dBodySetMass(body, &m);
-  dGeomSetBody(geom, body);
-  w.bodies.push_back(body);
-  w.geoms.push_back(geom);
-  w.centre.push_back(centre_of_mass);
-  WorldState all = save();
-  all.back().position = position;
-  all.back().orientation = orientation.normalized();
-  restore(all);
-  return int(w.bodies.size()) - 1;
+  return w.attach(*this, dCreateTriMesh(w.space, stored.data, nullptr, nullptr, nullptr), m, centre_of_mass, position,
+                  orientation);
 }
 
 void World::step() {

@@ -51,6 +51,11 @@ struct World::Impl {
 
   static void near(void* data, dGeomID a, dGeomID b) { static_cast<Impl*>(data)->collide(a, b); }
 
+  // A new body of mass `m` carrying `geom`, whose origin (ODE's: the centre of mass) is `centre` in the body's own
+  // frame, posed with its frame's origin at `position`; returns its index (world.cpp).
+  int attach(World& world, dGeomID geom, const dMass& m, const Eigen::Vector3d& centre, const Eigen::Vector3d& position,
+             const Eigen::Quaterniond& orientation);
+
   void collide(dGeomID a, dGeomID b) {
     dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
     if (ba && bb && dAreConnectedExcluding(ba, bb, dJointTypeContact)) return;

@@ -3,13 +3,11 @@
 #include "engine/pipeline/stages.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "engine/features/affordance_heuristic.h"
 #include "engine/geometry/bps.h"
-#include "engine/geometry/nearest_rotation.h"
 #include "engine/geometry/sampling.h"
 #include "engine/pipeline/pipeline.h"
 #include "engine/random.h"
@@ -223,14 +221,12 @@ sampling::StageResult physics_stage(const stability::StageOptions& options, doub
     r.warnings.push_back(std::string("physics: the object has no physics body (") + e.what() + "); skipped");
     return r;
   }
-  for (int64_t t = 0; t < frames; ++t) {
-    double block[9], rotation[9];
-    for (int i = 0; i < 3; ++i)
-      for (int c = 0; c < 3; ++c) block[i * 3 + c] = in.obj_pose->at(t, i, c);
-    geometry::nearest_rotation(block, rotation);
-    object.position.emplace_back(in.obj_pose->at(t, 0, 3), in.obj_pose->at(t, 1, 3), in.obj_pose->at(t, 2, 3));
-    object.orientation.emplace_back(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rotation));
-  }
+  const Tensor poses = in.obj_pose->contiguous();  // (T, 4, 4)
+  object.position.resize(size_t(frames));
+  object.orientation.resize(size_t(frames));
+  for (int64_t t = 0; t < frames; ++t)
+    stability::object_pose_from_matrix(poses.data() + t * 16, object.position[size_t(t)],
+                                       object.orientation[size_t(t)]);
 
   std::vector<std::vector<features::PersonParams>> decoded = sampling::decode_state(in, x);
   std::vector<stability::StageSample> samples(static_cast<size_t>(S));
@@ -335,15 +331,10 @@ sampling::StageHook stage_hook_for(const GenerateOptions& options, const Progres
   } catch (const std::invalid_argument& e) {
     throw InputError(e.what());
   }
-  if (progress) {
-    const auto start = std::chrono::steady_clock::now();
-    stage.progress = [progress, start](int done, int total, int64_t rollouts) {
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      char rate[48];
-      std::snprintf(rate, sizeof rate, "%.0f rollouts/s", seconds > 0 ? double(rollouts) / seconds : 0.0);
+  if (progress)
+    stage.progress = [progress](int done, int total, const std::string& rate) {
       progress({"physics", done, total, rate});
     };
-  }
   const double mass = options.physics.object_mass;
   const features::HandOrder order =
       options.release_hand_order ? features::HandOrder::Release : features::HandOrder::Storage;

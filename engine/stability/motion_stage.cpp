@@ -4,7 +4,6 @@
 #include <stdexcept>
 
 #include "engine/body/rotations.h"
-#include "engine/geometry/nearest_rotation.h"
 
 namespace stacom::stability {
 
@@ -45,13 +44,7 @@ std::vector<Eigen::Quaterniond> motion_local_rotations(const output::MotionFile&
 
 void motion_object_pose(const output::MotionFile& motion, int64_t t, Eigen::Vector3d& position,
                         Eigen::Quaterniond& orientation) {
-  const float* m = &motion.object_poses[size_t(t * 16)];
-  double block[9], rotation[9];
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) block[r * 3 + c] = m[r * 4 + c];
-  geometry::nearest_rotation(block, rotation);
-  position = Eigen::Vector3d(m[3], m[7], m[11]);
-  orientation = Eigen::Quaterniond(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rotation));
+  object_pose_from_matrix(&motion.object_poses[size_t(t * 16)], position, orientation);
 }
 
 StageSample stage_sample_from_motion(const output::MotionFile& motion, int64_t s) {

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "engine/body/rotations.h"
+#include "engine/geometry/nearest_rotation.h"
 #include "engine/stability/humanoid_spec.h"
 #include "engine/stability/physical_check.h"
 
@@ -45,6 +46,15 @@ void check_sample(const StageSample& sample, int64_t frames, int64_t s) {
 }
 
 }  // namespace
+
+void object_pose_from_matrix(const float* m, Eigen::Vector3d& position, Eigen::Quaterniond& orientation) {
+  double block[9], rotation[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) block[r * 3 + c] = m[r * 4 + c];
+  geometry::nearest_rotation(block, rotation);
+  position = Eigen::Vector3d(m[3], m[7], m[11]);
+  orientation = Eigen::Quaterniond(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(rotation));
+}
 
 const char* preset_name(PhysicsPreset preset) { return preset == PhysicsPreset::Paper ? "paper" : "release"; }
 
@@ -231,8 +241,11 @@ StageReport run_stability_stage(const body::BodyModel& model, std::vector<StageS
     rollouts += results[k].rollouts;
     const int now = ++done;
     if (options.progress) {
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      char rate[48];
+      std::snprintf(rate, sizeof rate, "%.0f rollouts/s", seconds > 0 ? double(rollouts.load()) / seconds : 0.0);
 #pragma omp critical(stability_progress)
-      options.progress(now, int(tasks.size()), rollouts.load());
+      options.progress(now, int(tasks.size()), rate);
     }
   }
 

@@ -63,8 +63,9 @@ struct StageOptions {
   bool trimesh = false;
   int threads = 0;  // 0: OpenMP's default
   physics::StabilitySearchOptions search;
-  // Called after each frame (from one thread at a time): frames done, frames in all, rollouts so far.
-  std::function<void(int done, int total, int64_t rollouts)> progress;
+  // Called after each frame (from one thread at a time): frames done, frames in all, and "N rollouts/s" since the
+  // stage began.
+  std::function<void(int done, int total, const std::string& rate)> progress;
 };
 // The residual root force of `--physics-root residual` (Humanoid::set_residual_root): a 70 kg body on it has a natural
 // frequency of 17 rad/s, damped at 0.85 of critical; a standing stand-in stays within 2 cm (tests/physics).
@@ -98,6 +99,10 @@ struct StageObject {
   std::vector<Eigen::Vector3d> position;        // (T) the object frame's origin
   std::vector<Eigen::Quaterniond> orientation;  // (T)
 };
+
+// A world-from-object matrix (16 floats, row-major) as a pose: its translation and the nearest rotation of its 3 × 3
+// block (a given trajectory may be a little off orthonormal).
+void object_pose_from_matrix(const float* matrix, Eigen::Vector3d& position, Eigen::Quaterniond& orientation);
 
 struct StageFrame {
   int64_t sample = 0;

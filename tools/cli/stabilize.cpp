@@ -4,7 +4,6 @@
 // after of docs/STABILITY.md.
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -65,11 +64,7 @@ void run_stabilize(StabilizeArgs& a) {
                std::to_string(options.search.population) + " rollouts per frame, every " +
                std::to_string(options.frame_stride) + ". contact frame");
 
-  const auto start = std::chrono::steady_clock::now();
-  options.progress = [&reporter, start](int done, int total, int64_t rollouts) {
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    char rate[48];
-    std::snprintf(rate, sizeof rate, "%.0f rollouts/s", seconds > 0 ? double(rollouts) / seconds : 0.0);
+  options.progress = [&reporter](int done, int total, const std::string& rate) {
     reporter.update(Progress{"physics", done, total, rate});
   };
   stability::StageReport report;
