@@ -13,5 +13,6 @@ void add_generate_command(CLI::App& app);           // generate (generate.cpp)
 void add_eval_command(CLI::App& app);               // eval (eval.cpp)
 void add_synth_command(CLI::App& app);              // synth (synth.cpp)
 void add_stabilize_command(CLI::App& app);          // stabilize (stabilize.cpp)
+void add_training_data_command(CLI::App& app);      // training-data (training_data.cpp)
 
 }  // namespace stacom::cli

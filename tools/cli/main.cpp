@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   add_eval_command(app);
   add_synth_command(app);
   add_stabilize_command(app);
+  add_training_data_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
