@@ -33,12 +33,13 @@ namespace stacom {
 struct EngineOptions {
   // Weights folder or .npz of architecture stacom-release-velocity / stacom-release-contact (converted from the
   // release's checkpoints by tools/reference/convert_checkpoint.py, or `stacom make-test-weights`).
-  // Empty: seeded random weights of the release's full size from the deterministic test-weight generator
-  // (seed 1) — NOT a trained model, and every generation's log says so.
+  // Empty: the default models this project trained on its procedural data (models/default, embedded in the
+  // library; docs/TRAINING.md), reduced sizes; the log names them. Random test weights: `stacom make-test-weights`.
   std::string motion_weights;
   std::string contact_weights;
   // The discriminators for prior guidance (architectures stacom-release-body-discriminator /
-  // stacom-release-interaction-discriminator); empty: none (prior guidance needs at least one).
+  // stacom-release-interaction-discriminator); empty: with the default motion weights, the default discriminators
+  // (trained against its samples); with other motion weights, none (prior guidance needs at least one).
   std::string body_disc_weights;
   std::string interaction_disc_weights;
   // SMPL-X .npz (the licensed SMPLX_NEUTRAL.npz). Empty: the synthetic stand-in body (engine/body/synthetic_body.h).

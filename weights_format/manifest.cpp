@@ -249,20 +249,35 @@ WeightsFile WeightsFile::open(const std::string& path, const ReadLimits& limits)
   } else if (fs::is_regular_file(path, ec)) {
     impl->npz = true;
     impl->archive.emplace(path, limits);
-    if (!impl->archive->has(kManifestEntry))
-      throw FormatError(path, "manifest.json", "missing: a weights .npz needs a 'manifest.json' entry (uint8 array)");
-    if (impl->archive->entry_size(kManifestEntry) > kMaxManifestBytes + 4096)
-      throw FormatError(path, "manifest.json", "entry larger than 16 MiB");
-    const NpyArray text = impl->archive->read(kManifestEntry);
-    if (text.dtype != DType::u8 || text.shape.size() != 1)
-      throw FormatError(path, "manifest.json",
-                        std::string("entry must be a 1-D uint8 array of UTF-8 bytes, got ") + dtype_name(text.dtype) +
-                            " " + text.shape_str());
-    impl->manifest = parse_manifest(std::string(text.bytes.begin(), text.bytes.end()), path + ":manifest.json");
+    read_npz_manifest(*impl);
   } else {
     throw FormatError(path, "file", "does not exist (expected a weights folder or .npz)");
   }
   return WeightsFile(std::move(impl));
+}
+
+WeightsFile WeightsFile::open_memory(std::vector<uint8_t> npz_bytes, const std::string& name, const ReadLimits& limits) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = name;
+  impl->limits = limits;
+  impl->npz = true;
+  impl->archive.emplace(open_npz_memory(std::move(npz_bytes), name, limits));
+  read_npz_manifest(*impl);
+  return WeightsFile(std::move(impl));
+}
+
+void WeightsFile::read_npz_manifest(Impl& impl) {
+  const std::string& path = impl.path;
+  if (!impl.archive->has(kManifestEntry))
+    throw FormatError(path, "manifest.json", "missing: a weights .npz needs a 'manifest.json' entry (uint8 array)");
+  if (impl.archive->entry_size(kManifestEntry) > kMaxManifestBytes + 4096)
+    throw FormatError(path, "manifest.json", "entry larger than 16 MiB");
+  const NpyArray text = impl.archive->read(kManifestEntry);
+  if (text.dtype != DType::u8 || text.shape.size() != 1)
+    throw FormatError(path, "manifest.json",
+                      std::string("entry must be a 1-D uint8 array of UTF-8 bytes, got ") + dtype_name(text.dtype) +
+                          " " + text.shape_str());
+  impl.manifest = parse_manifest(std::string(text.bytes.begin(), text.bytes.end()), path + ":manifest.json");
 }
 
 const std::string& WeightsFile::path() const { return impl_->path; }

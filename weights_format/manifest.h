@@ -58,6 +58,9 @@ class WeightsFile {
  public:
   // `path`: a folder holding manifest.json, or a .npz file.
   static WeightsFile open(const std::string& path, const ReadLimits& limits = {});
+  // The bytes of a weights .npz held in memory (e.g. embedded in the binary); `name` labels errors.
+  static WeightsFile open_memory(std::vector<uint8_t> npz_bytes, const std::string& name,
+                                 const ReadLimits& limits = {});
   ~WeightsFile();
   WeightsFile(WeightsFile&&) noexcept;
   WeightsFile& operator=(WeightsFile&&) noexcept;
@@ -82,6 +85,7 @@ class WeightsFile {
  private:
   struct Impl;
   explicit WeightsFile(std::unique_ptr<Impl> impl);
+  static void read_npz_manifest(Impl& impl);  // an archive's manifest.json entry, checked
   std::unique_ptr<Impl> impl_;
 };
 

@@ -172,6 +172,39 @@ PosedSample pose_sample(const body::BodyModel& model, const output::MotionFile& 
 }
 
 // ---------------------------------------------------------------------------------------------
+namespace {
+
+// FID of the generated samples (with in.fid_generated) against in.fid_reference, or a skip with the reason.
+void add_fid(const EvalInputs& in, EvalReport& r) {
+  if (!in.features) {
+    r.skipped.push_back({"fid", "needs reference motions and a motion feature extractor (stacom eval --fid-reference)"});
+    return;
+  }
+  if (in.fid_reference.empty()) {
+    r.skipped.push_back({"fid", "needs reference motions (stacom eval --fid-reference)"});
+    return;
+  }
+  std::vector<const output::MotionFile*> generated{in.generated};
+  generated.insert(generated.end(), in.fid_generated.begin(), in.fid_generated.end());
+  const auto vectors = [](const std::vector<const output::MotionFile*>& files) {
+    int64_t n = 0;
+    for (const output::MotionFile* f : files) n += f->samples;
+    return n;
+  };
+  const int64_t ng = vectors(generated), nr = vectors(in.fid_reference);
+  if (ng < 2 || nr < 2) {
+    r.skipped.push_back({"fid", "needs at least 2 generated and 2 reference samples, got " + std::to_string(ng) +
+                                    " and " + std::to_string(nr)});
+    return;
+  }
+  const double fid = motion_fid(*in.features, generated, in.fid_reference);
+  add_value(r, "fid", "FID", fid, "",
+            std::to_string(ng) + " generated and " + std::to_string(nr) + " reference samples, " +
+                std::to_string(in.features->feature_dim()) + "-d features of " + in.features->name());
+}
+
+}  // namespace
+
 EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
   if (!in.generated) throw std::invalid_argument("evaluate: no generated motion");
   if (!in.body) throw std::invalid_argument("evaluate: no body model");
@@ -341,7 +374,7 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
         "m",
         std::to_string(g.samples * (g.samples - 1) / 2) + " sample pairs, " + std::to_string(opt.diversity_joints) +
             " joints");
-  r.skipped.push_back({"fid", "needs a motion feature extractor (a trained network); none is shipped yet"});
+  add_fid(in, r);
   return r;
 }
 

@@ -7,8 +7,8 @@
 //     motion.npz's contact_valid, or the release's gt_contact.npz);
 //   penetration: the object mesh;  IDF: the object mesh and ground-truth bodies (a motion.npz);
 //   hand drift: planned contacts in the generated file (contact_valid = 1 somewhere);
-//   foot sliding: nothing more;  diversity: at least 2 samples;  FID: a feature extractor (frechet.h; no
-//     trained extractor is shipped yet, so it is always skipped).
+//   foot sliding: nothing more;  diversity: at least 2 samples;  FID: a feature extractor (frechet.h, the shipped
+//     one is motion_features.h) and reference motions, with at least 2 feature vectors on each side.
 // Frames: metrics of the generated motion alone use its valid frames; metrics that compare with the ground
 // truth use the frames both have (the shorter length when they differ) and are valid in both.
 #pragma once
@@ -19,6 +19,7 @@
 
 #include "engine/body/body_model.h"
 #include "engine/geometry/mesh.h"
+#include "engine/metrics/frechet.h"
 #include "engine/metrics/metrics.h"
 #include "engine/output/motion_npz.h"
 
@@ -43,6 +44,11 @@ struct EvalInputs {
   const ContactLabels* truth_contacts = nullptr;  // or ground-truth contacts only
   const geometry::TriMesh* object = nullptr;      // the object in its own frame, metres
   const body::BodyModel* body = nullptr;          // required: poses the vertices (hands, feet, whole body)
+  // FID (frechet.h): the extractor, the reference motions, and generated motions pooled with `generated`'s
+  // samples (every sample of every file is one feature vector; each side needs at least 2).
+  const MotionFeatureExtractor* features = nullptr;
+  std::vector<const output::MotionFile*> fid_reference;
+  std::vector<const output::MotionFile*> fid_generated;
 };
 
 struct EvalOptions {

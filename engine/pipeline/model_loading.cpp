@@ -1,4 +1,4 @@
-// engine/pipeline/model_loading.cpp — Engine::load's stage: the networks (or their seeded random defaults), the
+// engine/pipeline/model_loading.cpp — Engine::load's stage: the networks (or the embedded trained defaults), the
 // BPS bases, the body model with its Halpe regressor, and the SMPL-X module state a converted checkpoint carries.
 #include <cmath>
 #include <cstdio>
@@ -8,7 +8,7 @@
 
 #include "engine/body/synthetic_body.h"
 #include "engine/geometry/bps.h"
-#include "engine/models/test_models.h"
+#include "engine/models/default_models.h"
 #include "engine/pipeline/pipeline.h"
 #include "engine/pipeline/stages.h"
 #include "engine/random.h"
@@ -49,31 +49,23 @@ bool trained(const nlohmann::json& provenance) {
   return !(it != provenance.end() && it->is_boolean() && !it->get<bool>());
 }
 
-// One network (velocity transformer or contact regressor) from `path`, or, when `path` is empty, its seeded
-// random full-size default; records the provenance, the BPS basis the file carries and a description line.
-template <class Model, class MakeDefault>
-void load_network(const std::string& path, const char* label, std::optional<Model>& model, Tensor& basis,
-                  nlohmann::json& provenance, bool& untrained, std::vector<std::string>& description,
-                  MakeDefault make_default) {
-  if (path.empty()) {
-    model.emplace(make_default());
-    provenance = {{"source", "random test weights"},
-                  {"generator", "stacom test-weight hash (weights_format/SPEC.md section 8)"},
-                  {"seed", kDefaultWeightsSeed},
-                  {"trained", false}};
-    untrained = true;
-    description.push_back(std::string(label) +
-                          " weights: embedded default = seeded RANDOM full-size weights (not a trained model)");
-    return;
-  }
-  const wf::WeightsFile file = wf::WeightsFile::open(path);
+// One network (velocity transformer or contact regressor) from `path`, or, when `path` is empty, the embedded
+// default this project trained (models/default, engine/models/default_models.h); records the provenance, the BPS
+// basis the file carries and a description line.
+template <class Model>
+void load_network(const std::string& path, const char* label, models::DefaultModel fallback,
+                  std::optional<Model>& model, Tensor& basis, nlohmann::json& provenance, bool& untrained,
+                  std::vector<std::string>& description) {
+  const wf::WeightsFile file = path.empty() ? models::open_default_model(fallback) : wf::WeightsFile::open(path);
   model.emplace(Model::load(file));
   if (auto b = manifest_bps_basis(file, model->config().bps_dim)) basis = *b;
   provenance = provenance_of(file.manifest().provenance);
   const bool is_trained = trained(file.manifest().provenance);
   untrained = untrained || !is_trained;
-  description.push_back(std::string(label) + " weights: " + path + " (" + file.manifest().architecture + ")" +
-                        (is_trained ? "" : ": seeded RANDOM test weights, not a trained model"));
+  std::string line = std::string(label) + " weights: " + file.path() + " (" + file.manifest().architecture + ")";
+  if (!is_trained) line += ": seeded RANDOM test weights, not a trained model";
+  else if (path.empty()) line += ", trained by this project on procedural data (stacom synth), not on captured motion";
+  description.push_back(line);
 }
 
 // What a converted release checkpoint carries of its SMPL-X module (smpl.model.*): the parameters that its
@@ -162,19 +154,29 @@ Models load_models(const EngineOptions& options) {
                                &options.halpe_regressor, &options.body_disc_weights, &options.interaction_disc_weights})
     if (!p->empty() && !fs::exists(*p)) throw wf::FormatError(*p, "file", "does not exist");
 
-  load_network(options.motion_weights, "motion", e.velocity, e.motion_basis, e.motion_provenance, e.untrained,
-               e.description,
-               [] { return models::make_test_velocity(models::VelocityConfig::full(), kDefaultWeightsSeed); });
-  load_network(options.contact_weights, "contact", e.contact, e.contact_basis, e.contact_provenance, e.untrained,
-               e.description,
-               [] { return models::make_test_contact(models::ContactConfig::full(), kDefaultWeightsSeed); });
+  load_network(options.motion_weights, "motion", models::DefaultModel::Velocity, e.velocity, e.motion_basis,
+               e.motion_provenance, e.untrained, e.description);
+  load_network(options.contact_weights, "contact", models::DefaultModel::Contact, e.contact, e.contact_basis,
+               e.contact_provenance, e.untrained, e.description);
+  // The default discriminators were trained against the default motion network's samples: they come with it (so
+  // --prior-guidance needs no further flags), and only with it.
+  const bool default_priors =
+      options.motion_weights.empty() && options.body_disc_weights.empty() && options.interaction_disc_weights.empty();
   if (!options.body_disc_weights.empty()) {
     e.body_disc.emplace(models::AMPDiscriminator::load(options.body_disc_weights));
     e.description.push_back("body discriminator: " + options.body_disc_weights);
+  } else if (default_priors) {
+    e.body_disc.emplace(models::AMPDiscriminator::load(models::open_default_model(models::DefaultModel::BodyDiscriminator)));
+    e.description.push_back("body discriminator: " + models::default_model_name(models::DefaultModel::BodyDiscriminator));
   }
   if (!options.interaction_disc_weights.empty()) {
     e.interaction_disc.emplace(models::InteractionAMPDiscriminator::load(options.interaction_disc_weights));
     e.description.push_back("interaction discriminator: " + options.interaction_disc_weights);
+  } else if (default_priors) {
+    e.interaction_disc.emplace(models::InteractionAMPDiscriminator::load(
+        models::open_default_model(models::DefaultModel::InteractionDiscriminator)));
+    e.description.push_back("interaction discriminator: " +
+                            models::default_model_name(models::DefaultModel::InteractionDiscriminator));
   }
   // A basis the weights do not carry: ours, uniform in the unit ball (geometry/bps.h; not numpy's basis).
   for (auto [basis, dim] : {std::pair{&e.motion_basis, e.velocity->config().bps_dim},

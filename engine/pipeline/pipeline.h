@@ -21,7 +21,6 @@ inline constexpr uint64_t kGeometryStreamContactBps = 1;      // 4096 fresh samp
 inline constexpr uint64_t kGeometryStreamMotionBps = 2;       // 4096 fresh samples → the motion model's BPS
 inline constexpr uint64_t kBpsBasisSeed = 42;                 // a basis when the weights do not carry one
 inline constexpr int64_t kDefaultAffordanceSamples = 1024;    // N of the release's demo
-inline constexpr uint64_t kDefaultWeightsSeed = 1;            // the embedded default's random weights
 
 // Writes the three files (see Engine::write_outputs).
 void write_generation_outputs(const body::BodyModel& body, const Generation& generation, const ObjectInput& object,

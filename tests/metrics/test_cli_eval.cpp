@@ -102,8 +102,16 @@ TEST_CASE("stacom eval --json equals evaluate() on the same files; the table lis
   const test::CliRun table = run_stacom("eval --generated " + dir + "/gen.npz", dir);
   REQUIRE(table.exit_code == 0);
   for (const char* part : {"foot sliding", "diversity", "skipped:", "contact", "needs the object mesh (--object)",
-                           "fid", "none is shipped yet", "synthetic stand-in body"})
+                           "fid", "needs reference motions", "(stacom eval --fid-reference)", "synthetic stand-in body"})
     CHECK_MESSAGE(table.out.find(part) != std::string::npos, part);
+  // FID options without references, and motions too short for the feature extractor: one line, exit 3.
+  const test::CliRun lone = run_stacom("eval --generated " + dir + "/gen.npz --fid-generated " + dir + "/gen.npz", dir);
+  CHECK(lone.exit_code == 3);
+  CHECK(lone.err.find("need --fid-reference") != std::string::npos);
+  const test::CliRun short_motion =
+      run_stacom("eval --generated " + dir + "/gen.npz --fid-reference " + dir + "/gen.npz", dir);
+  CHECK(short_motion.exit_code == 3);
+  CHECK(short_motion.err.find("at least 13 valid frames") != std::string::npos);
 }
 
 TEST_CASE("stacom eval against the release's gt_contact.npz") {

@@ -4,9 +4,11 @@
 //
 // A metric whose inputs are missing is listed under "skipped" with the reason (exit 0); a malformed or
 // missing input file is an error (one line, exit 3), as everywhere in the tool.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -16,6 +18,8 @@
 #include "engine/errors.h"
 #include "engine/geometry/mesh.h"
 #include "engine/metrics/evaluate.h"
+#include "engine/metrics/motion_features.h"
+#include "engine/models/default_models.h"
 #include "engine/output/motion_npz.h"
 #include "engine/stability/physical_check.h"
 #include "engine/stability/stage.h"
@@ -37,7 +41,34 @@ struct EvalArgs {
   double object_mass = 5.0;  // kg, for --physics
   std::string physics_collision = "hull";
   std::string physics_root = "kinematic";
+  std::vector<std::string> fid_reference, fid_generated;  // motion.npz files or folders
+  std::string fid_features;                               // weights; empty: the embedded default
 };
+
+// The motion.npz files a --fid-* argument names: a file itself; a data set folder (index.json): its written
+// sequences' <id>.npz; any other folder: every motion.npz below it, in path order.
+std::vector<std::string> motion_files(const std::string& path, const char* option) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return {path};
+  if (!fs::is_directory(path, ec)) throw wf::FormatError(path, "file", std::string(option) + ": does not exist");
+  std::vector<std::string> files;
+  const fs::path index = fs::path(path) / "index.json";
+  if (fs::is_regular_file(index, ec)) {
+    std::ifstream in(index);
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (!j.is_object() || !j.contains("sequences") || !j["sequences"].is_array())
+      throw wf::FormatError(index.string(), "sequences", "expected a data set index (docs/SYNTH.md)");
+    for (const nlohmann::json& s : j["sequences"])
+      if (s.is_object() && s.value("written", false) && s.contains("id") && s["id"].is_string())
+        files.push_back((fs::path(path) / (s["id"].get<std::string>() + ".npz")).string());
+  } else {
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(path))
+      if (e.is_regular_file() && e.path().filename() == "motion.npz") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+  }
+  if (files.empty()) throw wf::FormatError(path, "file", std::string(option) + ": holds no motion.npz");
+  return files;
+}
 
 // The physical check's figures as metrics of the report (sample 0).
 physics::TrackingReport add_physical_check(const EvalArgs& a, const body::BodyModel& model,
@@ -199,6 +230,22 @@ void run_eval(const EvalArgs& a) {
   in.truth_contacts = truth_contacts ? &*truth_contacts : nullptr;
   in.object = object ? &object->mesh : nullptr;
   in.body = loaded_body ? &*loaded_body : &body::default_body_model();
+  std::vector<output::MotionFile> fid_reference, fid_generated;
+  std::optional<metrics::LearnedMotionFeatures> features;
+  if (!a.fid_reference.empty()) {
+    for (const std::string& p : a.fid_reference)
+      for (const std::string& f : motion_files(p, "--fid-reference")) fid_reference.push_back(output::read_motion_npz(f));
+    for (const std::string& p : a.fid_generated)
+      for (const std::string& f : motion_files(p, "--fid-generated")) fid_generated.push_back(output::read_motion_npz(f));
+    features = a.fid_features.empty()
+                   ? metrics::LearnedMotionFeatures::load(models::open_default_model(models::DefaultModel::MotionFeatures))
+                   : metrics::LearnedMotionFeatures::load(a.fid_features);
+    in.features = &*features;
+    for (const output::MotionFile& m : fid_reference) in.fid_reference.push_back(&m);
+    for (const output::MotionFile& m : fid_generated) in.fid_generated.push_back(&m);
+  } else if (!a.fid_generated.empty() || !a.fid_features.empty()) {
+    throw InputError("--fid-generated and --fid-features need --fid-reference");
+  }
   metrics::EvalOptions options;
   options.foot.floor_height = a.floor_height;
   if (a.physics && !object) throw InputError("--physics needs --object (the mesh the people carry)");
@@ -220,7 +267,7 @@ void add_eval_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "eval",
       "Metrics of a generated motion.npz against a ground truth: contact accuracy/precision/recall/F1, "
-      "penetration, IDF, hand drift, foot sliding, diversity (docs/ARCHITECTURE.md §5b)");
+      "penetration, IDF, hand drift, foot sliding, diversity, FID (docs/ARCHITECTURE.md §5b)");
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("--generated", a->generated, "the generated motion.npz")->required();
   cmd->add_option("--ground-truth", a->ground_truth,
@@ -231,6 +278,12 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--body-model", a->body_model,
                   "SMPL-X .npz used to pose the bodies (default: the synthetic stand-in body)");
   cmd->add_option("--floor-height", a->floor_height, "floor height (world Y) for foot sliding, metres (default 0)");
+  cmd->add_option("--fid-reference", a->fid_reference,
+                  "FID: reference motions (motion.npz files, data set folders, or folders searched for motion.npz)");
+  cmd->add_option("--fid-generated", a->fid_generated,
+                  "FID: more generated motions pooled with --generated's samples (files or folders)");
+  cmd->add_option("--fid-features", a->fid_features,
+                  "FID: the motion feature extractor's weights (default: the embedded models/default/motion_features.npz)");
   cmd->add_flag("--json", a->json, "print one JSON object instead of the table (with --physics: per frame too)");
   cmd->add_flag("--physics", a->physics,
                 "also simulate the motion: people tracking it under PD, the object free; report whether it stays "

@@ -2,8 +2,8 @@
 // --output-dir as motion.npz, scene.glb and preview.png. A thin user of engine/stacom.h: it parses the flags
 // (named as the release's demo names them where the release has them), checks what can be checked before the
 // slow part (files exist and have a known extension, the output folder is writable), runs the engine and
-// reports. With no arguments it runs the embedded default (procedural box, lift-and-carry, synthetic body,
-// seeded random weights) and says so.
+// reports. With no arguments it runs the embedded default (procedural box, lift-and-carry, synthetic body, the
+// default models this project trained on procedural data, models/default) and says so.
 //
 // Errors: bad input → wf::FormatError / InputError (exit 3), output → OutputError (exit 4), anything else is
 // rethrown as InternalError (exit 5); main.cpp prints the one-line message.
@@ -127,9 +127,9 @@ void add_generate_command(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--contacts-file", a->files.contacts, "contacts in the gt_contact.npz layout (points, valid)");
   c->add_option("--motion-weights", a->engine.motion_weights,
-                "velocity network weights (folder or .npz; default: seeded random weights, not trained)");
+                "velocity network weights (folder or .npz; default: the embedded models/default/velocity.npz, trained on procedural data)");
   c->add_option("--contact-weights", a->engine.contact_weights,
-                "contact regressor weights (folder or .npz; default: seeded random weights, not trained)");
+                "contact regressor weights (folder or .npz; default: the embedded models/default/contact.npz, trained on procedural data)");
   c->add_option("--body-disc-weights", a->engine.body_disc_weights, "body discriminator weights for --prior-guidance");
   c->add_option("--interaction-disc-weights", a->engine.interaction_disc_weights,
                 "interaction discriminator weights for --prior-guidance");

@@ -25,6 +25,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "reference"))
 
 WINDOW = 128
+FEATURE_DIM = 235  # the release's person vector
 MOTION_TYPES = ["lift", "carry-straight", "carry-turn", "rotate"]
 STD_FLOOR = 1e-6  # per-dim floor of the statistics (RELEASE_TRAINING.md §6)
 

@@ -49,7 +49,10 @@ def main(argv=None):
     ap.add_argument("--synth-count", type=int, required=True)
     ap.add_argument("--synth-frames", type=int, default=160)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--only", nargs="+", choices=["velocity", "contact", "discriminators", "features"],
+                    help="export only these (default: all)")
     args = ap.parse_args(argv)
+    want = set(args.only or ["velocity", "contact", "discriminators", "features"])
     ck = pathlib.Path(args.ckpt_dir)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -58,21 +61,38 @@ def main(argv=None):
         raise SystemExit("the training arrays were not made with the converter's BPS basis (--bps-basis of "
                          "stacom training-data must be convert_checkpoint.bps_basis())")
 
+    if "velocity" in want:
+        export_velocity(args, ck, out)
+    if "contact" in want:
+        export_contact(args, ck, out)
+    if "discriminators" in want:
+        export_discriminators(args, ck, out)
+    if "features" in want:
+        export_features(args, ck, out)
+    for p in sorted(out.glob("*.npz")):
+        print(f"{p}: {p.stat().st_size / 1e6:.2f} MB")
+
+
+def export_velocity(args, ck, out):
     v = torch.load(ck / f"{args.velocity_name}.pt")
     cfg = rm.VelocityConfig(**v["config"])
     velocity = rm.VelocityTransformer(cfg)
-    velocity.load_state_dict(v["model"])
+    velocity.load_state_dict(v.get("ema", v["model"]))  # the EMA weights, when the run kept them
     extra = {"size": {"d_model": cfg.d_model, "layers": cfg.num_layers, "heads": cfg.num_heads, "ff": cfg.ff_size,
                       "cond": cfg.cond_dim, "time_fourier": cfg.time_fourier_dim},
              "normalisation": "mean/std of the training split's valid person-frames (std floored at 1e-6)",
              "objective": "60·(flow MSE + valid-masked L1 on x1_hat)" +
                           (f" + 60·{v['args']['interaction_prior']}·interaction prior"
                            if v["args"].get("interaction_prior") else ""),
-             "training_sequences": v["train_sequences"], "training_objects": v["train_objects"]}
+             "training_sequences": v["train_sequences"], "training_objects": v["train_objects"],
+             "weights": ("exponential moving average, decay %g" % v["args"]["ema"]) if "ema" in v and
+                        v["args"].get("ema") else "the optimiser's last iterate"}
     cc.write_model(out / "velocity.npz", "velocity", velocity,
                    provenance("train_velocity.py", args, v, last_row(ck / f"{args.velocity_name}_loss.csv"), extra),
                    as_npz=True)
 
+
+def export_contact(args, ck, out):
     c = torch.load(ck / "contact.pt")
     contact = rm.ContactPointGenerator(rm.ContactConfig(**c["config"]))
     contact.load_state_dict(c["model"])
@@ -81,6 +101,8 @@ def main(argv=None):
                               {"loss": "sum s*|p_hat-p|^2 / max(sum s, 1) + BCEWithLogits(logit, s) on valid frames"}),
                    as_npz=True)
 
+
+def export_discriminators(args, ck, out):
     d = torch.load(ck / "discriminators.pt")
     body = rm.AMPDiscriminator(rm.BodyDiscConfig(**d["body_config"]))
     body.load_state_dict(d["body"])
@@ -97,6 +119,8 @@ def main(argv=None):
                               {k: v for k, v in drow.items() if "interaction" in k or k == "step"}, fakes),
                    as_npz=True)
 
+
+def export_features(args, ck, out):
     f = torch.load(ck / "features.pt")
     feats = tf.MotionFeatures()
     feats.load_state_dict(f["model"])
@@ -107,8 +131,6 @@ def main(argv=None):
     cc.write_weights(out / "motion_features.npz", "stacom-motion-features", config, tensors, None,
                      provenance("train_features.py", args, f, last_row(ck / "features_loss.csv"),
                                 {"task": "classify the motion type of a 128-frame window"}), as_npz=True)
-    for p in sorted(out.glob("*.npz")):
-        print(f"{p}: {p.stat().st_size / 1e6:.2f} MB")
 
 
 if __name__ == "__main__":

@@ -117,7 +117,7 @@ def main(argv=None):
                      "train_distance_m": tr[4], "val_loss": va[0], "val_anchor": va[1], "val_bce": va[2],
                      "val_accuracy": va[3], "val_distance_m": va[4]})
             print(f"step {step}: train {tr[0]:.4f} (acc {tr[3]:.3f}, {tr[4]:.3f} m) | val {va[0]:.4f} "
-                  f"(acc {va[3]:.3f}, {va[4]:.3f} m) | {(time.time() - last) / args.eval_every:.2f} s/step", flush=True)
+                  f"(acc {va[3]:.3f}, {va[4]:.3f} m) | {(time.time() - last) / len(running):.2f} s/step", flush=True)
             running, last = [], time.time()
             save()
     save()

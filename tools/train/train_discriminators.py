@@ -26,7 +26,7 @@ def load_velocity(path):
     state = torch.load(path)
     cfg = rm.VelocityConfig(**state["config"])
     model = rm.VelocityTransformer(cfg)
-    model.load_state_dict(state["model"])
+    model.load_state_dict(state.get("ema", state["model"]))  # the weights export_defaults.py ships
     model.eval()
     return model
 

@@ -6,7 +6,7 @@ non-saturating reward term with a trained interaction discriminator. AdamW (wd 0
 gradient clipping, a fixed seed. Resumable: run it again with the same --ckpt-dir and it goes on from its last
 checkpoint until --steps. Logs train/validation losses to <ckpt-dir>/velocity_loss.csv.
 
-    /usr/bin/python3 tools/train/train_velocity.py --data TRAINING_ARRAYS --ckpt-dir CKPT --minutes 55
+    /usr/bin/python3 tools/train/train_velocity.py --data TRAINING_ARRAYS --ckpt-dir CKPT --threads 2
 """
 import argparse
 import copy
@@ -69,18 +69,19 @@ def main(argv=None):
     ap.add_argument("--data", nargs="+", required=True, help="folders written by stacom training-data (training split)")
     ap.add_argument("--ckpt-dir", required=True, help="checkpoints and the loss CSV (outside the repository)")
     ap.add_argument("--name", default="velocity")
-    ap.add_argument("--minutes", type=float, default=55.0, help="this run's time budget; checkpoint and stop after it")
-    ap.add_argument("--steps", type=int, default=6000, help="total optimiser steps of the schedule (over all runs)")
-    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--minutes", type=float, default=58.0, help="this run's time budget; checkpoint and stop after it")
+    ap.add_argument("--steps", type=int, default=4000, help="total optimiser steps of the schedule (over all runs)")
+    ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--lr", type=float, default=5e-4)
     ap.add_argument("--warmup", type=int, default=200)
     ap.add_argument("--weight-decay", type=float, default=0.01)
     ap.add_argument("--clip", type=float, default=60.0, help="gradient-norm clip of the 60-scaled loss")
     ap.add_argument("--stride", type=int, default=16, help="window stride in frames")
-    ap.add_argument("--d-model", type=int, default=128)
-    ap.add_argument("--layers", type=int, default=4)
+    ap.add_argument("--d-model", type=int, default=256,
+                    help="token width; at least 238 (235 + 3 inputs): at t = 0 the network must pass all of x0 through")
+    ap.add_argument("--layers", type=int, default=1)
     ap.add_argument("--heads", type=int, default=4)
-    ap.add_argument("--ff", type=int, default=256)
+    ap.add_argument("--ff", type=int, default=512)
     ap.add_argument("--cond", type=int, default=64)
     ap.add_argument("--time-fourier", type=int, default=64)
     ap.add_argument("--interaction-prior", type=float, default=0.0,
@@ -88,11 +89,14 @@ def main(argv=None):
     ap.add_argument("--interaction-disc", help="checkpoint of train_discriminators.py (its interaction network)")
     ap.add_argument("--ema", type=float, default=0.999, help="decay of the weights' exponential moving average "
                     "(what export_defaults.py ships); 0 = none")
-    ap.add_argument("--eval-every", type=int, default=200)
-    ap.add_argument("--val-windows", type=int, default=96)
+    ap.add_argument("--eval-every", type=int, default=100)
+    ap.add_argument("--val-windows", type=int, default=48)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--threads", type=int, default=0)
     args = ap.parse_args(argv)
+    if args.d_model < common.FEATURE_DIM + 3:
+        print(f"warning: --d-model {args.d_model} < {common.FEATURE_DIM + 3}: the network cannot carry the noise x0 "
+              "through to the velocity it must output, and its samples stay noisy (docs/TRAINING.md §2)", flush=True)
     if args.threads:
         torch.set_num_threads(args.threads)
     common.seed_everything(args.seed)
@@ -165,7 +169,7 @@ def main(argv=None):
             run.log({"step": step, "seconds": round(time.time() - run.start, 1), "lr": opt.param_groups[0]["lr"],
                      "train_flow": f, "train_l1": l, "train_prior": pr, "train_loss": f + l, "val_loss": v, "val_loss_ema": v_ema,
                      "grad_norm": float(norm)})
-            print(f"step {step}: train flow {f:.4f} l1 {l:.4f} | val {v:.4f} (EMA {v_ema:.4f}) | {(time.time() - last) / args.eval_every:.2f} s/step",
+            print(f"step {step}: train flow {f:.4f} l1 {l:.4f} | val {v:.4f} (EMA {v_ema:.4f}) | {(time.time() - last) / len(running):.2f} s/step",
                   flush=True)
             running, last = [], time.time()
             save()
