@@ -72,7 +72,9 @@ def main(argv=None):
     ap.add_argument("--physics-count", type=int, default=0, help="test sequences for the physics row (0 = --count)")
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--methods", nargs="+", default=METHODS)
+    ap.add_argument("--methods", nargs="+", default=METHODS, choices=METHODS,
+                    help="methods to run (processes with different methods may share --work)")
+    ap.add_argument("--table-only", action="store_true", help="only print the table of what --work holds")
     args = ap.parse_args(argv)
     work = pathlib.Path(args.work)
     work.mkdir(parents=True, exist_ok=True)
@@ -90,7 +92,7 @@ def main(argv=None):
     cases.append(("demo", "demo", str(demo / "box001.obj"), str(demo / "trajectory.npy"), str(demo / "affordance.npz"),
                   str(demo / "gt_contact.npz")))
     results = {}
-    for method in args.methods:
+    for method in [] if args.table_only else args.methods:
         for k, (split, cid, mesh, traj, affordance, truth) in enumerate(cases):
             if method == "physics" and split == "test" and args.physics_count and k >= args.physics_count:
                 continue
@@ -106,7 +108,11 @@ def main(argv=None):
             files = [str(work / method / r["id"] / "motion.npz") for r in results[method].get(split, [])]
             total = sum(r["samples"] for r in results[method].get(split, []))
             results[method][f"{split}_fid"] = fid(args, files) if total >= 2 else None
-    (work / "results.json").write_text(json.dumps(results, indent=1))
+        (work / f"results_{method}.json").write_text(json.dumps(results[method], indent=1))
+    for method in METHODS:  # what this and other processes finished
+        path = work / f"results_{method}.json"
+        if path.exists():
+            results[method] = json.loads(path.read_text())
 
     lines = []
     for split, title in (("test", f"procedural test split ({len(sequences)} held-out objects)"),
@@ -114,8 +120,8 @@ def main(argv=None):
         lines.append(f"\n**{title}**\n")
         lines.append("| method | " + " | ".join(label for _, label in METRICS) + " |")
         lines.append("|---|" + "---|" * len(METRICS))
-        for method in args.methods:
-            rows = results.get(method, {}).get(split, [])
+        for method in [m for m in METHODS if m in results]:
+            rows = results[method].get(split, [])
             cells = []
             for key, _ in METRICS:
                 if key == "fid":

@@ -49,6 +49,9 @@ def main(argv=None):
     ap.add_argument("--synth-count", type=int, required=True)
     ap.add_argument("--synth-frames", type=int, default=160)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--contact-guidance", type=float, default=None,
+                    help="the velocity manifest's default contact-guidance weight (the release's is 200), chosen on "
+                         "the validation objects (docs/TRAINING.md §6)")
     ap.add_argument("--only", nargs="+", choices=["velocity", "contact", "discriminators", "features"],
                     help="export only these (default: all)")
     args = ap.parse_args(argv)
@@ -87,9 +90,17 @@ def export_velocity(args, ck, out):
              "training_sequences": v["train_sequences"], "training_objects": v["train_objects"],
              "weights": ("exponential moving average, decay %g" % v["args"]["ema"]) if "ema" in v and
                         v["args"].get("ema") else "the optimiser's last iterate"}
-    cc.write_model(out / "velocity.npz", "velocity", velocity,
-                   provenance("train_velocity.py", args, v, last_row(ck / f"{args.velocity_name}_loss.csv"), extra),
-                   as_npz=True)
+    if args.contact_guidance is not None:
+        extra["sampler"] = {"contact_guidance": args.contact_guidance,
+                            "why": "chosen on the validation objects; the release's 200 is for its statistics"}
+    path = cc.write_model(out / "velocity.npz", "velocity", velocity,
+                          provenance("train_velocity.py", args, v, last_row(ck / f"{args.velocity_name}_loss.csv"),
+                                     extra), as_npz=True)
+    if args.contact_guidance is not None:  # the sampler defaults live in the manifest's config
+        manifest, tensors = cc.read_weights(path)
+        manifest["config"]["sampler"]["contact_guidance"] = args.contact_guidance
+        cc.write_weights(path, manifest["architecture"], manifest["config"], tensors, manifest["normalisation"],
+                         manifest["provenance"], True, manifest["bps"])
 
 
 def export_contact(args, ck, out):
