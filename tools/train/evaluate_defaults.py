@@ -11,7 +11,7 @@ the surface), hand drift, penetration, IDF, foot sliding, FID (against the test 
 samples of a method pooled) and diversity (batches of --batch samples; the baseline has one sample).
 
     /usr/bin/python3 tools/train/evaluate_defaults.py --stacom build/tools/stacom --test TEST_SPLIT \
-        --demo ../shared/data/stacom_test01 --random-weights RANDOM --work WORK --count 40
+        --demo ../shared/data/stacom_test01 --random-weights RANDOM --work WORK --count 16 --physics-count 8
 """
 import argparse
 import json
@@ -68,7 +68,7 @@ def main(argv=None):
     ap.add_argument("--demo", required=True, help="the release's demo case folder (box001.obj, trajectory.npy, ...)")
     ap.add_argument("--random-weights", required=True)
     ap.add_argument("--work", required=True)
-    ap.add_argument("--count", type=int, default=40, help="test sequences (the first written ones)")
+    ap.add_argument("--count", type=int, default=16, help="test sequences (the first written ones)")
     ap.add_argument("--physics-count", type=int, default=0, help="test sequences for the physics row (0 = --count)")
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--seed", type=int, default=1)
