@@ -154,6 +154,18 @@ class Run:
             return torch.load(self.ckpt)
         return None
 
+    def resume(self, modules: dict):
+        """Loads each {checkpoint key: module or optimiser} of the last checkpoint that has the key.
+        Returns (step, the checkpoint or None); step 0 without a checkpoint."""
+        state = self.load()
+        if state is None:
+            return 0, None
+        for key, module in modules.items():
+            if key in state:
+                module.load_state_dict(state[key])
+        print(f"resumed at step {state['step']}", flush=True)
+        return state["step"], state
+
     def save(self, state: dict):
         tmp = self.ckpt.with_suffix(".tmp")
         torch.save(state, tmp)
@@ -184,6 +196,26 @@ def cosine_lr(step: int, total: int, peak: float, warmup: int, floor: float = 1e
         return peak * (step + 1) / warmup
     p = min(1.0, (step - warmup) / max(1, total - warmup))
     return floor + (peak - floor) * 0.5 * (1.0 + math.cos(math.pi * p))
+
+
+def run_arguments(ap, name: str, minutes: float, steps: int, data_help: str = "folders written by stacom training-data"):
+    """The options every training script has: data, checkpoint folder and name, time budget, schedule length,
+    evaluation interval, seed and threads."""
+    ap.add_argument("--data", nargs="+", required=True, help=data_help)
+    ap.add_argument("--ckpt-dir", required=True, help="checkpoints and the loss CSV (outside the repository)")
+    ap.add_argument("--name", default=name, help="checkpoint <name>.pt and log <name>_loss.csv")
+    ap.add_argument("--minutes", type=float, default=minutes, help="this run's time budget; checkpoint and stop after it")
+    ap.add_argument("--steps", type=int, default=steps, help="total optimiser steps of the schedule (over all runs)")
+    ap.add_argument("--eval-every", type=int, default=100, help="steps between validation, log row and checkpoint")
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--threads", type=int, default=0, help="torch threads (0: torch's default)")
+
+
+def start(args):
+    """Threads and seeds from run_arguments' options."""
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    seed_everything(args.seed)
 
 
 def seed_everything(seed: int):

@@ -37,11 +37,7 @@ def contact_losses(model, b):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", nargs="+", required=True)
-    ap.add_argument("--ckpt-dir", required=True)
-    ap.add_argument("--name", default="contact")
-    ap.add_argument("--minutes", type=float, default=30.0)
-    ap.add_argument("--steps", type=int, default=3000)
+    common.run_arguments(ap, "contact", minutes=30.0, steps=3000)
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--points", type=int, default=256, help="surface samples per window in training")
     ap.add_argument("--lr", type=float, default=5e-4)
@@ -53,14 +49,9 @@ def main(argv=None):
     ap.add_argument("--layers", type=int, default=2)
     ap.add_argument("--ff", type=int, default=128)
     ap.add_argument("--point-features", type=int, default=32)
-    ap.add_argument("--eval-every", type=int, default=100)
     ap.add_argument("--val-windows", type=int, default=64)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--threads", type=int, default=0)
     args = ap.parse_args(argv)
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    common.seed_everything(args.seed)
+    common.start(args)
     train, val = common.split_train_validation(args.data, args.stride)
     cfg = rm.ContactConfig(hidden_dim=args.hidden, num_heads=args.heads, num_layers=args.layers, ff_size=args.ff,
                            point_feat_dim=args.point_features, bps_dim=train.basis.shape[0])
@@ -68,13 +59,7 @@ def main(argv=None):
     model.train()
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=0.01)
     run = common.Run(args.ckpt_dir, args.name, args.minutes)
-    step = 0
-    state = run.load()
-    if state is not None:
-        model.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
-        step = state["step"]
-        print(f"resumed at step {step}", flush=True)
+    step, _ = run.resume({"model": model, "optimizer": opt})
     rng = np.random.default_rng(args.seed + step)
     val_windows = list(range(0, len(val), max(1, len(val) // args.val_windows)))[:args.val_windows]
     val_rng_seed = 2024

@@ -64,25 +64,16 @@ def lsgan(d_real, d_fake):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", nargs="+", required=True)
+    common.run_arguments(ap, "discriminators", minutes=15.0, steps=2000)
     ap.add_argument("--velocity", required=True, help="train_velocity.py checkpoint that makes the fakes")
-    ap.add_argument("--ckpt-dir", required=True)
-    ap.add_argument("--name", default="discriminators")
-    ap.add_argument("--minutes", type=float, default=15.0)
-    ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--fake-windows", type=int, default=192)
     ap.add_argument("--rows", type=int, default=512, help="person-frames (and frame pairs) per side per step")
     ap.add_argument("--lr", type=float, default=1e-4)
     ap.add_argument("--body-channels", type=int, default=16)
     ap.add_argument("--body-hidden", type=int, default=256)
     ap.add_argument("--interaction-hidden", type=int, nargs=2, default=[128, 64])
-    ap.add_argument("--eval-every", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--threads", type=int, default=0)
     args = ap.parse_args(argv)
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    common.seed_everything(args.seed)
+    common.start(args)
     train, val = common.split_train_validation(args.data, 16)
     run = common.Run(args.ckpt_dir, args.name, args.minutes)
     pool_path = run.dir / f"{args.name}_fakes.pt"
@@ -110,14 +101,7 @@ def main(argv=None):
                                                                     hidden2=args.interaction_hidden[1]))
     opt_b = torch.optim.Adam(body.parameters(), lr=args.lr, betas=(0.5, 0.999))
     opt_i = torch.optim.Adam(inter.parameters(), lr=args.lr, betas=(0.5, 0.999))
-    step = 0
-    state = run.load()
-    if state is not None:
-        body.load_state_dict(state["body"])
-        inter.load_state_dict(state["interaction"])
-        opt_b.load_state_dict(state["opt_body"])
-        opt_i.load_state_dict(state["opt_interaction"])
-        step = state["step"]
+    step, _ = run.resume({"body": body, "interaction": inter, "opt_body": opt_b, "opt_interaction": opt_i})
     gen = torch.Generator().manual_seed(args.seed + step)
 
     def pick(t):

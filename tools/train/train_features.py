@@ -42,21 +42,13 @@ def load_windows(folders, stride, keep):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", nargs="+", required=True, help="stacom synth data set folders (training split)")
-    ap.add_argument("--ckpt-dir", required=True)
-    ap.add_argument("--name", default="features")
-    ap.add_argument("--minutes", type=float, default=10.0)
-    ap.add_argument("--steps", type=int, default=4000)
+    common.run_arguments(ap, "features", minutes=10.0, steps=4000,
+                         data_help="stacom synth data set folders (training split)")
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--lr", type=float, default=2e-3)
     ap.add_argument("--stride", type=int, default=16)
-    ap.add_argument("--eval-every", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--threads", type=int, default=0)
     args = ap.parse_args(argv)
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    common.seed_everything(args.seed)
+    common.start(args)
     xtr, ytr, _ = load_windows(args.data, args.stride, lambda s: common.object_fold(s["object"]) != 0)
     xva, yva, _ = load_windows(args.data, common.WINDOW, lambda s: common.object_fold(s["object"]) == 0)
     model = MotionFeatures()
@@ -65,12 +57,7 @@ def main(argv=None):
     model.input_std.copy_(flat.std(0).clamp(min=1e-3))
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=0.01)
     run = common.Run(args.ckpt_dir, args.name, args.minutes)
-    step = 0
-    state = run.load()
-    if state is not None:
-        model.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
-        step = state["step"]
+    step, _ = run.resume({"model": model, "optimizer": opt})
     gen = torch.Generator().manual_seed(args.seed + step)
     print(f"{len(xtr)} training windows, {len(xva)} validation windows", flush=True)
 

@@ -66,11 +66,8 @@ def validation_loss(model, val, windows, batch, seed):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", nargs="+", required=True, help="folders written by stacom training-data (training split)")
-    ap.add_argument("--ckpt-dir", required=True, help="checkpoints and the loss CSV (outside the repository)")
-    ap.add_argument("--name", default="velocity")
-    ap.add_argument("--minutes", type=float, default=58.0, help="this run's time budget; checkpoint and stop after it")
-    ap.add_argument("--steps", type=int, default=4000, help="total optimiser steps of the schedule (over all runs)")
+    common.run_arguments(ap, "velocity", minutes=58.0, steps=4000,
+                         data_help="folders written by stacom training-data (training split)")
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--lr", type=float, default=5e-4)
     ap.add_argument("--warmup", type=int, default=200)
@@ -89,17 +86,12 @@ def main(argv=None):
     ap.add_argument("--interaction-disc", help="checkpoint of train_discriminators.py (its interaction network)")
     ap.add_argument("--ema", type=float, default=0.999, help="decay of the weights' exponential moving average "
                     "(what export_defaults.py ships); 0 = none")
-    ap.add_argument("--eval-every", type=int, default=100)
     ap.add_argument("--val-windows", type=int, default=48)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--threads", type=int, default=0)
     args = ap.parse_args(argv)
     if args.d_model < common.FEATURE_DIM + 3:
         print(f"warning: --d-model {args.d_model} < {common.FEATURE_DIM + 3}: the network cannot carry the noise x0 "
               "through to the velocity it must output, and its samples stay noisy (docs/TRAINING.md §2)", flush=True)
-    if args.threads:
-        torch.set_num_threads(args.threads)
-    common.seed_everything(args.seed)
+    common.start(args)
 
     train, val = common.split_train_validation(args.data, args.stride)
     mean, std = common.normalisation_statistics(train)
@@ -120,15 +112,10 @@ def main(argv=None):
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, betas=(0.9, 0.999), eps=1e-8,
                             weight_decay=args.weight_decay)
     run = common.Run(args.ckpt_dir, args.name, args.minutes)
-    step = 0
-    ema = copy.deepcopy(model).eval()
-    state = run.load()
-    if state is not None:
-        model.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
-        ema.load_state_dict(state.get("ema", state["model"]))
-        step = state["step"]
-        print(f"resumed at step {step}", flush=True)
+    step, state = run.resume({"model": model, "optimizer": opt})
+    ema = copy.deepcopy(model).eval()  # a checkpoint without an average starts it from the weights
+    if state is not None and "ema" in state:
+        ema.load_state_dict(state["ema"])
     for p in ema.parameters():
         p.requires_grad_(False)
     rng = np.random.default_rng(args.seed + step)
