@@ -4,11 +4,13 @@
 #include "engine/body/body_model.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 #include "engine/body/rotations.h"
+#include "engine/body/synthetic_body.h"
 
 namespace stacom::body {
 
@@ -371,6 +373,24 @@ SparseRows load_keypoint_regressor(const std::string& npy_path, int num_vertices
                       "expected shape (K, V) with V = " + std::to_string(num_vertices) + ", got " + shape_str(a.shape));
   const std::vector<float> d = finite_floats(a, npy_path, "regressor");
   return SparseRows::from_dense(d.data(), static_cast<int>(a.shape[0]), num_vertices);
+}
+
+std::string halpe_regressor_path(const std::string& body_npz, const std::string& regressor_npy) {
+  if (!regressor_npy.empty()) return regressor_npy;
+  return (std::filesystem::path(body_npz).parent_path() / "J_regressor_halpe_smplx.npy").string();
+}
+
+KeypointPlan load_halpe_plan(const BodyModel& model, const std::string& body_npz, const std::string& regressor_npy) {
+  const std::string path = halpe_regressor_path(body_npz, regressor_npy);
+  if (!std::filesystem::is_regular_file(path))
+    throw wf::FormatError(path, "file",
+                          "the Halpe-26 regressor for the body model is missing (give it with --halpe-regressor)");
+  KeypointPlan plan = make_keypoint_plan(model, load_keypoint_regressor(path, model.num_vertices));
+  if (plan.num_keypoints() != kHalpeKeypoints)
+    throw wf::FormatError(path, "regressor",
+                          "expected " + std::to_string(kHalpeKeypoints) + " Halpe keypoints, got " +
+                              std::to_string(plan.num_keypoints()));
+  return plan;
 }
 
 }  // namespace stacom::body

@@ -120,6 +120,12 @@ struct KeypointPlan {
 KeypointPlan make_keypoint_plan(const BodyModel& model, SparseRows regressor);
 // A (K, V) float32/float64 .npy (e.g. J_regressor_halpe_smplx.npy); V must equal the model's vertex count.
 SparseRows load_keypoint_regressor(const std::string& npy_path, int num_vertices);
+// The Halpe-26 regressor's file: `regressor_npy`, or, when that is empty, J_regressor_halpe_smplx.npy beside
+// `body_npz` (the release's file and place).
+std::string halpe_regressor_path(const std::string& body_npz, const std::string& regressor_npy);
+// The Halpe-26 plan of `model` from halpe_regressor_path(). Throws wf::FormatError when the file is missing or has
+// not 26 rows.
+KeypointPlan load_halpe_plan(const BodyModel& model, const std::string& body_npz, const std::string& regressor_npy);
 
 // What a forward computes. Vertices imply full skinning; otherwise keypoints skin only the plan's vertices.
 struct BodyRequest {

@@ -4,6 +4,7 @@
 #include "engine/models/default_models.h"
 
 #include <cstddef>
+#include <iterator>
 
 #ifndef STACOM_DEFAULT_MODELS_DIR
 #error "STACOM_DEFAULT_MODELS_DIR must name models/default (engine/CMakeLists.txt sets it)"
@@ -27,37 +28,36 @@ STACOM_EMBED(stacom_default_motion_features, "motion_features.npz")
 
 namespace stacom::models {
 
-const char* default_model_file(DefaultModel which) {
-  switch (which) {
-    case DefaultModel::Velocity: return "velocity.npz";
-    case DefaultModel::Contact: return "contact.npz";
-    case DefaultModel::BodyDiscriminator: return "body_discriminator.npz";
-    case DefaultModel::InteractionDiscriminator: return "interaction_discriminator.npz";
-    case DefaultModel::MotionFeatures: return "motion_features.npz";
-  }
-  return "";
-}
+namespace {
+
+struct Embedded {
+  const char* file;
+  const unsigned char* begin;
+  const unsigned char* end;
+};
+// In DefaultModel's order.
+const Embedded kEmbedded[] = {
+    {"velocity.npz", stacom_default_velocity_begin, stacom_default_velocity_end},
+    {"contact.npz", stacom_default_contact_begin, stacom_default_contact_end},
+    {"body_discriminator.npz", stacom_default_body_disc_begin, stacom_default_body_disc_end},
+    {"interaction_discriminator.npz", stacom_default_interaction_disc_begin, stacom_default_interaction_disc_end},
+    {"motion_features.npz", stacom_default_motion_features_begin, stacom_default_motion_features_end},
+};
+static_assert(std::size(kEmbedded) == std::size(kAllDefaultModels));
+
+const Embedded& embedded(DefaultModel which) { return kEmbedded[static_cast<size_t>(which)]; }
+
+}  // namespace
+
+const char* default_model_file(DefaultModel which) { return embedded(which).file; }
 
 std::string default_model_name(DefaultModel which) {
   return std::string("embedded models/default/") + default_model_file(which);
 }
 
 wf::WeightsFile open_default_model(DefaultModel which) {
-  const unsigned char *begin = nullptr, *end = nullptr;
-  switch (which) {
-    case DefaultModel::Velocity: begin = stacom_default_velocity_begin, end = stacom_default_velocity_end; break;
-    case DefaultModel::Contact: begin = stacom_default_contact_begin, end = stacom_default_contact_end; break;
-    case DefaultModel::BodyDiscriminator:
-      begin = stacom_default_body_disc_begin, end = stacom_default_body_disc_end;
-      break;
-    case DefaultModel::InteractionDiscriminator:
-      begin = stacom_default_interaction_disc_begin, end = stacom_default_interaction_disc_end;
-      break;
-    case DefaultModel::MotionFeatures:
-      begin = stacom_default_motion_features_begin, end = stacom_default_motion_features_end;
-      break;
-  }
-  return wf::WeightsFile::open_memory(std::vector<uint8_t>(begin, end), default_model_name(which));
+  const Embedded& e = embedded(which);
+  return wf::WeightsFile::open_memory(std::vector<uint8_t>(e.begin, e.end), default_model_name(which));
 }
 
 }  // namespace stacom::models

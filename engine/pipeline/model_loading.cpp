@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <type_traits>
 
 #include "engine/body/synthetic_body.h"
 #include "engine/geometry/bps.h"
@@ -162,22 +163,18 @@ Models load_models(const EngineOptions& options) {
   // --prior-guidance needs no further flags), and only with it.
   const bool default_priors =
       options.motion_weights.empty() && options.body_disc_weights.empty() && options.interaction_disc_weights.empty();
-  if (!options.body_disc_weights.empty()) {
-    e.body_disc.emplace(models::AMPDiscriminator::load(options.body_disc_weights));
-    e.description.push_back("body discriminator: " + options.body_disc_weights);
-  } else if (default_priors) {
-    e.body_disc.emplace(models::AMPDiscriminator::load(models::open_default_model(models::DefaultModel::BodyDiscriminator)));
-    e.description.push_back("body discriminator: " + models::default_model_name(models::DefaultModel::BodyDiscriminator));
-  }
-  if (!options.interaction_disc_weights.empty()) {
-    e.interaction_disc.emplace(models::InteractionAMPDiscriminator::load(options.interaction_disc_weights));
-    e.description.push_back("interaction discriminator: " + options.interaction_disc_weights);
-  } else if (default_priors) {
-    e.interaction_disc.emplace(models::InteractionAMPDiscriminator::load(
-        models::open_default_model(models::DefaultModel::InteractionDiscriminator)));
-    e.description.push_back("interaction discriminator: " +
-                            models::default_model_name(models::DefaultModel::InteractionDiscriminator));
-  }
+  const auto load_discriminator = [&](auto& slot, const std::string& path, models::DefaultModel fallback,
+                                      const char* label) {
+    using Model = typename std::decay_t<decltype(slot)>::value_type;
+    if (path.empty() && !default_priors) return;
+    const wf::WeightsFile file = path.empty() ? models::open_default_model(fallback) : wf::WeightsFile::open(path);
+    slot.emplace(Model::load(file));
+    e.description.push_back(std::string(label) + ": " + file.path());
+  };
+  load_discriminator(e.body_disc, options.body_disc_weights, models::DefaultModel::BodyDiscriminator,
+                     "body discriminator");
+  load_discriminator(e.interaction_disc, options.interaction_disc_weights,
+                     models::DefaultModel::InteractionDiscriminator, "interaction discriminator");
   // A basis the weights do not carry: ours, uniform in the unit ball (geometry/bps.h; not numpy's basis).
   for (auto [basis, dim] : {std::pair{&e.motion_basis, e.velocity->config().bps_dim},
                             std::pair{&e.contact_basis, e.contact->config().bps_dim}}) {
@@ -192,21 +189,13 @@ Models load_models(const EngineOptions& options) {
     e.description.push_back("body model: the synthetic stand-in (not SMPL-X; --body-model for the real one)");
   } else {
     e.owned_body = std::make_unique<body::BodyModel>(body::load_body_model(options.body_model));
-    std::string regressor = options.halpe_regressor;
-    if (regressor.empty())
-      regressor = (fs::path(options.body_model).parent_path() / "J_regressor_halpe_smplx.npy").string();
-    if (!fs::is_regular_file(regressor))
-      throw wf::FormatError(regressor, "file",
-                            "the Halpe-26 regressor for --body-model is missing (give it with --halpe-regressor)");
     e.owned_halpe = std::make_unique<body::KeypointPlan>(
-        body::make_keypoint_plan(*e.owned_body, body::load_keypoint_regressor(regressor, e.owned_body->num_vertices)));
-    if (e.owned_halpe->num_keypoints() != features::kHalpeKeypoints)
-      throw wf::FormatError(regressor, "regressor",
-                            "expected 26 Halpe keypoints, got " + std::to_string(e.owned_halpe->num_keypoints()));
+        body::load_halpe_plan(*e.owned_body, options.body_model, options.halpe_regressor));
     e.body = e.owned_body.get();
     e.halpe = e.owned_halpe.get();
     e.description.push_back("body model: " + options.body_model + " (" + std::to_string(e.body->num_vertices) +
-                            " vertices), Halpe regressor " + regressor);
+                            " vertices), Halpe regressor " +
+                            body::halpe_regressor_path(options.body_model, options.halpe_regressor));
   }
   if (e.body->num_joints < body::kSmplxBodyJoints)
     throw wf::FormatError(options.body_model, "kintree_table", "the body needs at least 22 joints");

@@ -85,12 +85,8 @@ void run_training_data(const TrainingDataArgs& a) {
   std::unique_ptr<body::KeypointPlan> owned_halpe;
   if (!a.body_model.empty()) {
     owned_body = std::make_unique<body::BodyModel>(body::load_body_model(a.body_model));
-    const std::string regressor =
-        a.halpe_regressor.empty() ? (fs::path(a.body_model).parent_path() / "J_regressor_halpe_smplx.npy").string()
-                                  : a.halpe_regressor;
-    if (!fs::is_regular_file(regressor)) throw InputError(regressor + ": the Halpe-26 regressor is missing");
-    owned_halpe = std::make_unique<body::KeypointPlan>(
-        body::make_keypoint_plan(*owned_body, body::load_keypoint_regressor(regressor, owned_body->num_vertices)));
+    owned_halpe =
+        std::make_unique<body::KeypointPlan>(body::load_halpe_plan(*owned_body, a.body_model, a.halpe_regressor));
   }
   const body::BodyModel& body = owned_body ? *owned_body : body::default_body_model();
   const body::KeypointPlan& halpe = owned_halpe ? *owned_halpe : body::default_halpe_plan();
