@@ -117,7 +117,12 @@ struct GenerateOptions {
   // left out of the smoothness term. Off: they are conditioned and guided by those terms like real frames, as the
   // release does. (The discriminator prior, the paper's term, weights padded frames 0 either way.)
   bool mask_padded_frames = false;
-  PhysicsOptions physics;  // the stability stage at step K−2 (off unless a preset is named)
+  // A trajectory longer than 128 frames is generated whole, as overlapping 128-frame windows (docs/ARCHITECTURE.md
+  // §5): each window after the first is held to the previous one's result over their overlap while it is sampled,
+  // the first half of the overlap exactly, the second half with a weight that falls to 0 (the blend).
+  int window_overlap = 32;         // frames, 2..112
+  bool first_window_only = false;  // the release's behaviour: only the first 128 frames, the rest is dropped
+  PhysicsOptions physics;  // the stability stage at step K−2 (off unless a preset is named); per window
   std::string inject;      // .npz of inputs to use instead of sampling them (pipeline/inject_dump.h)
   std::string dump;        // .npz to write intermediates to
   std::function<void(const Progress&)> progress;  // called from the generating thread; may be empty
@@ -128,7 +133,7 @@ struct Generation {
   output::MotionFile motion;     // every array of motion.npz (README: motion.npz); meta_json = meta serialised
   output::MotionMeta meta;       // the record motion.npz's meta_json holds, as fields
   std::vector<float> rotations;  // rotations: (S, P, T, 22, 9) local joint rotation matrices (row-major)
-  int64_t real_frames = 0;       // frames of the input inside the window (the rest is padding)
+  int64_t real_frames = 0;       // frames of the input in the outputs (the rest is padding)
   std::vector<std::string> log;  // what was used and what happened, one line each
 };
 
@@ -140,9 +145,11 @@ class Engine {
   Engine& operator=(Engine&&) noexcept;
   ~Engine();
 
-  // One 128-frame window of the object's motion (longer trajectories are trimmed to their first 128 frames, as
-  // the release does, and the log says so; shorter ones are padded with all-zero poses, as the release does, and
-  // the padding is marked invalid in the outputs).
+  // The object's whole trajectory. Up to 128 frames: one window (shorter ones are padded with all-zero poses, as
+  // the release does, and the padding is marked invalid in the outputs). Longer: overlapping windows
+  // (GenerateOptions::window_overlap), at a cost linear in the length and a working set of one window; or, with
+  // first_window_only, the first 128 frames only, as the release does (the log says so). --inject and --dump work
+  // on one window and need a trajectory of at most 128 frames or first_window_only.
   Generation generate(const ObjectInput& object, const GenerateOptions& options) const;
 
   // Writes motion.npz, scene.glb and preview.png into `folder` (created if needed): every file is completed

@@ -365,6 +365,18 @@ EvalReport evaluate(const EvalInputs& in, const EvalOptions& opt) {
       sliding.count
           ? std::to_string(sliding.count) + " planted frame-feet"
           : "undefined: no foot within 2 cm of the floor (floor y = " + format("%g", opt.foot.floor_height) + ")");
+  r.joins = join_ratios(g.joints.data(), g.samples, P, g.frames, output::kMotionJoints, g.valid.data(),
+                        opt.diversity_joints, window_joins(g.meta_json, g.frames));
+  if (!r.joins.empty()) {
+    double worst_position = std::numeric_limits<double>::quiet_NaN(), worst_velocity = worst_position;
+    for (const JoinMeasure& j : r.joins) {  // fmax skips NaN (a join whose frames are invalid)
+      worst_position = std::fmax(worst_position, j.position_ratio);
+      worst_velocity = std::fmax(worst_velocity, j.velocity_ratio);
+    }
+    const std::string detail = std::to_string(r.joins.size()) + " joins, the largest over them; 1 = as inside windows";
+    add_value(r, "join_position_ratio", "join position ratio", worst_position, "", detail);
+    add_value(r, "join_velocity_ratio", "join velocity ratio", worst_velocity, "", detail);
+  }
   if (g.samples < 2)
     r.skipped.push_back({"diversity", "needs a batch of at least 2 samples (stacom generate --batch N)"});
   else

@@ -7,7 +7,7 @@
 //     motion.npz's contact_valid, or the release's gt_contact.npz);
 //   penetration: the object mesh;  IDF: the object mesh and ground-truth bodies (a motion.npz);
 //   hand drift: planned contacts in the generated file (contact_valid = 1 somewhere);
-//   foot sliding: nothing more;  diversity: at least 2 samples;  FID: a feature extractor (frechet.h, the shipped
+//   foot sliding, window joins (a motion whose meta records windows): nothing more;  diversity: at least 2 samples;  FID: a feature extractor (frechet.h, the shipped
 //     one is motion_features.h) and reference motions, with at least 2 feature vectors on each side.
 // Frames: metrics of the generated motion alone use its valid frames; metrics that compare with the ground
 // truth use the frames both have (the shorter length when they differ) and are valid in both.
@@ -80,6 +80,7 @@ struct EvalReport {
   std::vector<std::string> notes;  // things a user should know (frame counts differ, joints disagree, ...)
   ContactCounts contact;           // pooled over samples, persons, hands (when computed)
   PenetrationStats penetration;    // pooled over samples (when computed)
+  std::vector<JoinMeasure> joins;  // a long trajectory's window joins (its meta records windows), in order
 
   const MetricValue* find(const std::string& key) const;  // nullptr when not computed
 };

@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "engine/geometry/sampling.h"
 #include "engine/random.h"
 
@@ -282,6 +284,106 @@ double diversity(const float* joints, int64_t samples, int64_t persons, int64_t 
       pairs.add(d.mean());
     }
   return pairs.mean();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Joins
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(m), v.end());
+  if (v.size() % 2) return v[m];
+  const double upper = v[m];
+  return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + std::ptrdiff_t(m)));
+}
+
+}  // namespace
+
+std::vector<JoinMeasure> join_ratios(const float* joints, int64_t samples, int64_t persons, int64_t frames,
+                                     int64_t joints_per_body, const uint8_t* valid, int64_t joints_used,
+                                     const std::vector<JoinSpan>& joins) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const int64_t J = std::min(joints_used, joints_per_body);
+  std::vector<JoinMeasure> out;
+  for (const JoinSpan& j : joins) out.push_back({j, nan, nan});
+  if (frames < 3 || J < 1) return out;
+  const auto ok = [&](int64_t t) { return t >= 0 && t < frames && (!valid || valid[t]); };
+  std::vector<uint8_t> transition(size_t(frames), 0);  // frames whose d or a a join's ratio reads
+  for (const JoinSpan& j : joins)
+    for (int64_t t = std::max<int64_t>(j.first - 1, 0); t <= std::min(j.last, frames - 1); ++t) transition[size_t(t)] = 1;
+  for (int64_t s = 0; s < samples; ++s) {
+    std::vector<double> d(size_t(frames), nan), a(size_t(frames), nan);
+    for (int64_t t = 0; t < frames; ++t) {
+      double sum_d = 0, sum_a = 0;
+      for (int64_t p = 0; p < persons; ++p)
+        for (int64_t k = 0; k < J; ++k) {
+          const auto x = [&](int64_t f, int c) {
+            return double(joints[((((s * persons + p) * frames + f) * joints_per_body + k) * 3) + c]);
+          };
+          double dd = 0, aa = 0;
+          for (int c = 0; c < 3; ++c) {
+            if (t >= 1) dd += (x(t, c) - x(t - 1, c)) * (x(t, c) - x(t - 1, c));
+            if (t >= 1 && t + 1 < frames) {
+              const double acc = x(t + 1, c) - 2 * x(t, c) + x(t - 1, c);
+              aa += acc * acc;
+            }
+          }
+          sum_d += std::sqrt(dd);
+          sum_a += std::sqrt(aa);
+        }
+      const double n = double(persons * J);
+      if (ok(t) && ok(t - 1)) d[size_t(t)] = sum_d / n;
+      if (ok(t) && ok(t - 1) && ok(t + 1)) a[size_t(t)] = sum_a / n;
+    }
+    std::vector<double> inside_d, inside_a;
+    for (int64_t t = 0; t < frames; ++t) {
+      if (transition[size_t(t)]) continue;
+      if (!std::isnan(d[size_t(t)])) inside_d.push_back(d[size_t(t)]);
+      if (!std::isnan(a[size_t(t)])) inside_a.push_back(a[size_t(t)]);
+    }
+    const double med_d = median_of(inside_d), med_a = median_of(inside_a);
+    for (JoinMeasure& m : out) {
+      double worst_d = nan, worst_a = nan;
+      for (int64_t t = std::max<int64_t>(m.span.first - 1, 0); t <= std::min(m.span.last, frames - 1); ++t) {
+        if (t >= m.span.first && !std::isnan(d[size_t(t)]))
+          worst_d = std::isnan(worst_d) ? d[size_t(t)] : std::max(worst_d, d[size_t(t)]);
+        if (!std::isnan(a[size_t(t)])) worst_a = std::isnan(worst_a) ? a[size_t(t)] : std::max(worst_a, a[size_t(t)]);
+      }
+      const double rd = med_d > 0 ? worst_d / med_d : nan, ra = med_a > 0 ? worst_a / med_a : nan;
+      if (!std::isnan(rd)) m.position_ratio = std::isnan(m.position_ratio) ? rd : std::max(m.position_ratio, rd);
+      if (!std::isnan(ra)) m.velocity_ratio = std::isnan(m.velocity_ratio) ? ra : std::max(m.velocity_ratio, ra);
+    }
+  }
+  return out;
+}
+
+std::vector<JoinSpan> window_joins(const std::string& meta_json, int64_t frames) {
+  const nlohmann::json meta = nlohmann::json::parse(meta_json, nullptr, false);
+  if (meta.is_discarded() || !meta.is_object() || !meta.contains("windows")) return {};
+  const nlohmann::json& w = meta["windows"];
+  const auto bad = [](const std::string& what) { return std::invalid_argument("meta windows: " + what); };
+  if (!w.is_object() || !w.contains("starts") || !w["starts"].is_array() || !w.value("length", nlohmann::json()).is_number_integer() ||
+      !w.value("overlap", nlohmann::json()).is_number_integer() || !w.value("held", nlohmann::json()).is_number_integer())
+    throw bad("expected {starts: [...], length, overlap, held} integers");
+  const int64_t length = w["length"].get<int64_t>(), blend = w["overlap"].get<int64_t>() - w["held"].get<int64_t>();
+  std::vector<int64_t> starts;
+  for (const nlohmann::json& s : w["starts"]) {
+    if (!s.is_number_integer()) throw bad("starts: expected integers");
+    starts.push_back(s.get<int64_t>());
+  }
+  if (length < 1 || blend < 0) throw bad("length must be >= 1 and held <= overlap");
+  std::vector<JoinSpan> joins;
+  for (size_t i = 1; i < starts.size(); ++i) {
+    const int64_t previous_end = starts[i - 1] + length;
+    if (starts[i] <= starts[i - 1] || starts[i] >= previous_end || previous_end > frames)
+      throw bad("starts must increase, overlap and lie inside the " + std::to_string(frames) + " frames");
+    const int64_t shared = previous_end - starts[i];
+    joins.push_back({starts[i] + shared - std::min(blend, shared), previous_end});
+  }
+  return joins;
 }
 
 }  // namespace stacom::metrics

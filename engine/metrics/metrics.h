@@ -135,4 +135,27 @@ void add_foot_sliding(const float* foot_points, int64_t frames, int64_t n, const
 double diversity(const float* joints, int64_t samples, int64_t persons, int64_t frames, int64_t joints_per_body,
                  const uint8_t* valid, int64_t joints_used);
 
+// ---------------------------------------------------------------------------------------------
+// Joins of a motion generated as overlapping windows: how visible each one is. Per frame t, the position change
+// d_t = mean over persons and the first `joints_used` joints of ‖x_t − x_{t−1}‖ and the velocity change
+// a_t = mean ‖x_{t+1} − 2x_t + x_{t−1}‖ (valid frames only). A join's transition is the frames [first, last] where
+// the output passes from the previous window's motion to the next one's (JoinSpan). Its ratios are the largest
+// d_t (t in [first, last]) and a_t (t in [first − 1, last]) over the median of d_t (a_t) at the frames outside
+// every transition ("inside windows"): ≈ 1 means the join cannot be told from any other frame. Per sample; the
+// ratios returned are the largest over samples. joints: (S, P, T, J, 3) as motion.npz stores them.
+struct JoinSpan {
+  int64_t first = 0, last = 0;  // frames: the first not held exactly to the previous window, the first it no longer covers
+};
+struct JoinMeasure {
+  JoinSpan span;
+  double position_ratio = 0, velocity_ratio = 0;  // NaN when the frames do not allow it
+};
+std::vector<JoinMeasure> join_ratios(const float* joints, int64_t samples, int64_t persons, int64_t frames,
+                                     int64_t joints_per_body, const uint8_t* valid, int64_t joints_used,
+                                     const std::vector<JoinSpan>& joins);
+// The joins of the windows a generation records (motion.npz meta "windows": starts, length, overlap, held): for
+// window w ≥ 1, first = start_w + shared_w − (overlap − held), last = start_{w−1} + length, shared_w the frames
+// the two windows share. Empty when the record has no windows. Throws std::invalid_argument for a malformed record.
+std::vector<JoinSpan> window_joins(const std::string& meta_json, int64_t frames);
+
 }  // namespace stacom::metrics

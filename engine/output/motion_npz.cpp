@@ -81,6 +81,11 @@ std::string make_motion_meta(const MotionMeta& meta) {
     j["trained_weights"] = g->trained_weights;
     j["source_frames"] = g->source_frames;
     j["mask_padded_frames"] = g->mask_padded_frames;
+    if (!g->window_starts.empty())
+      j["windows"] = {{"starts", g->window_starts},
+                      {"length", g->window_length},
+                      {"overlap", g->window_overlap},
+                      {"held", g->window_held}};
     if (!g->body_state_applied.empty())
       j["body_state"] = {{"source", "smpl.model.* of the motion weights"},
                          {"applied", g->body_state_applied},

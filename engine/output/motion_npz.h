@@ -52,6 +52,10 @@ struct GenerationRecord {
   std::vector<std::string> physics_warnings;  // frames the stage kept unrefined, rollouts that blew up
   bool trained_weights = false;               // false when any network runs random test weights
   int64_t source_frames = 0;                  // frames of the input trajectory (before windowing)
+  // A long trajectory's windows: their first frames (empty: one window), their length, the overlap asked for and
+  // the frames of it held exactly (the rest of an overlap is blended).
+  std::vector<int64_t> window_starts;
+  int64_t window_length = 0, window_overlap = 0, window_held = 0;
   bool mask_padded_frames = false;
   double contact_valid_threshold = 0.5;  // contact_valid = probability > this
   // The body's defaults for the joints motion.npz does not hold (22..54) and the expression folded into its

@@ -75,6 +75,8 @@ Request resolve_request(const ObjectInput& object, const GenerateOptions& option
     throw InputError("object given_poses: expected " + object.poses.shape().str() + " like poses, got " +
                      object.given_poses.shape().str());
   if (object.mesh.faces.empty()) throw InputError("object mesh: no triangles");
+  if (options.window_overlap < 2 || options.window_overlap > 112)
+    throw InputError("--window-overlap: expected 2..112 frames, got " + std::to_string(options.window_overlap));
   return r;
 }
 

@@ -3,6 +3,7 @@
 #include "engine/pipeline/pipeline.h"
 
 #include "engine/pipeline/stages.h"
+#include "engine/pipeline/windows.h"
 
 namespace stacom {
 
@@ -35,6 +36,14 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
 
   const pipeline::Request request =
       pipeline::resolve_request(object, options, *models.velocity, models.body_disc || models.interaction_disc);
+  if (object.poses.dim(0) > features::kWindowFrames && !options.first_window_only) {
+    if (!options.inject.empty() || !options.dump.empty())
+      throw InputError(std::string(options.inject.empty() ? "--dump" : "--inject") +
+                       ": works on one 128-frame window; the trajectory has " + std::to_string(object.poses.dim(0)) +
+                       " frames (add --first-window, or give at most 128 frames)");
+    pipeline::generate_windows(models, object, options, request, progress, log, g);
+    return g;
+  }
   pipeline::Overrides overrides;
   if (!options.inject.empty()) {
     overrides = pipeline::overrides_from_injection(pipeline::read_injection(options.inject), options.inject, models,
@@ -51,7 +60,7 @@ Generation Engine::generate(const ObjectInput& object, const GenerateOptions& op
   const pipeline::SamplingSetup setup =
       pipeline::setup_sampling(models, features, contacts, overrides, request, options);
   sampling::SampleResult result =
-      pipeline::run_sampler(models, object, features, contacts, setup, options, progress, log);
+      pipeline::run_sampler(models, object.mesh, features, contacts, setup, options, progress, log);
 
   progress({"decoding", 0, 0, {}});
   pipeline::decode_generation(models, features, contacts, result, g);

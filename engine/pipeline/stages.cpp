@@ -26,14 +26,15 @@ void require_shape(const Tensor& t, const Shape& expected, const std::string& wh
   if (t.shape() != expected) throw InputError(what + ": expected shape " + expected.str() + ", got " + t.shape().str());
 }
 
-// (T, ...) per-frame array → window frames [0, L): copied, zero beyond the source.
-Tensor window_frames(const Tensor& source, int64_t length) {
+// (T, ...) per-frame array → source frames [begin, begin + L) as window frames [0, L): copied, zero beyond the
+// source.
+Tensor window_frames(const Tensor& source, int64_t length, int64_t begin = 0) {
   Shape shape = source.shape();
   shape[0] = length;
   Tensor w(shape);
   const int64_t per = source.numel() / std::max<int64_t>(source.dim(0), 1);
-  const int64_t copy = std::min(source.dim(0), length);
-  std::copy(source.data(), source.data() + copy * per, w.data());
+  const int64_t copy = std::clamp<int64_t>(source.dim(0) - begin, 0, length);
+  std::copy(source.data() + begin * per, source.data() + (begin + copy) * per, w.data());
   return w;
 }
 
@@ -98,16 +99,18 @@ Overrides overrides_from_injection(const Injection& inject, const std::string& p
 // Object features
 // ---------------------------------------------------------------------------------------------------------
 ObjectFeatures object_features(const Models& models, const ObjectInput& object, const Overrides& overrides,
-                               bool mask_padded_frames, const LogFn& log) {
+                               bool mask_padded_frames, const LogFn& log, int64_t begin) {
   const int64_t T = kWindowFrames;
   ObjectFeatures f;
-  f.window = features::object_window(object.poses, object.frame_valid, 0, T);
-  f.net_pose = window_frames(object.given_poses.empty() ? object.poses : object.given_poses, T);
+  f.window = features::object_window(object.poses, object.frame_valid, begin, T);
+  f.net_pose = window_frames(object.given_poses.empty() ? object.poses : object.given_poses, T, begin);
   f.source_frames = object.poses.dim(0);
-  f.real_frames = std::min(f.source_frames, T);
-  if (f.source_frames > T)
+  f.real_frames = std::clamp<int64_t>(f.source_frames - begin, 0, T);
+  if (begin > 0) {
+    // a later window of a long trajectory: Engine::generate says how the trajectory is windowed
+  } else if (f.source_frames > T)
     log("trajectory: " + std::to_string(f.source_frames) +
-        " frames, trimmed to the first 128 (one window, as the release does)");
+        " frames, trimmed to the first 128 (--first-window: one window, as the release does)");
   else if (f.source_frames < T)
     log("trajectory: " + std::to_string(f.source_frames) + " frames, padded to 128 with all-zero poses marked invalid" +
         std::string(mask_padded_frames ? "; padded frames masked out of the contacts and the smoothness term"
@@ -155,8 +158,8 @@ Contacts hand_contacts(const Models& models, const ObjectInput& object, const Ob
     valid = overrides.contact_valid;
     log("contacts: injected");
   } else if (!object.contact_points.empty()) {
-    points = window_frames(object.contact_points, T);
-    valid = window_frames(object.contact_valid, T);
+    points = window_frames(object.contact_points, T, f.window.begin);
+    valid = window_frames(object.contact_valid, T, f.window.begin);
     log("contacts: from the contacts file");
   } else {
     const Tensor obj_points = features::contact_object_points(f.net_pose, f.points, f.normals, f.affordance);
@@ -343,9 +346,9 @@ sampling::StageHook stage_hook_for(const GenerateOptions& options, const Progres
   };
 }
 
-sampling::SampleResult run_sampler(const Models& models, const ObjectInput& object, const ObjectFeatures& f,
+sampling::SampleResult run_sampler(const Models& models, const geometry::TriMesh& mesh, const ObjectFeatures& f,
                                    const Contacts& contacts, const SamplingSetup& setup, const GenerateOptions& options,
-                                   const ProgressFn& progress, const LogFn& log) {
+                                   const ProgressFn& progress, const LogFn& log, const sampling::HeldFrames* held) {
   const models::VelocityTransformer& net = *models.velocity;
   const sampling::SamplerOptions& so = setup.options;
   sampling::GuidanceContext context;
@@ -385,9 +388,9 @@ sampling::SampleResult run_sampler(const Models& models, const ObjectInput& obje
   stage.seed = options.seed;
   stage.first_sample = 0;
   stage.obj_pose = &f.window.obj_pose;
-  stage.object_mesh = &object.mesh;
+  stage.object_mesh = &mesh;
   sampling::SampleResult result =
-      sampling::guided_sample(velocity, setup.x0, context, so, stage_hook_for(options, progress), stage);
+      sampling::guided_sample(velocity, setup.x0, context, so, stage_hook_for(options, progress), stage, held);
   progress({"sampling", so.steps, so.steps, {}});
   for (const std::string& l : result.log) log(l);
   return result;
@@ -446,15 +449,18 @@ void decode_motion(const body::BodyModel& body, const Tensor& out, const std::ve
 
 void decode_generation(const Models& models, const ObjectFeatures& f, const Contacts& contacts,
                        const sampling::SampleResult& result, Generation& g) {
-  const int64_t S = result.out.dim(0), T = kWindowFrames;
-  const std::vector<uint8_t>& valid = f.window.valid;
   g.real_frames = f.real_frames;
+  assemble_generation(*models.body, result.out, f.window.valid, f.window.obj_pose, contacts.inputs.points,
+                      contacts.inputs.valid, g);
+}
+
+void assemble_generation(const body::BodyModel& body, const Tensor& out, const std::vector<uint8_t>& valid,
+                         const Tensor& obj_pose, const Tensor& points, const Tensor& probability, Generation& g) {
+  const int64_t S = out.dim(0), T = out.dim(1);
   g.motion = output::MotionFile::zeros(S, T);
-  decode_motion(*models.body, result.out, valid, g.motion, g.rotations);
+  decode_motion(body, out, valid, g.motion, g.rotations);
   for (int64_t t = 0; t < T; ++t) g.motion.valid[size_t(t)] = valid[size_t(t)];
-  std::copy(f.window.obj_pose.data(), f.window.obj_pose.data() + T * 16, g.motion.object_poses.begin());
-  const Tensor& points = contacts.inputs.points;
-  const Tensor& probability = contacts.inputs.valid;
+  std::copy(obj_pose.data(), obj_pose.data() + T * 16, g.motion.object_poses.begin());
   const int64_t per_sample = T * 2 * 2;
   for (int64_t s = 0; s < S; ++s)
     for (int64_t i = 0; i < per_sample; ++i) {
@@ -480,11 +486,13 @@ output::MotionMeta generation_record(const Models& models, const Request& reques
   r.smooth_guidance = setup.options.smooth_weight;
   r.prior_guidance = setup.options.prior_weight;
   r.physics = "off";
+  std::vector<std::string> ran;  // one line per stage run (a long trajectory runs one per window)
   for (const sampling::StageResult& stage : result.stages) {
     if (stage.name == "identity") continue;
-    r.physics = stage.log.empty() ? stage.name : stage.log.front();
+    ran.push_back(stage.log.empty() ? stage.name : stage.log.front());
     r.physics_warnings.insert(r.physics_warnings.end(), stage.warnings.begin(), stage.warnings.end());
   }
+  for (size_t i = 0; i < ran.size(); ++i) r.physics = (i == 0 ? "" : r.physics + " | ") + ran[i];
   r.trained_weights = !models.untrained;
   r.source_frames = f.source_frames;
   r.mask_padded_frames = options.mask_padded_frames;

@@ -73,10 +73,12 @@ struct ObjectFeatures {
   Tensor affordance;               // (N,) per sample
   Tensor bps_contact, bps_motion;  // (B,) for each network's basis
 };
+// `begin`: the window's first source frame (a long trajectory's later windows; their trajectory line is not logged).
 ObjectFeatures object_features(const Models& models, const ObjectInput& object, const Overrides& overrides,
-                               bool mask_padded_frames, const LogFn& log);
+                               bool mask_padded_frames, const LogFn& log, int64_t begin = 0);
 
-// The hand contacts the motion network is conditioned on and the guidance pulls to.
+// The hand contacts the motion network is conditioned on and the guidance pulls to (a contacts file is read from
+// the window's first frame on).
 struct Contacts {
   features::ContactInputs inputs;  // points (T, 2, 2, 3) world, valid (T, 2, 2), normals (T, 2, 2, 3)
   Tensor logits;                   // (T, 2, 2) the regressor's validity logits, or empty
@@ -100,10 +102,12 @@ SamplingSetup setup_sampling(const Models& models, const ObjectFeatures& feature
 // Throws InputError for physics options that do not resolve.
 sampling::StageHook stage_hook_for(const GenerateOptions& options, const ProgressFn& progress = {});
 
-// The guided flow sampler over the setup; `progress` sees one "sampling" step per network evaluation.
-sampling::SampleResult run_sampler(const Models& models, const ObjectInput& object, const ObjectFeatures& features,
+// The guided flow sampler over the setup; `progress` sees one "sampling" step per network evaluation; `mesh`
+// reaches the stability stage; `held` (may be null) holds frames to a previous window's result.
+sampling::SampleResult run_sampler(const Models& models, const geometry::TriMesh& mesh, const ObjectFeatures& features,
                                    const Contacts& contacts, const SamplingSetup& setup, const GenerateOptions& options,
-                                   const ProgressFn& progress, const LogFn& log);
+                                   const ProgressFn& progress, const LogFn& log,
+                                   const sampling::HeldFrames* held = nullptr);
 
 // Decoded people → motion arrays: out (S, T, 2, 235) de-normalised → fills motion's global_orient, body_pose,
 // betas (mean over the valid frames), transl and joints (the body model's 55 joints with those mean betas),
@@ -113,6 +117,10 @@ void decode_motion(const body::BodyModel& body, const Tensor& out, const std::ve
 // The sampler's result, the window and the contacts as the arrays of a Generation (motion without meta).
 void decode_generation(const Models& models, const ObjectFeatures& features, const Contacts& contacts,
                        const sampling::SampleResult& result, Generation& g);
+// The same from arrays of any length T: out (S, T, 2, 235) de-normalised, valid (T,), obj_pose (T, 4, 4), contact
+// points (T, 2, 2, 3) and probabilities (T, 2, 2) → g.motion (without meta) and g.rotations.
+void assemble_generation(const body::BodyModel& body, const Tensor& out, const std::vector<uint8_t>& valid,
+                         const Tensor& obj_pose, const Tensor& points, const Tensor& probability, Generation& g);
 
 // The metadata record of motion.npz for this generation (what the stage hooks did from `result`).
 output::MotionMeta generation_record(const Models& models, const Request& request, const SamplingSetup& setup,

@@ -127,8 +127,28 @@ std::vector<std::vector<features::PersonParams>> decode_state(const StageInput& 
   return people;
 }
 
+void apply_held_frames(const HeldFrames& held, const Tensor& x0, float t, bool exact, Tensor& x) {
+  const int64_t S = x.dim(0), T = x.dim(1), row = 2 * features::kFeatureDim;
+  if (int64_t(held.weight.size()) != T || held.target.shape() != x.shape() || x0.shape() != x.shape())
+    throw std::invalid_argument("sampler: held frames must match the state (S, T, 2, 235) and have T weights");
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t f = 0; f < T; ++f) {
+      const float w = held.weight[size_t(f)];
+      if (w <= 0.f) continue;
+      const int64_t base = (s * T + f) * row;
+      float* px = x.data() + base;
+      const float* pt = held.target.data() + base;
+      const float* pn = x0.data() + base;
+      for (int64_t i = 0; i < row; ++i) {
+        const float on_path = exact ? pt[i] : (1.f - t) * pn[i] + t * pt[i];
+        px[i] = w >= 1.f ? on_path : w * on_path + (1.f - w) * px[i];
+      }
+    }
+}
+
 SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
-                           const SamplerOptions& options, const StageHook& hook, StageInput stage_input) {
+                           const SamplerOptions& options, const StageHook& hook, StageInput stage_input,
+                           const HeldFrames* held) {
   if (x0.ndim() != 4 || x0.dim(2) != 2 || x0.dim(3) != features::kFeatureDim)
     throw std::invalid_argument("sampler: x0 must be (S, T, 2, 235), got " + x0.shape().str());
   if (options.steps < 1) throw std::invalid_argument("sampler: steps must be >= 1");
@@ -147,6 +167,8 @@ SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const G
     const float* pv = v.data();
     // x_{k+1} = x_k + (s·v)·dt, in the release's order of float32 operations.
     for (int64_t i = 0; i < x.numel(); ++i) px[i] = px[i] + (pv[i] * options.integration_strength) * dt;
+    const bool last = k == options.steps - 1;
+    if (held) apply_held_frames(*held, x0, flow_time(k + 1, options.steps), last, x);
     if (k == options.steps - 2) {
       stage_input.step = k;
       stage_input.steps = options.steps;
@@ -155,6 +177,7 @@ SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const G
       for (const std::string& line : r.log) result.log.push_back(line);
       for (const std::string& w : r.warnings) result.log.push_back("warning: " + w);
       result.stages.push_back(std::move(r));
+      if (held) apply_held_frames(*held, x0, flow_time(k + 1, options.steps), last, x);
     }
     if (options.record_steps) {
       result.x_steps.push_back(x.clone());
@@ -170,11 +193,11 @@ SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const G
   return result;
 }
 
-Tensor make_noise(uint64_t seed, int64_t samples, int64_t frames) {
+Tensor make_noise(uint64_t seed, int64_t samples, int64_t frames, uint64_t stream_offset) {
   Tensor x({samples, frames, 2, features::kFeatureDim});  // x: (S, T, 2, F)
   const int64_t per_sample = frames * 2 * features::kFeatureDim;
   for (int64_t s = 0; s < samples; ++s) {
-    Rng rng(seed, static_cast<uint64_t>(s));
+    Rng rng(seed, static_cast<uint64_t>(s) + stream_offset);
     for (int64_t i = 0; i < per_sample; ++i) x.data()[s * per_sample + i] = static_cast<float>(rng.normal());
   }
   return x;

@@ -53,6 +53,16 @@ struct SamplerOptions {
   bool record_steps = false;  // keep x_steps / v_steps / guidance gradients (dumps, tests)
 };
 
+// Frames held to known clean values while sampling (a long trajectory's window, held to the previous window's
+// result over their overlap). After every Euler step (and after the stage hook) each frame t with weight
+// w_t > 0 becomes w_t·((1 − t_{k+1})·x0 + t_{k+1}·target) + (1 − w_t)·x: the target on the flow's path at the
+// same noise level, x0 being this run's own noise. After the last step the target is taken as it is, so a frame
+// with w_t = 1 ends exactly at the target.
+struct HeldFrames {
+  Tensor target;              // (S, T, 2, 235) normalised; rows of frames with weight 0 are not read
+  std::vector<float> weight;  // (T,) in [0, 1]; 0 = free
+};
+
 // What guidance needs besides the state. body/halpe may be null: then contact guidance is off.
 struct GuidanceContext {
   const body::BodyModel* body = nullptr;
@@ -124,13 +134,18 @@ Tensor guided_velocity(const VelocityFn& velocity, const Tensor& x, int k, const
 // The identity stage hook: leaves the state as it is and says so.
 StageHook identity_stage_hook();
 
-// The full run from x0 (S, T, 2, 235) normalised. hook empty = identity_stage_hook(); `stage` carries the
-// generation's identity and object to the hook (step, steps and context are filled in here).
-SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
-                           const SamplerOptions& options, const StageHook& hook = {}, StageInput stage = {});
+// Applies the hold at flow time t to x (S, T, 2, 235) with noise x0; `exact` takes the target itself.
+void apply_held_frames(const HeldFrames& held, const Tensor& x0, float t, bool exact, Tensor& x);
 
-// Seeded standard-normal noise (S, T, 2, 235) from engine/random.h; sample s uses stream s, so sample i of a
-// batch equals the same seed run alone.
-Tensor make_noise(uint64_t seed, int64_t samples, int64_t frames);
+// The full run from x0 (S, T, 2, 235) normalised. hook empty = identity_stage_hook(); `stage` carries the
+// generation's identity and object to the hook (step, steps and context are filled in here); `held` (may be
+// null) holds frames as HeldFrames says.
+SampleResult guided_sample(const VelocityFn& velocity, const Tensor& x0, const GuidanceContext& context,
+                           const SamplerOptions& options, const StageHook& hook = {}, StageInput stage = {},
+                           const HeldFrames* held = nullptr);
+
+// Seeded standard-normal noise (S, T, 2, 235) from engine/random.h; sample s uses stream s + stream_offset, so
+// sample i of a batch equals the same seed run alone (a long trajectory's window w > 0 offsets by w·2³²).
+Tensor make_noise(uint64_t seed, int64_t samples, int64_t frames, uint64_t stream_offset = 0);
 
 }  // namespace stacom::sampling

@@ -131,7 +131,7 @@ TEST_CASE("stacom generate on the release demo's inputs (stacom_test01) with its
   REQUIRE(r.exit_code == 0);
   CHECK(r.err.find("stacom:") == std::string::npos);  // --quiet: none of the tool's log lines
   const nlohmann::json summary = nlohmann::json::parse(r.out);
-  CHECK(summary["real_frames"] == 128);  // 156 frames trimmed to one window
+  CHECK(summary["real_frames"] == 156);  // the whole trajectory, in two windows
   const output::MotionFile m = output::read_motion_npz(dir + "/out/motion.npz");
   // The ground truth's contacts in storage order [left, right]: frame 60, person 0, left hand.
   const wf::NpyArray gt = wf::NpzReader(*contacts).read("points");

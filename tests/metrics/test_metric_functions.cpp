@@ -280,3 +280,57 @@ TEST_CASE("diversity: identical samples give 0, samples offset by known vectors 
   CHECK(std::isnan(diversity(joints.data(), 1, P, T, J, valid.data(), J)));
   CHECK_THROWS_AS(diversity(joints.data(), S, P, T, J, valid.data(), J + 1), std::invalid_argument);
 }
+
+TEST_CASE("joins: a motion with no seam gives ratios near 1, a step or a kink at the join gives large ones") {
+  // Joints moving at a varying speed along x (0.03 m/frame ± 20 %), 2 persons × 3 joints, 200 frames; one join
+  // over frames [100, 110].
+  constexpr int64_t S = 1, P = 2, T = 200, J = 3;
+  const auto motion = [&](double step, double kink) {
+    std::vector<float> joints(size_t(S * P * T * J * 3));
+    for (int64_t p = 0; p < P; ++p)
+      for (int64_t t = 0; t < T; ++t)
+        for (int64_t j = 0; j < J; ++j) {
+          double x = 0.03 * double(t) + 0.006 * std::sin(0.3 * double(t)) + 0.1 * double(j);
+          if (t >= 105) x += step + kink * double(t - 105);
+          float* q = &joints[size_t((((p * T + t) * J) + j) * 3)];
+          q[0] = float(x);
+          q[1] = float(0.9 + 0.01 * double(j));
+          q[2] = float(p);
+        }
+    return joints;
+  };
+  const std::vector<JoinSpan> joins = {{100, 110}};
+  const std::vector<float> smooth = motion(0, 0), stepped = motion(0.15, 0), kinked = motion(0, 0.03);
+  const JoinMeasure a = join_ratios(smooth.data(), S, P, T, J, nullptr, J, joins).at(0);
+  CHECK(a.position_ratio < 1.3);
+  CHECK(a.position_ratio > 0.9);
+  CHECK(a.velocity_ratio < 1.6);
+  const JoinMeasure b = join_ratios(stepped.data(), S, P, T, J, nullptr, J, joins).at(0);
+  CHECK(b.position_ratio > 5.0);  // a 15 cm jump in one frame against 3 cm steps
+  CHECK(b.velocity_ratio > 5.0);
+  const JoinMeasure c = join_ratios(kinked.data(), S, P, T, J, nullptr, J, joins).at(0);
+  CHECK(c.position_ratio == doctest::Approx(2.0).epsilon(0.25));  // the speed doubles after the join
+  // Invalid frames are not read: garbage there changes nothing.
+  std::vector<float> garbage = smooth;
+  std::vector<uint8_t> valid(size_t(T), 1);
+  for (int64_t t = 150; t < 155; ++t) {
+    valid[size_t(t)] = 0;
+    for (int64_t p = 0; p < P; ++p) garbage[size_t(((p * T + t) * J) * 3)] = 50.f;
+  }
+  const JoinMeasure d = join_ratios(garbage.data(), S, P, T, J, valid.data(), J, joins).at(0);
+  CHECK(d.position_ratio == doctest::Approx(a.position_ratio).epsilon(0.05));
+}
+
+TEST_CASE("joins: the spans come from the windows a generation records") {
+  const std::string meta = R"({"windows": {"starts": [0, 96, 172], "length": 128, "overlap": 32, "held": 8}})";
+  const std::vector<JoinSpan> joins = window_joins(meta, 300);
+  REQUIRE(joins.size() == 2);
+  CHECK(joins[0].first == 96 + 32 - 24);  // shared 32 frames, the last 24 cross-faded
+  CHECK(joins[0].last == 128);
+  CHECK(joins[1].first == 172 + 52 - 24);
+  CHECK(joins[1].last == 224);
+  CHECK(window_joins(R"({"seed": 1})", 128).empty());
+  CHECK_THROWS_AS(window_joins(R"({"windows": {"starts": [0, 200], "length": 128, "overlap": 32, "held": 8}})", 300),
+                  std::invalid_argument);
+  CHECK_THROWS_AS(window_joins(R"({"windows": {"starts": "x"}})", 300), std::invalid_argument);
+}

@@ -423,7 +423,8 @@ TEST_CASE("pipeline: the release demo's real inputs (stacom_test01) with its gro
   GenerateOptions on = few_steps(), off = few_steps();
   off.contact_guidance = 0.f;
   const Generation g_on = engine.generate(object, on), g_off = engine.generate(object, off);
-  CHECK(g_on.real_frames == 128);  // trimmed to one window, as the release
+  CHECK(g_on.real_frames == 156);  // the whole trajectory, in two windows
+  CHECK(g_on.motion.frames == 156);
   const double d_on = mean_wrist_distance(g_on.motion), d_off = mean_wrist_distance(g_off.motion);
   MESSAGE("stacom_test01 mean wrist-to-contact distance (m): guidance 200: " << d_on << ", off: " << d_off);
   CHECK(d_on < d_off);

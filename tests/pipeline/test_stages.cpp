@@ -176,7 +176,7 @@ TEST_CASE("stages: run in order they give Engine::generate's arrays and record, 
   const pipeline::Contacts c = pipeline::hand_contacts(m, object, f, {}, false, keep_lines);
   const pipeline::SamplingSetup setup = pipeline::setup_sampling(m, f, c, {}, request, options);
   const sampling::SampleResult result = pipeline::run_sampler(
-      m, object, f, c, setup, options, [](const Progress&) {}, keep_lines);
+      m, object.mesh, f, c, setup, options, [](const Progress&) {}, keep_lines);
   Generation by_stages;
   pipeline::decode_generation(m, f, c, result, by_stages);
   const output::MotionMeta meta = pipeline::generation_record(m, request, setup, f, options, result);

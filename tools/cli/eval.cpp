@@ -151,6 +151,15 @@ void print_json(const EvalArgs& a, const std::string& truth_kind, const std::str
                            {"false_positive", r.contact.false_positive},
                            {"true_negative", r.contact.true_negative},
                            {"false_negative", r.contact.false_negative}};
+  if (!r.joins.empty()) {
+    nlohmann::json joins = nlohmann::json::array();
+    for (const metrics::JoinMeasure& m : r.joins)
+      joins.push_back({{"first_frame", m.span.first},
+                       {"last_frame", m.span.last},
+                       {"position_ratio", number_or_null(m.position_ratio)},
+                       {"velocity_ratio", number_or_null(m.velocity_ratio)}});
+    j["joins"] = joins;
+  }
   nlohmann::json skipped = nlohmann::json::array();
   for (const metrics::SkippedMetric& s : r.skipped) skipped.push_back({{"metric", s.metric}, {"reason", s.reason}});
   j["skipped"] = skipped;
@@ -181,6 +190,12 @@ void print_table(const EvalArgs& a, const std::string& truth_kind, const std::st
     else
       std::snprintf(value, sizeof value, "n/a");
     std::printf("%-26s %12s  %-5s  %s\n", v.label.c_str(), value, v.unit.c_str(), v.detail.c_str());
+  }
+  if (!r.joins.empty()) {
+    std::printf("\njoins (frames where one window passes to the next; ratio 1 = as inside windows):\n");
+    for (const metrics::JoinMeasure& m : r.joins)
+      std::printf("  frames %5lld-%-5lld  position %.3g  velocity %.3g\n", static_cast<long long>(m.span.first),
+                  static_cast<long long>(m.span.last), m.position_ratio, m.velocity_ratio);
   }
   if (!r.skipped.empty()) {
     std::printf("\nskipped:\n");

@@ -21,6 +21,7 @@
 #include "engine/stacom.h"
 #include "tools/cli/commands.h"
 #include "tools/cli/input_checks.h"
+#include "tools/cli/jobs.h"
 #include "tools/cli/physics_options.h"
 #include "tools/cli/progress.h"
 #include "weights_format/npy.h"
@@ -38,9 +39,104 @@ struct GenerateArgs {
   PhysicsArgs physics;
   std::string contacts = "model";
   std::string output_dir = "stacom-output";
+  std::string jobs, shard = "0/1";  // --jobs FILE.jsonl, --shard i/n
+  bool overwrite = false;
   int threads = 0;
   bool quiet = false, json = false;
 };
+
+// The checks of the weights and body files both modes share.
+void check_engine_inputs(const GenerateArgs& a) {
+  check_input(a.engine.motion_weights, "--motion-weights", {".npz"}, true);
+  check_input(a.engine.contact_weights, "--contact-weights", {".npz"}, true);
+  check_input(a.engine.body_model, "--body-model", {".npz"});
+  check_input(a.engine.body_disc_weights, "--body-disc-weights", {".npz"}, true);
+  check_input(a.engine.interaction_disc_weights, "--interaction-disc-weights", {".npz"}, true);
+  check_input(a.engine.halpe_regressor, "--halpe-regressor", {".npy"});
+  if (a.threads < 0) throw InputError("--threads: expected >= 0 (0 = all cores)");
+  if (a.threads > 0) omp_set_num_threads(a.threads);
+}
+
+// The first line of an error message (a job's report is one line).
+std::string first_line(const std::string& message) { return message.substr(0, message.find('\n')); }
+
+// --jobs: every job of the file (of this shard) with the models loaded once; a failed job is reported and the
+// others go on; a job whose three outputs exist is skipped unless --overwrite. Throws InputError at the end when
+// any job failed (exit 3), after the summary.
+void run_jobs(GenerateArgs& a) {
+  const bool terminal = ::isatty(::fileno(stderr)) == 1;
+  ProgressReporter reporter(terminal, a.quiet);
+  a.gen.physics = physics_options(a.physics);
+  const Shard shard = parse_shard(a.shard);
+  check_engine_inputs(a);
+  const std::vector<JobLine> all = read_jobs(a.jobs);
+  std::vector<const JobLine*> mine;
+  for (const JobLine& j : all)
+    if (shard.takes(j.index)) mine.push_back(&j);
+  reporter.log(a.jobs + ": " + std::to_string(all.size()) + " jobs, " + std::to_string(mine.size()) +
+               " in shard " + a.shard);
+  reporter.log("loading models");
+  const Engine engine = Engine::load(a.engine);
+  for (const std::string& d : engine.description()) reporter.log(d);
+
+  int done = 0, skipped = 0;
+  nlohmann::json failed = nlohmann::json::array();
+  const auto fail = [&](const JobLine& j, const std::string& error) {
+    failed.push_back({{"line", j.line}, {"error", first_line(error)}});
+    reporter.log("line " + std::to_string(j.line) + ": FAILED: " + first_line(error));
+  };
+  for (size_t k = 0; k < mine.size(); ++k) {
+    const JobLine& j = *mine[k];
+    const std::string head = "[" + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + "] line " +
+                             std::to_string(j.line);
+    if (!j.job) {
+      fail(j, j.error);
+      continue;
+    }
+    const Job& job = *j.job;
+    if (!a.overwrite && outputs_exist(job.out)) {
+      ++skipped;
+      reporter.log(head + ": " + job.out + " has its outputs, skipped (--overwrite to redo)");
+      continue;
+    }
+    const double t0 = reporter.elapsed_seconds();
+    try {
+      const ObjectInput object = job.files.mesh.empty() ? default_object() : load_object(job.files);
+      GenerateOptions options = a.gen;
+      if (job.seed) options.seed = *job.seed;
+      if (job.samples) options.samples = *job.samples;
+      options.log = [&](const std::string& line) {
+        if (line.rfind("warning", 0) == 0) reporter.log(head + ": " + line);
+      };
+      const Generation g = engine.generate(object, options);
+      engine.write_outputs(g, object, job.out);
+      ++done;
+      char line[96];
+      std::snprintf(line, sizeof line, ": %lld frames, seed %llu, %.1fs", static_cast<long long>(g.motion.frames),
+                    static_cast<unsigned long long>(options.seed), reporter.elapsed_seconds() - t0);
+      reporter.log(head + ": " + job.out + line);
+    } catch (const std::exception& e) {
+      fail(j, e.what());
+    }
+  }
+  const double seconds = reporter.elapsed_seconds();
+  reporter.log("jobs: " + std::to_string(done) + " done, " + std::to_string(skipped) + " skipped (outputs exist), " +
+               std::to_string(failed.size()) + " failed, in " + format_duration(seconds));
+  if (a.json)
+    std::printf("%s\n", nlohmann::json({{"status", failed.empty() ? "ok" : "failed"},
+                                        {"jobs", all.size()},
+                                        {"shard", a.shard},
+                                        {"in_shard", mine.size()},
+                                        {"done", done},
+                                        {"skipped", skipped},
+                                        {"failed", failed},
+                                        {"seconds", seconds}})
+                             .dump()
+                             .c_str());
+  if (!failed.empty())
+    throw InputError(std::to_string(failed.size()) + " of " + std::to_string(mine.size()) +
+                     " jobs failed (first: line " + std::to_string(failed[0]["line"].get<int>()) + ")");
+}
 
 void run_generate(GenerateArgs& a) {
   const bool terminal = ::isatty(::fileno(stderr)) == 1;
@@ -58,18 +154,11 @@ void run_generate(GenerateArgs& a) {
   check_input(a.files.trajectory, "--obj-traj", {".npy", ".npz"});
   check_input(a.files.affordance, "--affordance", {".npz"});
   check_input(a.files.contacts, "--contacts-file", {".npz"});
-  check_input(a.engine.motion_weights, "--motion-weights", {".npz"}, true);
-  check_input(a.engine.contact_weights, "--contact-weights", {".npz"}, true);
-  check_input(a.engine.body_model, "--body-model", {".npz"});
-  check_input(a.engine.body_disc_weights, "--body-disc-weights", {".npz"}, true);
-  check_input(a.engine.interaction_disc_weights, "--interaction-disc-weights", {".npz"}, true);
-  check_input(a.engine.halpe_regressor, "--halpe-regressor", {".npy"});
   check_input(a.gen.inject, "--inject", {".npz"});
   if (!a.gen.dump.empty() && lower_extension(a.gen.dump) != ".npz")
     throw InputError("--dump: the file must end in .npz");
-  if (a.threads < 0) throw InputError("--threads: expected >= 0 (0 = all cores)");
   check_output_dir(a.output_dir);
-  if (a.threads > 0) omp_set_num_threads(a.threads);
+  check_engine_inputs(a);
 
   // --- inputs and models -----------------------------------------------------------------------------------
   ObjectInput object;
@@ -156,14 +245,37 @@ void add_generate_command(CLI::App& app) {
   c->add_flag("--mask-padded-frames", a->gen.mask_padded_frames,
               "a trajectory shorter than 128 frames: its padded frames get no contacts and no smoothing (default: "
               "conditioned and guided like real frames, as the release)");
+  c->add_option("--window-overlap", a->gen.window_overlap,
+                "a trajectory longer than 128 frames: frames each 128-frame window shares with the previous one "
+                "(the first half held to it, the second blended)")
+      ->check(CLI::Range(2, 112))
+      ->capture_default_str();
+  c->add_flag("--first-window", a->gen.first_window_only,
+              "only the first 128 frames of a longer trajectory, as the release does (default: the whole trajectory)");
   c->add_option("--inject", a->gen.inject,
                 ".npz of inputs to use instead of sampling them (x0, surface points, bps, contacts)");
   c->add_option("--dump", a->gen.dump, ".npz to write intermediates to (contacts, cond, every Euler state, out)");
+  c->add_option("--jobs", a->jobs,
+                "a .jsonl job file, one generation per line (mesh, trajectory, affordance, contacts, seed, out; "
+                "docs/JOBS.md); the models are loaded once, a failed job does not stop the others");
+  c->add_option("--shard", a->shard, "with --jobs: i/n takes every n-th job from the i-th (array jobs)")
+      ->capture_default_str();
+  c->add_flag("--overwrite", a->overwrite, "with --jobs: redo jobs whose outputs exist (default: skip them)");
   c->add_flag("--quiet", a->quiet, "print nothing but errors");
   c->add_flag("--json", a->json, "print a machine-readable summary on stdout");
-  c->callback([a] {
+  c->callback([a, c] {
     try {
-      run_generate(*a);
+      if (a->jobs.empty()) {
+        for (const char* flag : {"--shard", "--overwrite"})
+          if (c->count(flag)) throw InputError(std::string(flag) + " needs --jobs FILE.jsonl");
+        run_generate(*a);
+        return;
+      }
+      for (const char* flag : {"--obj-mesh", "--obj-scale", "--obj-traj", "--affordance", "--contacts", "--contacts-file",
+                               "--output-dir", "--inject", "--dump"})
+        if (c->count(flag))
+          throw InputError(std::string(flag) + ": not with --jobs (each job line names its own inputs and \"out\")");
+      run_jobs(*a);
     } catch (const wf::FormatError&) {
       throw;
     } catch (const InputError&) {

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -48,6 +49,15 @@ void check_output_dir(const std::string& dir) {
     if (!f) throw OutputError(dir + ": the output folder is not writable");
   }
   fs::remove(probe, ec);
+}
+
+Shard parse_shard(const std::string& text, const char* flag) {
+  Shard s{-1, -1};
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lld/%lld%c", &s.index, &s.count, &tail) != 2 || s.count < 1 || s.index < 0 ||
+      s.index >= s.count)
+    throw InputError(std::string(flag) + ": expected i/n with 0 <= i < n, got \"" + text + "\"");
+  return s;
 }
 
 }  // namespace stacom::cli

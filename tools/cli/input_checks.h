@@ -18,4 +18,11 @@ void check_input(const std::string& path, const char* flag, std::initializer_lis
 // Creates the output folder and proves it writable. Throws OutputError.
 void check_output_dir(const std::string& dir);
 
+// "i/n" (0 <= i < n): take every n-th item from the i-th. Throws InputError naming the flag.
+struct Shard {
+  long long index = 0, count = 1;
+  bool takes(long long item) const { return item % count == index; }
+};
+Shard parse_shard(const std::string& text, const char* flag = "--shard");
+
 }  // namespace stacom::cli

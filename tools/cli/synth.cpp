@@ -195,12 +195,9 @@ void run_baseline(SynthArgs& a) {
 }
 
 void parse_shard(const std::string& text, synth::DatasetJob& job) {
-  long long i = -1, n = -1;
-  char tail = 0;
-  if (std::sscanf(text.c_str(), "%lld/%lld%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n)
-    throw InputError("--shard: expected i/n with 0 <= i < n, got \"" + text + "\"");
-  job.shard = i;
-  job.shards = n;
+  const Shard s = cli::parse_shard(text);
+  job.shard = s.index;
+  job.shards = s.count;
 }
 
 void run_synth(SynthArgs& a) {

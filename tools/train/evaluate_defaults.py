@@ -39,6 +39,8 @@ def generate(args, method, mesh, traj, affordance, out):
         return run([args.stacom, "synth", "--quiet", "--obj-mesh", mesh, "--obj-traj", traj, "--output-dir", out])
     cmd = [args.stacom, "generate", "--quiet", "--obj-mesh", mesh, "--obj-traj", traj, "--affordance", affordance,
            "--batch", str(args.batch), "--seed", str(args.seed), "--output-dir", out]
+    if args.first_window:
+        cmd += ["--first-window"]
     if method == "random":
         cmd += ["--motion-weights", str(pathlib.Path(args.random_weights) / "velocity.npz"),
                 "--contact-weights", str(pathlib.Path(args.random_weights) / "contact.npz")]
@@ -72,6 +74,9 @@ def main(argv=None):
     ap.add_argument("--physics-count", type=int, default=0, help="test sequences for the physics row (0 = --count)")
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--first-window", action="store_true",
+                    help="generate the first 128 frames only, as the release (the demo's 156 frames; the issue-16 "
+                         "table in docs/TRAINING.md was measured so)")
     ap.add_argument("--methods", nargs="+", default=METHODS, choices=METHODS,
                     help="methods to run (processes with different methods may share --work)")
     ap.add_argument("--table-only", action="store_true", help="only print the table of what --work holds")
