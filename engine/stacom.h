@@ -73,6 +73,9 @@ struct ObjectFiles {
 };
 // Loads and validates every file (throws wf::FormatError / InputError naming the file and the field).
 ObjectInput load_object(const ObjectFiles& files);
+// The same with the trajectory in memory (files.trajectory is ignored): poses holds frames·16 values, row-major
+// 4×4 world-from-object each, validated as a trajectory file's are.
+ObjectInput load_object(const ObjectFiles& files, const double* poses, int64_t frames);
 // The embedded default: a procedural 0.60 × 0.35 × 0.45 m box lifted and carried 1.6 m (128 frames),
 // engine/pipeline/default_scene.h.
 ObjectInput default_object();

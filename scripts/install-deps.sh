@@ -9,6 +9,7 @@ packages=(
   libopenblas-dev          # the GEMM peer in stacom-bench
   clang libclang-rt-14-dev # libFuzzer targets
   nodejs                   # Khronos' glTF validator (npm package gltf-validator)
+  pybind11-dev python3-dev python3-numpy  # the stacom Python module and its test
 )
 # npm: Debian's npm package conflicts with nodejs builds that already bundle npm.
 command -v npm >/dev/null 2>&1 || packages+=(npm)

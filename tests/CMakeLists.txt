@@ -45,3 +45,11 @@ endif()
 if(TARGET test_cli AND TARGET stacom)
   add_dependencies(test_cli stacom)  # the tests run ${PROJECT_BINARY_DIR}/tools/stacom (tests/cli_support.h)
 endif()
+
+# The Python module's suite (tools/python), with Debian's interpreter, when the module is built.
+if(TARGET stacom_python)
+  add_test(NAME python COMMAND ${STACOM_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_stacom.py)
+  set_tests_properties(python PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "PYTHONPATH=${STACOM_PYTHON_MODULE_DIR};STACOM_TEST_BIN=${PROJECT_BINARY_DIR}/tools/stacom;STACOM_TEST_TMP=${PROJECT_BINARY_DIR}/python-test-tmp")
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/python-test-tmp)
+endif()

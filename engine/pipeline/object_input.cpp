@@ -95,13 +95,18 @@ ObjectInput default_object() {
   return o;
 }
 
-ObjectInput load_object(const ObjectFiles& files) {
+namespace {
+
+// load_object with the trajectory read from files.trajectory, or validated from `poses` (frames·16 values).
+ObjectInput load_object_from(const ObjectFiles& files, const double* poses, int64_t frames) {
   if (files.mesh.empty()) throw InputError("--obj-mesh: a mesh file is needed when a trajectory is given");
-  if (files.trajectory.empty()) throw InputError("--obj-traj: a trajectory file is needed when a mesh is given");
+  if (!poses && files.trajectory.empty())
+    throw InputError("--obj-traj: a trajectory file is needed when a mesh is given");
   if (!std::isfinite(files.mesh_scale) || files.mesh_scale <= 0)
     throw InputError("--obj-scale: expected a finite number > 0, got " + std::to_string(files.mesh_scale));
   for (const std::string* p : {&files.mesh, &files.trajectory, &files.affordance, &files.contacts})
-    if (!p->empty() && !fs::is_regular_file(*p)) throw wf::FormatError(*p, "file", "does not exist or is not a file");
+    if (!(poses && p == &files.trajectory) && !p->empty() && !fs::is_regular_file(*p))
+      throw wf::FormatError(*p, "file", "does not exist or is not a file");
   ObjectInput o;
   o.name = fs::path(files.mesh).stem().string();
   geometry::LoadOptions mesh_options;
@@ -113,11 +118,13 @@ ObjectInput load_object(const ObjectFiles& files) {
                     ")");
   for (auto& w : loaded.warnings) o.notes.push_back("warning: " + w);
 
-  geometry::Trajectory traj = geometry::load_trajectory(files.trajectory);
+  const std::string source = poses ? std::string("the trajectory array") : files.trajectory;
+  geometry::Trajectory traj =
+      poses ? geometry::validate_trajectory(poses, frames, source) : geometry::load_trajectory(files.trajectory);
   o.poses = std::move(traj.poses);
   o.given_poses = std::move(traj.given_poses);
   o.frame_valid = std::move(traj.valid);
-  o.notes.push_back("trajectory: " + files.trajectory + " (" + std::to_string(o.poses.dim(0)) + " frames)");
+  o.notes.push_back("trajectory: " + source + " (" + std::to_string(o.poses.dim(0)) + " frames)");
   for (auto& w : traj.warnings) o.notes.push_back("warning: " + w);
 
   if (!files.affordance.empty()) {
@@ -131,6 +138,15 @@ ObjectInput load_object(const ObjectFiles& files) {
     o.notes.push_back("contacts: " + files.contacts + " (hands [left, right])");
   }
   return o;
+}
+
+}  // namespace
+
+ObjectInput load_object(const ObjectFiles& files) { return load_object_from(files, nullptr, 0); }
+
+ObjectInput load_object(const ObjectFiles& files, const double* poses, int64_t frames) {
+  if (!poses || frames < 1) throw InputError("trajectory array: expected (T, 4, 4) poses with T >= 1");
+  return load_object_from(files, poses, frames);
 }
 
 }  // namespace stacom
