@@ -338,21 +338,32 @@ std::vector<JoinMeasure> join_ratios(const float* joints, int64_t samples, int64
       if (ok(t) && ok(t - 1)) d[size_t(t)] = sum_d / n;
       if (ok(t) && ok(t - 1) && ok(t + 1)) a[size_t(t)] = sum_a / n;
     }
-    std::vector<double> inside_d, inside_a;
-    for (int64_t t = 0; t < frames; ++t) {
-      if (transition[size_t(t)]) continue;
-      if (!std::isnan(d[size_t(t)])) inside_d.push_back(d[size_t(t)]);
-      if (!std::isnan(a[size_t(t)])) inside_a.push_back(a[size_t(t)]);
-    }
-    const double med_d = median_of(inside_d), med_a = median_of(inside_a);
-    for (JoinMeasure& m : out) {
-      double worst_d = nan, worst_a = nan;
-      for (int64_t t = std::max<int64_t>(m.span.first - 1, 0); t <= std::min(m.span.last, frames - 1); ++t) {
-        if (t >= m.span.first && !std::isnan(d[size_t(t)]))
-          worst_d = std::isnan(worst_d) ? d[size_t(t)] : std::max(worst_d, d[size_t(t)]);
-        if (!std::isnan(a[size_t(t)])) worst_a = std::isnan(worst_a) ? a[size_t(t)] : std::max(worst_a, a[size_t(t)]);
+    // The largest value of v over [begin, end), NaN when a frame there has none.
+    const auto largest = [&](const std::vector<double>& v, int64_t begin, int64_t end) {
+      double worst = -1;
+      for (int64_t t = begin; t < end; ++t) {
+        if (t < 0 || t >= frames || std::isnan(v[size_t(t)])) return nan;
+        worst = std::max(worst, v[size_t(t)]);
       }
-      const double rd = med_d > 0 ? worst_d / med_d : nan, ra = med_a > 0 ? worst_a / med_a : nan;
+      return worst;
+    };
+    // The reference: the median, over every stretch of n frames inside windows, of its largest value.
+    const auto inside_reference = [&](const std::vector<double>& v, int64_t n) {
+      std::vector<double> maxima;
+      for (int64_t u = 0; u + n <= frames; ++u) {
+        bool inside = true;
+        for (int64_t t = u; t < u + n && inside; ++t) inside = !transition[size_t(t)];
+        const double m = inside ? largest(v, u, u + n) : nan;
+        if (!std::isnan(m)) maxima.push_back(m);
+      }
+      return median_of(maxima);
+    };
+    for (JoinMeasure& m : out) {
+      const int64_t first = std::max<int64_t>(m.span.first, 1), last = std::min(m.span.last, frames - 2);
+      if (last < first) continue;
+      const double worst_d = largest(d, first, last + 1), worst_a = largest(a, first - 1, last + 1);
+      const double ref_d = inside_reference(d, last - first + 1), ref_a = inside_reference(a, last - first + 2);
+      const double rd = ref_d > 0 ? worst_d / ref_d : nan, ra = ref_a > 0 ? worst_a / ref_a : nan;
       if (!std::isnan(rd)) m.position_ratio = std::isnan(m.position_ratio) ? rd : std::max(m.position_ratio, rd);
       if (!std::isnan(ra)) m.velocity_ratio = std::isnan(m.velocity_ratio) ? ra : std::max(m.velocity_ratio, ra);
     }

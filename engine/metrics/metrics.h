@@ -138,11 +138,14 @@ double diversity(const float* joints, int64_t samples, int64_t persons, int64_t 
 // ---------------------------------------------------------------------------------------------
 // Joins of a motion generated as overlapping windows: how visible each one is. Per frame t, the position change
 // d_t = mean over persons and the first `joints_used` joints of ‖x_t − x_{t−1}‖ and the velocity change
-// a_t = mean ‖x_{t+1} − 2x_t + x_{t−1}‖ (valid frames only). A join's transition is the frames [first, last] where
-// the output passes from the previous window's motion to the next one's (JoinSpan). Its ratios are the largest
-// d_t (t in [first, last]) and a_t (t in [first − 1, last]) over the median of d_t (a_t) at the frames outside
-// every transition ("inside windows"): ≈ 1 means the join cannot be told from any other frame. Per sample; the
-// ratios returned are the largest over samples. joints: (S, P, T, J, 3) as motion.npz stores them.
+// a_t = mean ‖x_{t+1} − 2x_t + x_{t−1}‖ (valid frames only). A join's transition is the n frames [first, last]
+// where the output passes from the previous window's motion to the next one's (JoinSpan). Its position ratio is
+// the largest d_t over the transition divided by the median, over every stretch of n consecutive frames inside
+// windows (outside every transition), of that stretch's largest d_t; the velocity ratio the same with a_t over
+// [first − 1, last]. So ≈ 1 means the join cannot be told from any other stretch of the motion (a plain "largest
+// over the transition / median frame" would read a motion's own variation as a seam: the procedural ground truth
+// scores 3.8 on velocity that way with no join at all). Per sample; the ratios returned are the largest over
+// samples. joints: (S, P, T, J, 3) as motion.npz stores them.
 struct JoinSpan {
   int64_t first = 0, last = 0;  // frames: the first not held exactly to the previous window, the first it no longer covers
 };

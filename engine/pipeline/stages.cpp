@@ -437,13 +437,19 @@ void decode_motion(const body::BodyModel& body, const Tensor& out, const std::ve
             motion.body_pose[size_t(((sp * T + t) * (J - 1) + (j - 1)) * 3 + c)] = params.pose_axis_angle.at(t, j, c);
       }
       std::copy(rot.data(), rot.data() + rot.numel(), rotations.begin() + sp * T * J * 9);
-      const body::BodyOutputs bo = body::body_forward(body, rot, betas, params.transl, {});
-      // joints: (T, 55, 3); a body with fewer joints than SMPL-X leaves the rest at zero.
-      const int64_t joints = std::min<int64_t>(bo.joints.dim(1), output::kMotionJoints);
-      for (int64_t t = 0; t < T; ++t)
-        for (int64_t j = 0; j < joints; ++j)
-          for (int c = 0; c < 3; ++c)
-            motion.joints[size_t(((sp * T + t) * output::kMotionJoints + j) * 3 + c)] = bo.joints.at(t, j, c);
+      // joints: (T, 55, 3), posed a window's worth of frames at a time (a long motion's working set stays that of
+      // one window); a body with fewer joints than SMPL-X leaves the rest at zero.
+      for (int64_t begin = 0; begin < T; begin += features::kWindowFrames) {
+        const int64_t end = std::min(T, begin + features::kWindowFrames);
+        const body::BodyOutputs bo =
+            body::body_forward(body, rot.slice(0, begin, end).contiguous(), betas.slice(0, begin, end).contiguous(),
+                               params.transl.slice(0, begin, end).contiguous(), {});
+        const int64_t joints = std::min<int64_t>(bo.joints.dim(1), output::kMotionJoints);
+        for (int64_t t = begin; t < end; ++t)
+          for (int64_t j = 0; j < joints; ++j)
+            for (int c = 0; c < 3; ++c)
+              motion.joints[size_t(((sp * T + t) * output::kMotionJoints + j) * 3 + c)] = bo.joints.at(t - begin, j, c);
+      }
     }
 }
 

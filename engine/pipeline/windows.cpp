@@ -6,7 +6,10 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <cstdlib>
+
+#include <Eigen/Geometry>
+
+#include "engine/body/rotations.h"
 
 namespace stacom::pipeline {
 
@@ -90,6 +93,28 @@ void move_people(Tensor& people, std::array<float, 2> shift) {
   }
 }
 
+// dst ← the cross-fade (1 − a)·dst + a·src of one de-normalised person vector (235): every joint's rotation by
+// slerp (a linear mix of two 6D vectors far apart can pass near a degenerate one and flip the limb), the rest
+// linearly.
+void crossfade_person(float* dst, const float* src, float a) {
+  for (int j = 0; j < features::kPoseJoints; ++j) {
+    double d6[2][6], R[2][9];
+    for (int i = 0; i < 6; ++i) {
+      d6[0][i] = dst[6 * j + i];
+      d6[1][i] = src[6 * j + i];
+    }
+    body::rot6d_to_matrix(d6[0], R[0]);
+    body::rot6d_to_matrix(d6[1], R[1]);
+    using Matrix = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    const Eigen::Quaterniond from{Matrix(Eigen::Map<const Matrix>(R[0]))}, to{Matrix(Eigen::Map<const Matrix>(R[1]))};
+    const Matrix mixed = from.slerp(double(a), to).toRotationMatrix();
+    double out[6];
+    body::matrix_to_rot6d(mixed.data(), out);
+    for (int i = 0; i < 6; ++i) dst[6 * j + i] = float(out[i]);
+  }
+  for (int i = features::kPoseDim; i < kFeatureDim; ++i) dst[i] = (1.f - a) * dst[i] + a * src[i];
+}
+
 }  // namespace
 
 std::vector<float> blend_weights(int64_t blend) {
@@ -154,6 +179,48 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
       contacts = hand_contacts(models, moved, later, {}, options.mask_padded_frames, quiet);
     }
     const ObjectFeatures& f = w == 0 ? first : later;
+    if (w > 0) {
+      // The contacts of the shared frames are the joined motion's (its people hold them), cross-faded to this
+      // window's own over the same frames as the motion: a window's regressor may place a hand elsewhere, and a
+      // target that jumps where the people are held makes the guidance swing their arms.
+      Tensor p = contacts.inputs.points.clone(), v = contacts.inputs.valid.clone();  // (L, 2, 2, 3), (L, 2, 2)
+      // Which person is which is the regressor's choice per window: keep the joined motion's. Person 0 of this
+      // window becomes person 1 when its contacts lie nearer the joined person 1's over the shared frames.
+      double kept = 0, swapped = 0;
+      for (int64_t t = 0; t < shared; ++t)
+        for (int q = 0; q < 2; ++q)
+          for (int h = 0; h < 2; ++h) {
+            const float* joined = points.data() + (((start + t) * 2 + q) * 2 + h) * 3;
+            const auto distance = [&](int r) {
+              const float* own = p.data() + ((t * 2 + r) * 2 + h) * 3;
+              const double dx = own[0] + shift[0] - joined[0], dy = own[1] - joined[1], dz = own[2] + shift[1] - joined[2];
+              return std::sqrt(dx * dx + dy * dy + dz * dz) * double(probability.data()[((start + t) * 2 + q) * 2 + h]);
+            };
+            kept += distance(q);
+            swapped += distance(1 - q);
+          }
+      if (swapped < kept) {
+        for (int64_t t = 0; t < L; ++t) {
+          std::swap_ranges(p.data() + t * 12, p.data() + t * 12 + 6, p.data() + t * 12 + 6);
+          std::swap_ranges(v.data() + t * 4, v.data() + t * 4 + 2, v.data() + t * 4 + 2);
+        }
+        log(tag + ": the contact model's two people swapped to match the previous window's");
+      }
+      for (int64_t t = 0; t < shared; ++t) {
+        const float a = t < held_frames ? 0.f : alpha[size_t(t - held_frames)];
+        for (int i = 0; i < 4; ++i) {
+          const float* joined = points.data() + ((start + t) * 4 + i) * 3;
+          float* own = p.data() + (t * 4 + i) * 3;
+          own[0] = (1.f - a) * (joined[0] - shift[0]) + a * own[0];
+          own[1] = (1.f - a) * joined[1] + a * own[1];
+          own[2] = (1.f - a) * (joined[2] - shift[1]) + a * own[2];
+          float& own_valid = v.data()[t * 4 + i];
+          own_valid = (1.f - a) * probability.data()[(start + t) * 4 + i] + a * own_valid;
+        }
+      }
+      contacts.inputs = features::make_contact_inputs(p, v, options.mask_padded_frames ? f.window.valid
+                                                                                      : std::vector<uint8_t>{});
+    }
     setup = setup_sampling(models, f, contacts, {}, request, options);
     if (w > 0) setup.x0 = sampling::make_noise(options.seed, S, L, uint64_t(w) << 32);
 
@@ -187,14 +254,16 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
     move_people(window, shift);
     for (int64_t s = 0; s < S; ++s)
       for (int64_t f = 0; f < L; ++f) {
-        const float a = f >= held_frames && f < shared ? alpha[size_t(f - held_frames)] : 1.f;
         const float* src = window.data() + (s * L + f) * 2 * F;
         float* dst = out.data() + (s * T + start + f) * 2 * F;
-        for (int64_t i = 0; i < 2 * F; ++i) dst[i] = a >= 1.f ? src[i] : (1.f - a) * dst[i] + a * src[i];
+        if (f < held_frames || f >= shared) {
+          std::copy_n(src, 2 * F, dst);
+          continue;
+        }
+        for (int64_t p = 0; p < 2; ++p) crossfade_person(dst + p * F, src + p * F, alpha[size_t(f - held_frames)]);
       }
-    // Contacts: this window's from the middle of the cross-fade on.
-    const int64_t from = w == 0 ? 0 : held_frames + blend / 2;
-    for (int64_t f = from; f < L; ++f) {
+    // Contacts: this window's (over the shared frames they are the joined ones cross-faded to its own).
+    for (int64_t f = std::max<int64_t>(held_frames, 0); f < L; ++f) {
       for (int i = 0; i < 12; ++i) points.data()[(start + f) * 12 + i] = contacts.inputs.points.data()[f * 12 + i];
       for (int i = 0; i < 4; ++i) {
         points.data()[((start + f) * 4 + i) * 3] += shift[0];
