@@ -40,6 +40,10 @@ void draw_label(Image& image, const std::string& text, int x, int y, int scale, 
 std::vector<int64_t> preview_key_frames(int64_t frames) {
   if (frames < 1) throw std::invalid_argument("preview_key_frames: expected T ≥ 1, got " + std::to_string(frames));
   std::vector<int64_t> out;
+  if (frames > 128) {  // a long trajectory: spread over its whole length
+    for (int64_t i = 0; i < 6; ++i) out.push_back((i * (frames - 1) + 2) / 5);
+    return out;
+  }
   for (int64_t t : {0, 20, 40, 60, 80, 100}) out.push_back(std::min(t, frames - 1));
   return out;
 }

@@ -12,7 +12,8 @@
 
 namespace stacom::output {
 
-// The key frames for a sequence of T frames: {0, 20, 40, 60, 80, 100}, each clamped to T − 1.
+// The key frames for a sequence of T frames: {0, 20, 40, 60, 80, 100}, each clamped to T − 1; above 128 frames
+// (a long trajectory) six frames spread evenly from 0 to T − 1 (rounded).
 std::vector<int64_t> preview_key_frames(int64_t frames);
 
 // One panel: the frame it shows (for its label) and the world-space meshes at that frame.

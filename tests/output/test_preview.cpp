@@ -94,8 +94,10 @@ std::vector<output::PreviewPanel> synthetic_panels(int64_t frames) {
 
 }  // namespace
 
-TEST_CASE("key frames are 0, 20, ..., 100 clamped to the sequence") {
-  CHECK(output::preview_key_frames(156) == std::vector<int64_t>{0, 20, 40, 60, 80, 100});
+TEST_CASE("key frames are 0, 20, ..., 100 clamped to the sequence; over a long one they spread to its end") {
+  CHECK(output::preview_key_frames(128) == std::vector<int64_t>{0, 20, 40, 60, 80, 100});
+  CHECK(output::preview_key_frames(156) == std::vector<int64_t>{0, 31, 62, 93, 124, 155});
+  CHECK(output::preview_key_frames(1000) == std::vector<int64_t>{0, 200, 400, 599, 799, 999});
   CHECK(output::preview_key_frames(101) == std::vector<int64_t>{0, 20, 40, 60, 80, 100});
   CHECK(output::preview_key_frames(50) == std::vector<int64_t>{0, 20, 40, 49, 49, 49});
   CHECK(output::preview_key_frames(1) == std::vector<int64_t>{0, 0, 0, 0, 0, 0});
