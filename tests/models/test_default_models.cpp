@@ -1,6 +1,6 @@
 // tests/models/test_default_models.cpp — the default models embedded from models/default: each loads with its
 // loader, its provenance says it was trained (on procedural data), and Engine::load({}) runs a short generation
-// with them.
+// with them; a 300-frame trajectory in windows, its joins measured.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -8,11 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/metrics/metrics.h"
 #include "engine/metrics/motion_features.h"
 #include "engine/models/contact_regressor.h"
 #include "engine/models/default_models.h"
 #include "engine/models/discriminators.h"
 #include "engine/models/velocity_transformer.h"
+#include "engine/pipeline/default_scene.h"
 #include "engine/stacom.h"
 
 using namespace stacom;
@@ -60,4 +62,29 @@ TEST_CASE("default models: Engine::load({}) uses them, names them and generates"
   const nlohmann::json meta = nlohmann::json::parse(g.motion.meta_json);
   CHECK(meta["trained_weights"] == true);
   CHECK(meta["weights_provenance"]["trained"] == true);
+}
+
+TEST_CASE("default models: a 300-frame carry in windows joins seamlessly (join ratios <= 1.5)") {
+  const Engine engine = Engine::load({});
+  ObjectInput object = default_object();
+  object.poses = pipeline::lift_and_carry_trajectory({}, 300);
+  object.frame_valid.assign(300, 1);
+  GenerateOptions options;
+  options.samples = 2;
+  const Generation g = engine.generate(object, options);
+  REQUIRE(g.motion.frames == 300);
+  const std::vector<metrics::JoinSpan> joins = metrics::window_joins(g.motion.meta_json, 300);
+  REQUIRE(joins.size() == 2);
+  const std::vector<metrics::JoinMeasure> measured =
+      metrics::join_ratios(g.motion.joints.data(), 2, 2, 300, output::kMotionJoints, g.motion.valid.data(), 22, joins);
+  for (const metrics::JoinMeasure& m : measured) {
+    MESSAGE("join over frames " << m.span.first << "-" << m.span.last << ": position ratio " << m.position_ratio
+                                << ", velocity ratio " << m.velocity_ratio);
+    CHECK(std::isfinite(m.position_ratio));
+    CHECK(std::isfinite(m.velocity_ratio));
+    // Seamless on this slow carry (1.0 and 0.8 when written); faster procedural carries are not yet (README "Long
+    // trajectories").
+    CHECK(m.position_ratio <= 1.5);
+    CHECK(m.velocity_ratio <= 1.5);
+  }
 }
