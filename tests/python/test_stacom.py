@@ -97,6 +97,19 @@ class Module(unittest.TestCase):
         self.assertGreater(time.time() - start, 0.2)  # the generation took a while ...
         self.assertGreater(ticks, 50)                  # ... and this thread ran meanwhile
 
+    def test_two_threads_generate_side_by_side_with_the_serial_results(self):
+        serial = {s: self.engine.generate(seed=s)["joints"] for s in (1, 2)}
+        side_by_side = {}
+        def work(s):
+            side_by_side[s] = self.engine.generate(seed=s)["joints"]
+        threads = [threading.Thread(target=work, args=(s,)) for s in (1, 2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        for s in (1, 2):
+            np.testing.assert_array_equal(side_by_side[s], serial[s])
+
     def test_errors_are_python_exceptions_with_one_line_messages(self):
         with self.assertRaises(stacom.InputError) as e:
             self.engine.generate(os.path.join(TMP, "missing.obj"), box_trajectory(128))
