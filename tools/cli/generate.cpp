@@ -257,7 +257,7 @@ void add_generate_command(CLI::App& app) {
   c->add_option("--dump", a->gen.dump, ".npz to write intermediates to (contacts, cond, every Euler state, out)");
   c->add_option("--jobs", a->jobs,
                 "a .jsonl job file, one generation per line (mesh, trajectory, affordance, contacts, seed, out; "
-                "docs/JOBS.md); the models are loaded once, a failed job does not stop the others");
+                "README: Many generations); the models are loaded once, a failed job does not stop the others");
   c->add_option("--shard", a->shard, "with --jobs: i/n takes every n-th job from the i-th (array jobs)")
       ->capture_default_str();
   c->add_flag("--overwrite", a->overwrite, "with --jobs: redo jobs whose outputs exist (default: skip them)");

@@ -1,6 +1,6 @@
 // tools/cli/jobs.h — the job file of `stacom generate --jobs FILE.jsonl`: one JSON object per line, one
-// generation each (docs/JOBS.md). Reading it never throws for a bad line: the line becomes a failed job with its
-// one-line error, so that one typo does not stop a data set of thousands.
+// generation each (README "Many generations: --jobs"). Reading it never throws for a bad line: the line becomes
+// a failed job with its one-line error, so that one typo does not stop a data set of thousands.
 //
 // Keys of a line (unknown keys are an error, so a typo is not silently ignored):
 //   "out"         required: the output folder (motion.npz, scene.glb, preview.png)
