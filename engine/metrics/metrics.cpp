@@ -347,10 +347,11 @@ std::vector<JoinMeasure> join_ratios(const float* joints, int64_t samples, int64
       }
       return worst;
     };
-    // The reference: the median, over every stretch of n frames inside windows, of its largest value.
-    const auto inside_reference = [&](const std::vector<double>& v, int64_t n) {
+    // The reference: the median, over every stretch of n frames inside windows within [begin, end), of its largest
+    // value.
+    const auto inside_reference = [&](const std::vector<double>& v, int64_t n, int64_t begin, int64_t end) {
       std::vector<double> maxima;
-      for (int64_t u = 0; u + n <= frames; ++u) {
+      for (int64_t u = std::max<int64_t>(begin, 0); u + n <= std::min(end, frames); ++u) {
         bool inside = true;
         for (int64_t t = u; t < u + n && inside; ++t) inside = !transition[size_t(t)];
         const double m = inside ? largest(v, u, u + n) : nan;
@@ -362,7 +363,10 @@ std::vector<JoinMeasure> join_ratios(const float* joints, int64_t samples, int64
       const int64_t first = std::max<int64_t>(m.span.first, 1), last = std::min(m.span.last, frames - 2);
       if (last < first) continue;
       const double worst_d = largest(d, first, last + 1), worst_a = largest(a, first - 1, last + 1);
-      const double ref_d = inside_reference(d, last - first + 1), ref_a = inside_reference(a, last - first + 2);
+      const bool whole = m.span.context_begin == 0 && m.span.context_end == 0;
+      const int64_t begin = whole ? 0 : m.span.context_begin, end = whole ? frames : m.span.context_end;
+      const double ref_d = inside_reference(d, last - first + 1, begin, end),
+                   ref_a = inside_reference(a, last - first + 2, begin, end);
       const double rd = ref_d > 0 ? worst_d / ref_d : nan, ra = ref_a > 0 ? worst_a / ref_a : nan;
       if (!std::isnan(rd)) m.position_ratio = std::isnan(m.position_ratio) ? rd : std::max(m.position_ratio, rd);
       if (!std::isnan(ra)) m.velocity_ratio = std::isnan(m.velocity_ratio) ? ra : std::max(m.velocity_ratio, ra);
@@ -392,7 +396,8 @@ std::vector<JoinSpan> window_joins(const std::string& meta_json, int64_t frames)
     if (starts[i] <= starts[i - 1] || starts[i] >= previous_end || previous_end > frames)
       throw bad("starts must increase, overlap and lie inside the " + std::to_string(frames) + " frames");
     const int64_t shared = previous_end - starts[i];
-    joins.push_back({starts[i] + shared - std::min(blend, shared), previous_end});
+    joins.push_back({starts[i] + shared - std::min(blend, shared), previous_end, starts[i - 1],
+                     std::min(starts[i] + length, frames)});
   }
   return joins;
 }

@@ -141,13 +141,16 @@ double diversity(const float* joints, int64_t samples, int64_t persons, int64_t 
 // a_t = mean ‖x_{t+1} − 2x_t + x_{t−1}‖ (valid frames only). A join's transition is the n frames [first, last]
 // where the output passes from the previous window's motion to the next one's (JoinSpan). Its position ratio is
 // the largest d_t over the transition divided by the median, over every stretch of n consecutive frames inside
-// windows (outside every transition), of that stretch's largest d_t; the velocity ratio the same with a_t over
+// the two windows it joins (outside every transition), of that stretch's largest d_t — the motion around the join,
+// in the same phase of the carry, not a slower approach elsewhere; the velocity ratio the same with a_t over
 // [first − 1, last]. So ≈ 1 means the join cannot be told from any other stretch of the motion (a plain "largest
 // over the transition / median frame" would read a motion's own variation as a seam: the procedural ground truth
 // scores 3.8 on velocity that way with no join at all). Per sample; the ratios returned are the largest over
 // samples. joints: (S, P, T, J, 3) as motion.npz stores them.
 struct JoinSpan {
   int64_t first = 0, last = 0;  // frames: the first not held exactly to the previous window, the first it no longer covers
+  // The frames of the two windows it joins, where its reference stretches are taken ([0, T) when both are 0).
+  int64_t context_begin = 0, context_end = 0;
 };
 struct JoinMeasure {
   JoinSpan span;
@@ -158,7 +161,7 @@ std::vector<JoinMeasure> join_ratios(const float* joints, int64_t samples, int64
                                      const std::vector<JoinSpan>& joins);
 // The joins of the windows a generation records (motion.npz meta "windows": starts, length, overlap, held): for
 // window w ≥ 1, first = start_w + shared_w − (overlap − held), last = start_{w−1} + length, shared_w the frames
-// the two windows share. Empty when the record has no windows. Throws std::invalid_argument for a malformed record.
+// the two windows share; the context is [start_{w−1}, start_w + length). Empty when the record has no windows. Throws std::invalid_argument for a malformed record.
 std::vector<JoinSpan> window_joins(const std::string& meta_json, int64_t frames);
 
 }  // namespace stacom::metrics

@@ -327,6 +327,10 @@ TEST_CASE("joins: the spans come from the windows a generation records") {
   REQUIRE(joins.size() == 2);
   CHECK(joins[0].first == 96 + 32 - 24);  // shared 32 frames, the last 24 cross-faded
   CHECK(joins[0].last == 128);
+  CHECK(joins[0].context_begin == 0);  // the two windows it joins
+  CHECK(joins[0].context_end == 96 + 128);
+  CHECK(joins[1].context_begin == 96);
+  CHECK(joins[1].context_end == 300);
   CHECK(joins[1].first == 172 + 52 - 24);
   CHECK(joins[1].last == 224);
   CHECK(window_joins(R"({"seed": 1})", 128).empty());
