@@ -4,6 +4,7 @@ same inputs, write_outputs, a long trajectory, the GIL released while generating
 with the engine's one-line messages. Run by ctest with Debian's /usr/bin/python3 (PYTHONPATH = the module's
 folder); STACOM_TEST_BIN is the stacom binary, STACOM_TEST_TMP a scratch folder."""
 import os
+import pathlib
 import subprocess
 import tempfile
 import threading
@@ -67,9 +68,11 @@ class Module(unittest.TestCase):
         g = self.engine.generate(self.mesh, traj, seed=5, samples=2)
         for key in KEYS[:-1]:
             np.testing.assert_array_equal(g[key], cli[key], err_msg=key)
-        # the trajectory as an array: the same motion as from the file
+        # the trajectory as an array, and the paths as pathlib.Path: the same motion as from the file names
         a = self.engine.generate(self.mesh, np.load(traj), seed=5, samples=2)
         np.testing.assert_array_equal(a["joints"], g["joints"])
+        b = self.engine.generate(pathlib.Path(self.mesh), pathlib.Path(traj), seed=5, samples=2)
+        np.testing.assert_array_equal(b["joints"], g["joints"])
 
     def test_write_outputs_and_a_long_trajectory(self):
         g = self.engine.generate(self.mesh, box_trajectory(300), seed=2)
@@ -133,6 +136,8 @@ class Module(unittest.TestCase):
             self.engine.write_outputs(g, os.path.join(blocker, "out"))
         with self.assertRaises(KeyError):
             g["nope"]
+        with self.assertRaises(stacom.InputError):
+            self.engine.generate(42, box_trajectory(128))
 
 
 if __name__ == "__main__":

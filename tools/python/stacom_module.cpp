@@ -62,11 +62,20 @@ py::dict motion_arrays(const output::MotionFile& m) {
   return d;
 }
 
+// A path argument: None, a str or an os.PathLike (pathlib.Path); `what` names it in the error.
+std::optional<std::string> path_of(const py::object& o, const char* what) {
+  if (o.is_none()) return std::nullopt;
+  if (py::isinstance<py::str>(o) || py::hasattr(o, "__fspath__"))
+    return py::str(py::module_::import("os").attr("fspath")(o)).cast<std::string>();
+  throw InputError(std::string(what) + ": expected a path (str or os.PathLike)");
+}
+
 // The object: a mesh file and a trajectory (a file, or an array (T, 4, 4) / (T, 16) world-from-object), or
 // neither (the embedded default box and lift-and-carry).
-std::shared_ptr<const ObjectInput> make_object(const std::optional<std::string>& mesh, const py::object& trajectory,
-                                               double scale, const std::optional<std::string>& affordance,
-                                               const std::optional<std::string>& contacts) {
+std::shared_ptr<const ObjectInput> make_object(const py::object& mesh_arg, const py::object& trajectory, double scale,
+                                               const py::object& affordance_arg, const py::object& contacts_arg) {
+  const std::optional<std::string> mesh = path_of(mesh_arg, "mesh"), affordance = path_of(affordance_arg, "affordance"),
+                                   contacts = path_of(contacts_arg, "contacts");
   if (!mesh && trajectory.is_none()) {
     if (affordance || contacts) throw InputError("affordance and contacts need a mesh and a trajectory");
     return std::make_shared<const ObjectInput>(default_object());
@@ -77,8 +86,8 @@ std::shared_ptr<const ObjectInput> make_object(const std::optional<std::string>&
   files.mesh_scale = scale;
   files.affordance = affordance.value_or("");
   files.contacts = contacts.value_or("");
-  if (py::isinstance<py::str>(trajectory)) {
-    files.trajectory = trajectory.cast<std::string>();
+  if (py::isinstance<py::str>(trajectory) || py::hasattr(trajectory, "__fspath__")) {
+    files.trajectory = *path_of(trajectory, "trajectory");
     return std::make_shared<const ObjectInput>(load_object(files));
   }
   const auto poses = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(trajectory);
@@ -140,9 +149,9 @@ PYBIND11_MODULE(stacom, m) {
       .def_property_readonly("description", &Engine::description, "what load() used, one line each")
       .def(
           "generate",
-          [](const Engine& e, const std::optional<std::string>& mesh, const py::object& trajectory, uint64_t seed,
-             int samples, int steps, double scale, const std::optional<std::string>& affordance,
-             const std::optional<std::string>& contacts, float contact_guidance, float smooth_guidance,
+          [](const Engine& e, const py::object& mesh, const py::object& trajectory, uint64_t seed, int samples,
+             int steps, double scale, const py::object& affordance, const py::object& contacts, float contact_guidance,
+             float smooth_guidance,
              float prior_guidance, int window_overlap, bool first_window, const std::string& physics) {
             auto result = std::make_unique<PyGeneration>();
             result->object = make_object(mesh, trajectory, scale, affordance, contacts);
