@@ -80,6 +80,7 @@ void run_jobs(GenerateArgs& a) {
   for (const std::string& d : engine.description()) reporter.log(d);
 
   int done = 0, skipped = 0;
+  double generating = 0;  // seconds spent in the jobs done
   nlohmann::json failed = nlohmann::json::array();
   const auto fail = [&](const JobLine& j, const std::string& error) {
     failed.push_back({{"line", j.line}, {"error", first_line(error)}});
@@ -111,10 +112,12 @@ void run_jobs(GenerateArgs& a) {
       const Generation g = engine.generate(object, options);
       engine.write_outputs(g, object, job.out);
       ++done;
-      char line[96];
+      generating += reporter.elapsed_seconds() - t0;
+      const double eta = generating / double(done) * double(mine.size() - k - 1);  // the jobs left at this pace
+      char line[128];
       std::snprintf(line, sizeof line, ": %lld frames, seed %llu, %.1fs", static_cast<long long>(g.motion.frames),
                     static_cast<unsigned long long>(options.seed), reporter.elapsed_seconds() - t0);
-      reporter.log(head + ": " + job.out + line);
+      reporter.log(head + ": " + job.out + line + (k + 1 < mine.size() ? ", ETA " + format_duration(eta) : ""));
     } catch (const std::exception& e) {
       fail(j, e.what());
     }
