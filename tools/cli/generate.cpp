@@ -250,7 +250,7 @@ void add_generate_command(CLI::App& app) {
               "conditioned and guided like real frames, as the release)");
   c->add_option("--window-overlap", a->gen.window_overlap,
                 "a trajectory longer than 128 frames: frames each 128-frame window shares with the previous one "
-                "(the first half held to it, the second blended)")
+                "(the first quarter held to it while sampling, the rest cross-faded)")
       ->check(CLI::Range(2, 112))
       ->capture_default_str();
   c->add_flag("--first-window", a->gen.first_window_only,
