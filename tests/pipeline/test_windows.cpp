@@ -157,7 +157,7 @@ TEST_CASE("windows: exactly 128 frames take the one-window path, bit for bit") {
   CHECK_FALSE(nlohmann::json::parse(a.motion.meta_json).contains("windows"));
 }
 
-TEST_CASE("windows: 1000 frames with a batch of 2; sample 1 equals the same seed's sample alone") {
+TEST_CASE("windows: 1000 frames with a batch of 2; its sample 0 equals the same seed alone") {
   const ObjectInput object = long_box(1000);
   GenerateOptions two = quick(3);
   two.samples = 2;
