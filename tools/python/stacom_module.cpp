@@ -15,12 +15,11 @@
 #include <pybind11/stl.h>
 
 #include <cstring>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "engine/stacom.h"
 #include "engine/version.h"
@@ -43,22 +42,32 @@ py::array_t<float> float_array(const std::vector<float>& values, std::vector<py:
   return a;
 }
 
-// The motion.npz keys as NumPy arrays (README: motion.npz); "meta" as a dict.
-py::dict motion_arrays(const output::MotionFile& m) {
+const char* const kMotionKeys[] = {"global_orient", "body_pose", "betas", "transl", "joints", "valid",
+                                   "object_poses", "contact_points", "contact_valid", "meta"};
+
+// One motion.npz key as a NumPy array (README: motion.npz; "meta" as a dict), or None for an unknown key.
+py::object motion_array(const output::MotionFile& m, const std::string& key) {
   const py::ssize_t S = m.samples, T = m.frames, P = output::kMotionPersons;
+  if (key == "global_orient") return float_array(m.global_orient, {S, P, T, 3});
+  if (key == "body_pose") return float_array(m.body_pose, {S, P, T, output::kBodyPoseJoints, 3});
+  if (key == "betas") return float_array(m.betas, {S, P, output::kMotionBetas});
+  if (key == "transl") return float_array(m.transl, {S, P, T, 3});
+  if (key == "joints") return float_array(m.joints, {S, P, T, output::kMotionJoints, 3});
+  if (key == "object_poses") return float_array(m.object_poses, {T, 4, 4});
+  if (key == "contact_points") return float_array(m.contact_points, {S, T, P, output::kHands, 3});
+  if (key == "contact_valid") return float_array(m.contact_valid, {S, T, P, output::kHands});
+  if (key == "valid") {
+    py::array_t<uint8_t> valid(T);
+    std::memcpy(valid.mutable_data(), m.valid.data(), m.valid.size());
+    return valid;
+  }
+  if (key == "meta") return py::module_::import("json").attr("loads")(m.meta_json);
+  return py::none();
+}
+
+py::dict motion_arrays(const output::MotionFile& m) {
   py::dict d;
-  d["global_orient"] = float_array(m.global_orient, {S, P, T, 3});
-  d["body_pose"] = float_array(m.body_pose, {S, P, T, output::kBodyPoseJoints, 3});
-  d["betas"] = float_array(m.betas, {S, P, output::kMotionBetas});
-  d["transl"] = float_array(m.transl, {S, P, T, 3});
-  d["joints"] = float_array(m.joints, {S, P, T, output::kMotionJoints, 3});
-  py::array_t<uint8_t> valid(T);
-  std::memcpy(valid.mutable_data(), m.valid.data(), m.valid.size());
-  d["valid"] = valid;
-  d["object_poses"] = float_array(m.object_poses, {T, 4, 4});
-  d["contact_points"] = float_array(m.contact_points, {S, T, P, output::kHands, 3});
-  d["contact_valid"] = float_array(m.contact_valid, {S, T, P, output::kHands});
-  d["meta"] = py::module_::import("json").attr("loads")(m.meta_json);
+  for (const char* key : kMotionKeys) d[key] = motion_array(m, key);
   return d;
 }
 
@@ -119,12 +128,13 @@ PYBIND11_MODULE(stacom, m) {
   });
 
   py::class_<PyGeneration>(m, "Generation", "A generated motion: the motion.npz keys as NumPy arrays (g[key])")
-      .def("__getitem__", [](const PyGeneration& g, const std::string& key) {
-        py::dict d = motion_arrays(g.generation.motion);
-        if (!d.contains(key)) throw py::key_error(key);
-        return py::object(d[py::str(key)]);
-      })
-      .def("keys", [](const PyGeneration& g) { return motion_arrays(g.generation.motion).attr("keys")(); })
+      .def("__getitem__",
+           [](const PyGeneration& g, const std::string& key) {
+             py::object a = motion_array(g.generation.motion, key);
+             if (a.is_none()) throw py::key_error(key);
+             return a;
+           })
+      .def("keys", [](const PyGeneration&) { return std::vector<std::string>(std::begin(kMotionKeys), std::end(kMotionKeys)); })
       .def_property_readonly("arrays", [](const PyGeneration& g) { return motion_arrays(g.generation.motion); },
                              "every motion.npz key as a dict of NumPy arrays (meta as a dict)")
       .def_property_readonly("log", [](const PyGeneration& g) { return g.generation.log; })
