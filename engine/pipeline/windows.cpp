@@ -252,6 +252,28 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
     // cross-faded from the previous window to this one, then this window's.
     Tensor window = std::move(result.out);
     move_people(window, shift);
+    if (w > 0 && shared < L) {
+      // Where the window puts each person and where the joined motion has them differ by an offset at the last
+      // shared frame: carry it over, fading out over the rest of the window (a cosine), so that the cross-fade
+      // meets the joined motion where it ends and the window returns to its own placement slowly.
+      const int64_t last = shared - 1, rest = L - shared;
+      for (int64_t s = 0; s < S; ++s)
+        for (int64_t p = 0; p < 2; ++p) {
+          const float* joined = out.data() + ((s * T + start + last) * 2 + p) * F;
+          const float* own = window.data() + ((s * L + last) * 2 + p) * F;
+          const std::array<float, 2> offset{joined[features::kTranslBegin] - own[features::kTranslBegin],
+                                            joined[features::kTranslBegin + 2] - own[features::kTranslBegin + 2]};
+          for (int64_t f = held_frames; f < L; ++f) {
+            const float fade =
+                f <= last ? 1.f : float(0.5 * (1.0 + std::cos(3.14159265358979323846 * double(f - last) / double(rest))));
+            Tensor one({1, F});
+            float* x = window.data() + ((s * L + f) * 2 + p) * F;
+            std::copy_n(x, F, one.data());
+            move_people(one, {offset[0] * fade, offset[1] * fade});
+            std::copy_n(one.data(), F, x);
+          }
+        }
+    }
     for (int64_t s = 0; s < S; ++s)
       for (int64_t f = 0; f < L; ++f) {
         const float* src = window.data() + (s * L + f) * 2 * F;

@@ -82,7 +82,7 @@ TEST_CASE("default models: a 300-frame carry in windows joins seamlessly (join r
                                 << ", velocity ratio " << m.velocity_ratio);
     CHECK(std::isfinite(m.position_ratio));
     CHECK(std::isfinite(m.velocity_ratio));
-    // Seamless on this slow carry (1.0 and 0.8 when written); faster procedural carries are not yet (README "Long
+    // Seamless on this slow carry (0.77 to 1.12 when written); faster procedural carries are not yet (README "Long
     // trajectories").
     CHECK(m.position_ratio <= 1.5);
     CHECK(m.velocity_ratio <= 1.5);
