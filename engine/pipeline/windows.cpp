@@ -80,17 +80,19 @@ ObjectInput window_object(const ObjectInput& object, int64_t begin, std::array<f
   return w;
 }
 
-// Moves de-normalised people (…, 235) by `shift` on the floor plane: their translation and Halpe keypoints.
-void move_people(Tensor& people, std::array<float, 2> shift) {
-  for (int64_t r = 0; r < people.numel() / kFeatureDim; ++r) {
-    float* x = people.data() + r * kFeatureDim;
-    x[features::kTranslBegin] += shift[0];
-    x[features::kTranslBegin + 2] += shift[1];
-    for (int k = 0; k < features::kHalpeKeypoints; ++k) {
-      x[features::kHalpeBegin + 3 * k] += shift[0];
-      x[features::kHalpeBegin + 3 * k + 2] += shift[1];
-    }
+// Moves one de-normalised person vector (235) by `shift` on the floor plane: its translation and Halpe keypoints.
+void move_person(float* x, std::array<float, 2> shift) {
+  x[features::kTranslBegin] += shift[0];
+  x[features::kTranslBegin + 2] += shift[1];
+  for (int k = 0; k < features::kHalpeKeypoints; ++k) {
+    x[features::kHalpeBegin + 3 * k] += shift[0];
+    x[features::kHalpeBegin + 3 * k + 2] += shift[1];
   }
+}
+
+// The same for every person vector of people (…, 235).
+void move_people(Tensor& people, std::array<float, 2> shift) {
+  for (int64_t r = 0; r < people.numel() / kFeatureDim; ++r) move_person(people.data() + r * kFeatureDim, shift);
 }
 
 // dst ← the cross-fade (1 − a)·dst + a·src of one de-normalised person vector (235): every joint's rotation by
@@ -266,11 +268,7 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
           for (int64_t f = held_frames; f < L; ++f) {
             const float fade =
                 f <= last ? 1.f : float(0.5 * (1.0 + std::cos(3.14159265358979323846 * double(f - last) / double(rest))));
-            Tensor one({1, F});
-            float* x = window.data() + ((s * L + f) * 2 + p) * F;
-            std::copy_n(x, F, one.data());
-            move_people(one, {offset[0] * fade, offset[1] * fade});
-            std::copy_n(one.data(), F, x);
+            move_person(window.data() + ((s * L + f) * 2 + p) * F, {offset[0] * fade, offset[1] * fade});
           }
         }
     }
