@@ -26,9 +26,15 @@ void require_shape(const Tensor& t, const Shape& expected, const std::string& wh
   if (t.shape() != expected) throw InputError(what + ": expected shape " + expected.str() + ", got " + t.shape().str());
 }
 
-// (T, ...) per-frame array → source frames [begin, begin + L) as window frames [0, L): copied, zero beyond the
-// source.
-Tensor window_frames(const Tensor& source, int64_t length, int64_t begin = 0) {
+// The contact model's N: the given affordance's length, else the release demo's 1024.
+int64_t surface_sample_count(const ObjectInput& object, const Overrides& overrides) {
+  if (!overrides.affordance.empty()) return overrides.affordance.dim(0);
+  return object.affordance.empty() ? kDefaultAffordanceSamples : object.affordance.dim(0);
+}
+
+}  // namespace
+
+Tensor window_frames(const Tensor& source, int64_t length, int64_t begin) {
   Shape shape = source.shape();
   shape[0] = length;
   Tensor w(shape);
@@ -37,14 +43,6 @@ Tensor window_frames(const Tensor& source, int64_t length, int64_t begin = 0) {
   std::copy(source.data() + begin * per, source.data() + (begin + copy) * per, w.data());
   return w;
 }
-
-// The contact model's N: the given affordance's length, else the release demo's 1024.
-int64_t surface_sample_count(const ObjectInput& object, const Overrides& overrides) {
-  if (!overrides.affordance.empty()) return overrides.affordance.dim(0);
-  return object.affordance.empty() ? kDefaultAffordanceSamples : object.affordance.dim(0);
-}
-
-}  // namespace
 
 // ---------------------------------------------------------------------------------------------------------
 // --inject
@@ -99,16 +97,14 @@ Overrides overrides_from_injection(const Injection& inject, const std::string& p
 // Object features
 // ---------------------------------------------------------------------------------------------------------
 ObjectFeatures object_features(const Models& models, const ObjectInput& object, const Overrides& overrides,
-                               bool mask_padded_frames, const LogFn& log, int64_t begin) {
+                               bool mask_padded_frames, const LogFn& log) {
   const int64_t T = kWindowFrames;
   ObjectFeatures f;
-  f.window = features::object_window(object.poses, object.frame_valid, begin, T);
-  f.net_pose = window_frames(object.given_poses.empty() ? object.poses : object.given_poses, T, begin);
+  f.window = features::object_window(object.poses, object.frame_valid, 0, T);
+  f.net_pose = window_frames(object.given_poses.empty() ? object.poses : object.given_poses, T);
   f.source_frames = object.poses.dim(0);
-  f.real_frames = std::clamp<int64_t>(f.source_frames - begin, 0, T);
-  if (begin > 0) {
-    // a later window of a long trajectory: Engine::generate says how the trajectory is windowed
-  } else if (f.source_frames > T)
+  f.real_frames = std::min(f.source_frames, T);
+  if (f.source_frames > T)
     log("trajectory: " + std::to_string(f.source_frames) +
         " frames, trimmed to the first 128 (--first-window: one window, as the release does)");
   else if (f.source_frames < T)
@@ -158,8 +154,8 @@ Contacts hand_contacts(const Models& models, const ObjectInput& object, const Ob
     valid = overrides.contact_valid;
     log("contacts: injected");
   } else if (!object.contact_points.empty()) {
-    points = window_frames(object.contact_points, T, f.window.begin);
-    valid = window_frames(object.contact_valid, T, f.window.begin);
+    points = window_frames(object.contact_points, T);
+    valid = window_frames(object.contact_valid, T);
     log("contacts: from the contacts file");
   } else {
     const Tensor obj_points = features::contact_object_points(f.net_pose, f.points, f.normals, f.affordance);
@@ -492,13 +488,13 @@ output::MotionMeta generation_record(const Models& models, const Request& reques
   r.smooth_guidance = setup.options.smooth_weight;
   r.prior_guidance = setup.options.prior_weight;
   r.physics = "off";
-  std::vector<std::string> ran;  // one line per stage run (a long trajectory runs one per window)
+  std::string ran;  // one line per stage run, joined by " | " (a long trajectory runs one per window)
   for (const sampling::StageResult& stage : result.stages) {
     if (stage.name == "identity") continue;
-    ran.push_back(stage.log.empty() ? stage.name : stage.log.front());
+    ran += (ran.empty() ? "" : " | ") + (stage.log.empty() ? stage.name : stage.log.front());
     r.physics_warnings.insert(r.physics_warnings.end(), stage.warnings.begin(), stage.warnings.end());
   }
-  for (size_t i = 0; i < ran.size(); ++i) r.physics = (i == 0 ? "" : r.physics + " | ") + ran[i];
+  if (!ran.empty()) r.physics = ran;
   r.trained_weights = !models.untrained;
   r.source_frames = f.source_frames;
   r.mask_padded_frames = options.mask_padded_frames;

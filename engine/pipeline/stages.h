@@ -73,12 +73,13 @@ struct ObjectFeatures {
   Tensor affordance;               // (N,) per sample
   Tensor bps_contact, bps_motion;  // (B,) for each network's basis
 };
-// `begin`: the window's first source frame (a long trajectory's later windows; their trajectory line is not logged).
 ObjectFeatures object_features(const Models& models, const ObjectInput& object, const Overrides& overrides,
-                               bool mask_padded_frames, const LogFn& log, int64_t begin = 0);
+                               bool mask_padded_frames, const LogFn& log);
 
-// The hand contacts the motion network is conditioned on and the guidance pulls to (a contacts file is read from
-// the window's first frame on).
+// (T, ...) per-frame array → its frames [begin, begin + length) as a new (length, ...) array, zero beyond the source.
+Tensor window_frames(const Tensor& source, int64_t length, int64_t begin = 0);
+
+// The hand contacts the motion network is conditioned on and the guidance pulls to.
 struct Contacts {
   features::ContactInputs inputs;  // points (T, 2, 2, 3) world, valid (T, 2, 2), normals (T, 2, 2, 3)
   Tensor logits;                   // (T, 2, 2) the regressor's validity logits, or empty

@@ -47,14 +47,7 @@ ObjectInput window_object(const ObjectInput& object, int64_t begin, std::array<f
   const int64_t L = kWindowFrames;
   ObjectInput w;
   w.name = object.name;
-  const auto frames = [&](const Tensor& source) {
-    Shape shape = source.shape();
-    shape[0] = L;
-    Tensor out(shape);
-    const int64_t per = source.numel() / source.dim(0);
-    std::copy_n(source.data() + begin * per, L * per, out.data());
-    return out;
-  };
+  const auto frames = [&](const Tensor& source) { return window_frames(source, L, begin); };
   const auto moved = [&](const Tensor& poses) {
     Tensor out = frames(poses);
     for (int64_t t = 0; t < L; ++t)
