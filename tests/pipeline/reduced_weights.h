@@ -23,4 +23,10 @@ inline const EngineOptions& reduced_weight_files() {
   return options;
 }
 
+// One engine with those weights for the whole test binary.
+inline const Engine& reduced_engine() {
+  static const Engine engine = Engine::load(reduced_weight_files());
+  return engine;
+}
+
 }  // namespace stacom::test

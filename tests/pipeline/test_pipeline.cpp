@@ -31,11 +31,7 @@ namespace {
 
 constexpr int kSteps = 5;
 
-// One engine with reduced-size random weights for the whole test binary (weights written once).
-const Engine& reduced_engine() {
-  static const Engine engine = Engine::load(test::reduced_weight_files());
-  return engine;
-}
+using test::reduced_engine;
 
 GenerateOptions few_steps(uint64_t seed = 1) {
   GenerateOptions o;

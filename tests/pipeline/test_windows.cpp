@@ -23,10 +23,7 @@ using namespace stacom;
 
 namespace {
 
-const Engine& engine() {
-  static const Engine e = Engine::load(test::reduced_weight_files());
-  return e;
-}
+const Engine& engine() { return test::reduced_engine(); }
 
 GenerateOptions quick(uint64_t seed = 1) {
   GenerateOptions o;
