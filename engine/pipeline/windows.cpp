@@ -110,6 +110,74 @@ void crossfade_person(float* dst, const float* src, float a) {
   for (int i = features::kPoseDim; i < kFeatureDim; ++i) dst[i] = (1.f - a) * dst[i] + a * src[i];
 }
 
+// The contacts of a window starting at `start` over the `shared` frames it shares with the joined motion: the joined
+// motion's (its people hold them), cross-faded to the window's own over the last of them (weights alpha from
+// `held_frames`): a window's regressor may place a hand elsewhere, and a target that jumps where the people are held
+// makes the guidance swing their arms. Joined points (T, 2, 2, 3) are world; the window's are moved by −shift.
+void join_contacts(const Tensor& points, const Tensor& probability, int64_t start, int64_t shared, int64_t held_frames,
+                   const std::vector<float>& alpha, std::array<float, 2> shift, const std::vector<uint8_t>& frame_valid,
+                   Contacts& contacts, const LogFn& log) {
+  const int64_t L = kWindowFrames;
+  Tensor p = contacts.inputs.points.clone(), v = contacts.inputs.valid.clone();  // (L, 2, 2, 3), (L, 2, 2)
+  // Which person is which is the regressor's choice per window: keep the joined motion's. Person 0 of this
+  // window becomes person 1 when its contacts lie nearer the joined person 1's over the shared frames.
+  double kept = 0, swapped = 0;
+  for (int64_t t = 0; t < shared; ++t)
+    for (int q = 0; q < 2; ++q)
+      for (int h = 0; h < 2; ++h) {
+        const float* joined = points.data() + (((start + t) * 2 + q) * 2 + h) * 3;
+        const auto distance = [&](int r) {
+          const float* own = p.data() + ((t * 2 + r) * 2 + h) * 3;
+          const double dx = own[0] + shift[0] - joined[0], dy = own[1] - joined[1], dz = own[2] + shift[1] - joined[2];
+          return std::sqrt(dx * dx + dy * dy + dz * dz) * double(probability.data()[((start + t) * 2 + q) * 2 + h]);
+        };
+        kept += distance(q);
+        swapped += distance(1 - q);
+      }
+  if (swapped < kept) {
+    for (int64_t t = 0; t < L; ++t) {
+      std::swap_ranges(p.data() + t * 12, p.data() + t * 12 + 6, p.data() + t * 12 + 6);
+      std::swap_ranges(v.data() + t * 4, v.data() + t * 4 + 2, v.data() + t * 4 + 2);
+    }
+    log("the contact model's two people swapped to match the previous window's");
+  }
+  for (int64_t t = 0; t < shared; ++t) {
+    const float a = t < held_frames ? 0.f : alpha[size_t(t - held_frames)];
+    for (int i = 0; i < 4; ++i) {
+      const float* joined = points.data() + ((start + t) * 4 + i) * 3;
+      float* own = p.data() + (t * 4 + i) * 3;
+      own[0] = (1.f - a) * (joined[0] - shift[0]) + a * own[0];
+      own[1] = (1.f - a) * joined[1] + a * own[1];
+      own[2] = (1.f - a) * (joined[2] - shift[1]) + a * own[2];
+      float& own_valid = v.data()[t * 4 + i];
+      own_valid = (1.f - a) * probability.data()[(start + t) * 4 + i] + a * own_valid;
+    }
+  }
+  contacts.inputs = features::make_contact_inputs(p, v, frame_valid);
+}
+
+// Where window w (de-normalised, world, (S, L, 2, 235)) puts each person and where the joined motion `out`
+// (S, T, 2, 235) has them differ by an offset at the last shared frame: the window carries it from its held frames
+// on, fading out over the rest of the window (a cosine), so that the cross-fade meets the joined motion where it
+// ends and the window returns to its own placement slowly.
+void carry_offset(const Tensor& out, int64_t start, int64_t shared, int64_t held_frames, Tensor& window) {
+  const int64_t S = window.dim(0), L = window.dim(1), T = out.dim(1), F = kFeatureDim;
+  if (shared >= L) return;
+  const int64_t last = shared - 1, rest = L - shared;
+  constexpr double kPi = 3.14159265358979323846;
+  for (int64_t s = 0; s < S; ++s)
+    for (int64_t p = 0; p < 2; ++p) {
+      const float* joined = out.data() + ((s * T + start + last) * 2 + p) * F;
+      const float* own = window.data() + ((s * L + last) * 2 + p) * F;
+      const std::array<float, 2> offset{joined[features::kTranslBegin] - own[features::kTranslBegin],
+                                        joined[features::kTranslBegin + 2] - own[features::kTranslBegin + 2]};
+      for (int64_t f = held_frames; f < L; ++f) {
+        const float fade = f <= last ? 1.f : float(0.5 * (1.0 + std::cos(kPi * double(f - last) / double(rest))));
+        move_person(window.data() + ((s * L + f) * 2 + p) * F, {offset[0] * fade, offset[1] * fade});
+      }
+    }
+}
+
 }  // namespace
 
 std::vector<float> blend_weights(int64_t blend) {
@@ -160,6 +228,7 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
     const int64_t held_frames = shared - blend;                                     // ≥ plan.held
     const std::string tag = "window " + std::to_string(w + 1) + "/" + std::to_string(n) + " (frames " +
                             std::to_string(start) + "-" + std::to_string(start + L - 1) + ")";
+    const LogFn window_log = [&](const std::string& line) { log(tag + ": " + line); };
     std::array<float, 2> shift{0.f, 0.f};
     ObjectFeatures later;
     Contacts contacts;
@@ -174,48 +243,9 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
       contacts = hand_contacts(models, moved, later, {}, options.mask_padded_frames, quiet);
     }
     const ObjectFeatures& f = w == 0 ? first : later;
-    if (w > 0) {
-      // The contacts of the shared frames are the joined motion's (its people hold them), cross-faded to this
-      // window's own over the same frames as the motion: a window's regressor may place a hand elsewhere, and a
-      // target that jumps where the people are held makes the guidance swing their arms.
-      Tensor p = contacts.inputs.points.clone(), v = contacts.inputs.valid.clone();  // (L, 2, 2, 3), (L, 2, 2)
-      // Which person is which is the regressor's choice per window: keep the joined motion's. Person 0 of this
-      // window becomes person 1 when its contacts lie nearer the joined person 1's over the shared frames.
-      double kept = 0, swapped = 0;
-      for (int64_t t = 0; t < shared; ++t)
-        for (int q = 0; q < 2; ++q)
-          for (int h = 0; h < 2; ++h) {
-            const float* joined = points.data() + (((start + t) * 2 + q) * 2 + h) * 3;
-            const auto distance = [&](int r) {
-              const float* own = p.data() + ((t * 2 + r) * 2 + h) * 3;
-              const double dx = own[0] + shift[0] - joined[0], dy = own[1] - joined[1], dz = own[2] + shift[1] - joined[2];
-              return std::sqrt(dx * dx + dy * dy + dz * dz) * double(probability.data()[((start + t) * 2 + q) * 2 + h]);
-            };
-            kept += distance(q);
-            swapped += distance(1 - q);
-          }
-      if (swapped < kept) {
-        for (int64_t t = 0; t < L; ++t) {
-          std::swap_ranges(p.data() + t * 12, p.data() + t * 12 + 6, p.data() + t * 12 + 6);
-          std::swap_ranges(v.data() + t * 4, v.data() + t * 4 + 2, v.data() + t * 4 + 2);
-        }
-        log(tag + ": the contact model's two people swapped to match the previous window's");
-      }
-      for (int64_t t = 0; t < shared; ++t) {
-        const float a = t < held_frames ? 0.f : alpha[size_t(t - held_frames)];
-        for (int i = 0; i < 4; ++i) {
-          const float* joined = points.data() + ((start + t) * 4 + i) * 3;
-          float* own = p.data() + (t * 4 + i) * 3;
-          own[0] = (1.f - a) * (joined[0] - shift[0]) + a * own[0];
-          own[1] = (1.f - a) * joined[1] + a * own[1];
-          own[2] = (1.f - a) * (joined[2] - shift[1]) + a * own[2];
-          float& own_valid = v.data()[t * 4 + i];
-          own_valid = (1.f - a) * probability.data()[(start + t) * 4 + i] + a * own_valid;
-        }
-      }
-      contacts.inputs = features::make_contact_inputs(p, v, options.mask_padded_frames ? f.window.valid
-                                                                                      : std::vector<uint8_t>{});
-    }
+    if (w > 0)
+      join_contacts(points, probability, start, shared, held_frames, alpha, shift,
+                    options.mask_padded_frames ? f.window.valid : std::vector<uint8_t>{}, contacts, window_log);
     setup = setup_sampling(models, f, contacts, {}, request, options);
     if (w > 0) setup.x0 = sampling::make_noise(options.seed, S, L, uint64_t(w) << 32);
 
@@ -239,7 +269,6 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
       q.detail = "window " + std::to_string(w + 1) + "/" + std::to_string(n) + (p.detail.empty() ? "" : ", " + p.detail);
       progress(q);
     };
-    const LogFn window_log = [&](const std::string& line) { log(tag + ": " + line); };
     sampling::SampleResult result = run_sampler(models, object.mesh, f, contacts, setup, options, window_progress,
                                                 window_log, w > 0 ? &held : nullptr);
 
@@ -247,24 +276,7 @@ void generate_windows(const Models& models, const ObjectInput& object, const Gen
     // cross-faded from the previous window to this one, then this window's.
     Tensor window = std::move(result.out);
     move_people(window, shift);
-    if (w > 0 && shared < L) {
-      // Where the window puts each person and where the joined motion has them differ by an offset at the last
-      // shared frame: carry it over, fading out over the rest of the window (a cosine), so that the cross-fade
-      // meets the joined motion where it ends and the window returns to its own placement slowly.
-      const int64_t last = shared - 1, rest = L - shared;
-      for (int64_t s = 0; s < S; ++s)
-        for (int64_t p = 0; p < 2; ++p) {
-          const float* joined = out.data() + ((s * T + start + last) * 2 + p) * F;
-          const float* own = window.data() + ((s * L + last) * 2 + p) * F;
-          const std::array<float, 2> offset{joined[features::kTranslBegin] - own[features::kTranslBegin],
-                                            joined[features::kTranslBegin + 2] - own[features::kTranslBegin + 2]};
-          for (int64_t f = held_frames; f < L; ++f) {
-            const float fade =
-                f <= last ? 1.f : float(0.5 * (1.0 + std::cos(3.14159265358979323846 * double(f - last) / double(rest))));
-            move_person(window.data() + ((s * L + f) * 2 + p) * F, {offset[0] * fade, offset[1] * fade});
-          }
-        }
-    }
+    if (w > 0) carry_offset(out, start, shared, held_frames, window);
     for (int64_t s = 0; s < S; ++s)
       for (int64_t f = 0; f < L; ++f) {
         const float* src = window.data() + (s * L + f) * 2 * F;
